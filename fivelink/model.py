@@ -1,0 +1,496 @@
+"""The robots: ``Walker`` (RABBIT, the planar five-link walker) and ``CartPole``.
+
+Each loads a URDF with Pinocchio, builds its dynamics with
+:mod:`fivelink.symbolic` and exposes them as ``casadi.Function`` objects in the
+coordinate order of the study (not Pinocchio's own order, which puts the left leg
+first for the shipped walker URDF; the mapping is by joint name).
+
+Numeric calls of these functions are checked: a wrong-shaped input or a NaN raises a
+:class:`~fivelink.errors.StateError` naming the entry. Symbolic calls (SX, MX) go
+straight to CasADi.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .errors import ModelError, StateError
+from .symbolic import SUPPORTED_URDF_TYPES, SymbolicModel, ltdl, ltdl_solve, solve_spd
+
+__all__ = ["CheckedFunction", "Walker", "CartPole", "load_urdf", "shipped_urdf"]
+
+_NUMERIC = (np.ndarray, list, tuple, float, int, np.floating, np.integer, ca.DM)
+
+
+def shipped_urdf(name: str) -> Path:
+    """Path of a URDF shipped inside the package (``five_link_walker.urdf``, ...)."""
+    root = resources.files("fivelink") / "urdf"
+    available = sorted(p.name for p in root.iterdir() if p.name.endswith(".urdf"))
+    if name not in available:
+        raise ModelError(f"no shipped URDF {name!r}; shipped: {', '.join(available)}")
+    return Path(str(root / name))
+
+
+def load_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
+    """Read a URDF: check the file, the XML and the joint types, then build the
+    Pinocchio model. Returns (model, XML root)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError(f"URDF file not found: '{path}'")
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as err:
+        raise ModelError(f"malformed URDF '{path}': {err}") from None
+    if root.tag != "robot":
+        raise ModelError(f"'{path}' is not a URDF: root element <{root.tag}>, expected <robot>")
+    for joint in root.iter("joint"):
+        if joint.get("type") is None:  # <joint> inside <transmission> has no type
+            continue
+        jtype = joint.get("type")
+        if jtype not in SUPPORTED_URDF_TYPES:
+            raise ModelError(
+                f"joint {joint.get('name')!r} in '{path}' has type {jtype!r}; "
+                f"supported joint types: {', '.join(SUPPORTED_URDF_TYPES)}"
+            )
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+    except Exception as err:  # Pinocchio raises plain RuntimeError / ValueError
+        raise ModelError(f"Pinocchio could not build a model from '{path}': {err}") from None
+    return model, root
+
+
+def _transmissions(root: ET.Element) -> dict[str, tuple[float, float]]:
+    """joint name -> (gear reduction, rotor inertia [kg m^2]) from <transmission>."""
+    out = {}
+    for tr in root.iter("transmission"):
+        joint = tr.find("joint")
+        actuator = tr.find("actuator")
+        if joint is None or actuator is None:
+            continue
+        red = actuator.findtext("mechanicalReduction", default="1")
+        rotor = actuator.findtext("rotorInertia", default="0")
+        try:
+            out[joint.get("name")] = (float(red), float(rotor))
+        except ValueError:
+            raise ModelError(
+                f"transmission {tr.get('name')!r}: mechanicalReduction {red!r} and "
+                f"rotorInertia {rotor!r} must be numbers"
+            ) from None
+    return out
+
+
+class CheckedFunction(ca.Function):
+    """A ``casadi.Function`` whose numeric calls are checked for shape and finiteness.
+
+    ``entry_names[i]`` names the entries of input i, for error messages.
+    """
+
+    def __init__(self, fun: ca.Function, entry_names: Sequence[Sequence[str] | None]):
+        super().__init__(fun)
+        self._entry_names = list(entry_names)
+
+    def __call__(self, *args, **kwargs):
+        for i, arg in enumerate(args):
+            if isinstance(arg, _NUMERIC):
+                self._check(i, arg)
+        for name, arg in kwargs.items():
+            if isinstance(arg, _NUMERIC):
+                self._check(self.index_in(name), arg)
+        return super().__call__(*args, **kwargs)
+
+    def _check(self, i: int, arg) -> None:
+        name = self.name_in(i)
+        n = self.size1_in(i) * self.size2_in(i)
+        arr = np.asarray(arg, dtype=float)
+        names = self._entry_names[i] if i < len(self._entry_names) else None
+        if arr.size != n or (arr.ndim == 2 and 1 not in arr.shape and n > 1):
+            listed = f" [{', '.join(names)}]" if names else ""
+            raise StateError(
+                f"{self.name()}: input {name!r} has shape {arr.shape}; expected {n} entries{listed}"
+            )
+        bad = np.flatnonzero(~np.isfinite(arr.reshape(-1)))
+        if bad.size:
+            k = int(bad[0])
+            label = f" ({names[k]})" if names and k < len(names) else ""
+            raise StateError(
+                f"{self.name()}: input {name!r} entry {k}{label} is "
+                f"{arr.reshape(-1)[k]}; every entry must be finite"
+            )
+
+
+def _checked(name, inputs, outputs, in_names, out_names, entry_names) -> CheckedFunction:
+    fun = ca.Function(name, inputs, outputs, in_names, out_names)
+    return CheckedFunction(fun, entry_names)
+
+
+class _Robot:
+    """Shared loading: URDF -> Pinocchio model -> symbolic model in our coordinates."""
+
+    coordinates: tuple[str, ...] = ()  # Pinocchio joint names, in our q order
+
+    def __init__(self, urdf_path: str | Path):
+        self.urdf_path = Path(urdf_path)
+        self.pin_model, self._xml = load_urdf(self.urdf_path)
+        self._map_coordinates()
+
+    def _map_coordinates(self) -> None:
+        model = self.pin_model
+        names = list(model.names)[1:]
+        missing = [c for c in self.coordinates if c not in names]
+        if missing:
+            raise ModelError(
+                f"'{self.urdf_path}' has no joint(s) {', '.join(map(repr, missing))}; "
+                f"{type(self).__name__} needs the joints {', '.join(self.coordinates)}; "
+                f"the URDF has {', '.join(names)}"
+            )
+        if model.nq != model.nv or model.nv != len(self.coordinates):
+            raise ModelError(
+                f"'{self.urdf_path}' gives nq = {model.nq}, nv = {model.nv}; "
+                f"{type(self).__name__} needs nq = nv = {len(self.coordinates)} "
+                f"(joints {', '.join(self.coordinates)}): use 'revolute' joints with wide "
+                f"limits, not 'continuous' (two configuration entries in Pinocchio), "
+                f"and no extra joints"
+            )
+        # perm[k] = Pinocchio index of our coordinate k
+        self.perm = [int(model.joints[model.getJointId(c)].idx_v) for c in self.coordinates]
+        self.nq = self.nv = len(self.coordinates)
+
+    def _to_pin(self, vec: ca.SX) -> ca.SX:
+        """Our coordinate order -> Pinocchio's."""
+        out = ca.SX.zeros(self.nv, 1)
+        for k, p in enumerate(self.perm):
+            out[p] = vec[k]
+        return out
+
+    def _from_pin_vec(self, vec: ca.SX) -> ca.SX:
+        return vec[self.perm]
+
+    def _from_pin_mat(self, mat: ca.SX) -> ca.SX:
+        return mat[self.perm, self.perm]
+
+    def _our_parents(self, sym: SymbolicModel) -> list[int]:
+        """Tree of velocity indices in our order (for the L^T diag L solve)."""
+        lam_pin = sym.dof_parents()
+        inv = {p: k for k, p in enumerate(self.perm)}
+        parents = [-1 if lam_pin[p] < 0 else inv[lam_pin[p]] for p in self.perm]
+        if any(par >= k for k, par in enumerate(parents)):
+            raise ModelError(
+                f"the coordinate order {self.coordinates} does not list every parent "
+                f"joint before its children"
+            )
+        return parents
+
+    def _masses(self) -> dict[str, float]:
+        model = self.pin_model
+        out = {}
+        for jid in range(1, model.njoints):
+            body = [f.name for f in model.frames if f.parentJoint == jid and f.type == pin.BODY]
+            if model.inertias[jid].mass > 0:
+                out[body[0] if body else model.names[jid]] = float(model.inertias[jid].mass)
+        return out
+
+
+class Walker(_Robot):
+    """RABBIT, the planar five-link walker, stance leg = "right" in coordinates.
+
+    q = [x, z, pitch, q1R, q2R, q1L, q2L] (base at the hip [m], pitch and joint angles
+    [rad]), x = [q, dq] (14,), u = motor-side torques [N m] of the four joints (4,).
+
+    casadi.Functions (numeric calls checked):
+      D(q) (7, 7) mass matrix with reflected rotor inertia; C(q, dq) (7, 7) Coriolis
+      matrix (Christoffel); G(q) (7,); h(q, dq) = C dq + G (7,);
+      J(q) (2, 7) x, z rows of the stance (right) toe Jacobian; dJdq(q, dq) (2,) its drift;
+      J_swing, dJdq_swing likewise for the left toe; p_stance(q), p_swing(q) (2,) toe
+      positions [m]; f(x, u) (14,) stance-constrained dynamics dx/dt;
+      grf(x, u) (2,) [N] ground force on the stance toe (x, z);
+      residual(x, u, ddq, lam) (9,) implicit form of the same dynamics;
+      impact(x) -> (x_plus (14,), impulse (2,) [N s], v_trailing (2,) [m/s]):
+      rigid swing-toe impact, then relabel; guard(x, h) swing toe z minus h [m];
+      energy(x) [J]; com(q) (2,) [m].
+    """
+
+    coordinates = (
+        "base_x",
+        "base_z",
+        "base_pitch",
+        "q1_right",
+        "q2_right",
+        "q1_left",
+        "q2_left",
+    )
+    q_names = ("x", "z", "pitch", "q1_right", "q2_right", "q1_left", "q2_left")
+    input_names = ("u_q1_right", "u_q2_right", "u_q1_left", "u_q2_left")
+    actuated = ("q1_right", "q2_right", "q1_left", "q2_left")
+    nu = 4
+
+    def __init__(
+        self,
+        urdf_path: str | Path | None = None,
+        stance_frame: str = "right_toe",
+        swing_frame: str = "left_toe",
+    ):
+        super().__init__(shipped_urdf("five_link_walker.urdf") if urdf_path is None else urdf_path)
+        self.nx = 2 * self.nv
+        self.state_names = self.q_names + tuple("d" + n for n in self.q_names)
+        self._setup_actuation()
+        self.symbolic = SymbolicModel(self.pin_model)
+        self.stance_frame = stance_frame
+        self.swing_frame = swing_frame
+        for frame in (stance_frame, swing_frame):
+            self.symbolic.frame_id(frame)  # raises with the list of frames
+        self.relabel_matrix = self._relabel()
+        self._build()
+
+    @classmethod
+    def from_urdf(cls, path: str | Path, **kwargs) -> Walker:
+        """A walker from any URDF with the joints of :attr:`coordinates`."""
+        return cls(path, **kwargs)
+
+    # ---------------------------------------------------------------- construction
+    def _setup_actuation(self) -> None:
+        trans = _transmissions(self._xml)
+        missing = [j for j in self.actuated if j not in trans]
+        if missing:
+            raise ModelError(
+                f"'{self.urdf_path}' has no <transmission> for {', '.join(missing)}; "
+                f"each actuated joint ({', '.join(self.actuated)}) needs one with "
+                f"<mechanicalReduction> (and optionally <rotorInertia> [kg m^2])"
+            )
+        self.gear_ratio = np.array([trans[j][0] for j in self.actuated])
+        self.rotor_inertia = np.array([trans[j][1] for j in self.actuated])  # [kg m^2]
+        # Reflected rotor inertia: a rotor turning n times faster than the joint adds
+        # n^2 I_rotor to the joint's diagonal of D (Pinocchio's armature).
+        armature = np.zeros(self.nv)
+        B = np.zeros((self.nv, self.nu))
+        for a, joint in enumerate(self.actuated):
+            k = self.coordinates.index(joint)
+            armature[k] = self.gear_ratio[a] ** 2 * self.rotor_inertia[a]
+            B[k, a] = self.gear_ratio[a]
+        self.armature = armature  # (7,) [kg m^2], our order
+        self.B = B  # (7, 4): generalized force = B u
+        arm_pin = np.zeros(self.nv)
+        arm_pin[self.perm] = armature
+        self.pin_model.armature = arm_pin
+
+    def _relabel(self) -> np.ndarray:
+        """Eq 9: swap the legs, keep the base (it sits at the hip, shared by both)."""
+        R = np.zeros((self.nv, self.nv))
+        swap = {3: 5, 4: 6, 5: 3, 6: 4}
+        for k in range(self.nv):
+            R[k, swap.get(k, k)] = 1.0
+        return R
+
+    def _build(self) -> None:
+        sym = self.symbolic
+        nv = self.nv
+        q = ca.SX.sym("q", nv)
+        dq = ca.SX.sym("dq", nv)
+        u = ca.SX.sym("u", self.nu)
+        ddq = ca.SX.sym("ddq", nv)
+        lam = ca.SX.sym("lam", 2)
+        h_stair = ca.SX.sym("h")
+        x = ca.vertcat(q, dq)
+        qp, dqp = self._to_pin(q), self._to_pin(dq)
+
+        kin = sym.kinematics(qp, dqp)  # a = 0: accelerations are the drift
+        D = self._from_pin_mat(sym.mass_matrix(kin))
+        C = self._from_pin_mat(sym.coriolis_matrix(kin))
+        h = self._from_pin_vec(sym.rnea(kin))
+        G = self._from_pin_vec(sym.gravity_vector(qp))
+
+        def toe(frame):
+            _, p = sym.frame_placement(kin, frame)
+            J6 = sym.frame_jacobian(kin, frame)
+            drift = sym.frame_classical_acceleration(kin, frame)
+            return p[[0, 2]], J6[[0, 2], :][:, self.perm], drift[[0, 2]]
+
+        p_st, J_st, drift_st = toe(self.stance_frame)
+        p_sw, J_sw, drift_sw = toe(self.swing_frame)
+
+        parents = self._our_parents(sym)
+        L, d = ltdl(D, parents)
+        tau = ca.mtimes(ca.DM(self.B), u) - h
+        Y = ltdl_solve(L, d, parents, ca.horzcat(tau, J_st.T))
+        Dinv_tau, Dinv_Jt = Y[:, 0], Y[:, 1:]
+        lam_sol = solve_spd(ca.mtimes(J_st, Dinv_Jt), -drift_st - ca.mtimes(J_st, Dinv_tau))
+        ddq_sol = Dinv_tau + ca.mtimes(Dinv_Jt, lam_sol)
+
+        kin_a = sym.kinematics(qp, dqp, self._to_pin(ddq))
+        r_dyn = self._from_pin_vec(sym.rnea(kin_a)) - ca.mtimes(ca.DM(self.B), u)
+        r_dyn = r_dyn - ca.mtimes(J_st.T, lam)
+        r_con = ca.mtimes(J_st, ddq) + drift_st
+
+        # Rigid impact of the swing toe (eqs 10-11): D (dq+ - dq-) = J_sw^T Lambda,
+        # J_sw dq+ = 0; the stance toe is free to leave the ground.
+        Z = ltdl_solve(L, d, parents, J_sw.T)
+        impulse = solve_spd(ca.mtimes(J_sw, Z), -ca.mtimes(J_sw, dq))
+        dq_plus = dq + ca.mtimes(Z, impulse)
+        v_trailing = ca.mtimes(J_st, dq_plus)  # old stance toe, right after impact
+        Rm = ca.DM(self.relabel_matrix)
+        x_plus = ca.vertcat(ca.mtimes(Rm, q), ca.mtimes(Rm, dq_plus))
+
+        com = self._from_pin_com(sym, kin)
+        total_mass = sum(self._masses().values())
+        g = float(-self.pin_model.gravity.linear[2])
+        energy = 0.5 * ca.mtimes([dq.T, D, dq]) + total_mass * g * com[1]
+
+        qn, xn, un = self.q_names, self.state_names, self.input_names
+        self.D = _checked("D", [q], [D], ["q"], ["D"], [qn])
+        self.C = _checked("C", [q, dq], [C], ["q", "dq"], ["C"], [qn, qn])
+        self.G = _checked("G", [q], [G], ["q"], ["G"], [qn])
+        self.h = _checked("h", [q, dq], [h], ["q", "dq"], ["h"], [qn, qn])
+        self.J = _checked("J", [q], [J_st], ["q"], ["J"], [qn])
+        self.dJdq = _checked("dJdq", [q, dq], [drift_st], ["q", "dq"], ["dJdq"], [qn, qn])
+        self.J_swing = _checked("J_swing", [q], [J_sw], ["q"], ["J_swing"], [qn])
+        self.dJdq_swing = _checked(
+            "dJdq_swing", [q, dq], [drift_sw], ["q", "dq"], ["dJdq_swing"], [qn, qn]
+        )
+        self.p_stance = _checked("p_stance", [q], [p_st], ["q"], ["p"], [qn])
+        self.p_swing = _checked("p_swing", [q], [p_sw], ["q"], ["p"], [qn])
+        self.f = _checked("f", [x, u], [ca.vertcat(dq, ddq_sol)], ["x", "u"], ["dx"], [xn, un])
+        self.grf = _checked("grf", [x, u], [lam_sol], ["x", "u"], ["lam"], [xn, un])
+        self.residual = _checked(
+            "residual",
+            [x, u, ddq, lam],
+            [ca.vertcat(r_dyn, r_con)],
+            ["x", "u", "ddq", "lam"],
+            ["r"],
+            [xn, un, qn, ("lam_x", "lam_z")],
+        )
+        self.impact = _checked(
+            "impact",
+            [x],
+            [x_plus, impulse, v_trailing],
+            ["x"],
+            ["x_plus", "impulse", "v_trailing"],
+            [xn],
+        )
+        self.guard = _checked(
+            "guard", [x, h_stair], [p_sw[1] - h_stair], ["x", "h"], ["g"], [xn, ("h",)]
+        )
+        self.energy = _checked("energy", [x], [energy], ["x"], ["E"], [xn])
+        self.com = _checked("com", [q], [com], ["q"], ["com"], [qn])
+
+    def _from_pin_com(self, sym: SymbolicModel, kin) -> ca.SX:
+        c = sym.center_of_mass(kin)
+        return ca.vertcat(c[0], c[2])
+
+    # ------------------------------------------------------------------- helpers
+    def relabel(self, x: np.ndarray) -> np.ndarray:
+        """Eq 9 on a state (14,): swap the legs."""
+        x = self.check_state(x)
+        R = self.relabel_matrix
+        return np.concatenate([R @ x[: self.nv], R @ x[self.nv :]])
+
+    def check_state(self, x, name: str = "x") -> np.ndarray:
+        """x as a float array (14,); StateError for a wrong shape or a non-finite entry."""
+        return _check_vector(x, self.state_names, name)
+
+    def masses(self) -> dict[str, float]:
+        """Link name -> mass [kg]."""
+        return self._masses()
+
+    @property
+    def total_mass(self) -> float:
+        return float(sum(self._masses().values()))
+
+    def node_counts(self) -> dict[str, int]:
+        """SX instruction counts of the main expression graphs."""
+        q = ca.SX.sym("q", self.nv)
+        dq = ca.SX.sym("dq", self.nv)
+        x = ca.SX.sym("x", self.nx)
+        u = ca.SX.sym("u", self.nu)
+        out = {}
+        for name, fun, args in [
+            ("D", self.D, [q]),
+            ("h", self.h, [q, dq]),
+            ("C", self.C, [q, dq]),
+            ("f", self.f, [x, u]),
+        ]:
+            out[name] = ca.Function(name, args, [fun(*args)]).n_instructions()
+        return out
+
+
+class CartPole(_Robot):
+    """The cart-pole of the study (Section III, Table I).
+
+    q = [x, theta] (cart position [m], pole angle [rad], theta = pi upright),
+    x = [q, dq] (4,), u = force on the cart [N] (1,).
+    casadi.Functions: D(q), C(q, dq), G(q), h(q, dq), f(x, u).
+    """
+
+    coordinates = ("cart", "pole")
+    q_names = ("x", "theta")
+    input_names = ("force",)
+    nu = 1
+
+    def __init__(self, urdf_path: str | Path | None = None):
+        super().__init__(shipped_urdf("cartpole.urdf") if urdf_path is None else urdf_path)
+        self.nx = 2 * self.nv
+        self.state_names = self.q_names + tuple("d" + n for n in self.q_names)
+        self.B = np.array([[1.0], [0.0]])  # the force pushes the cart along x
+        self.symbolic = SymbolicModel(self.pin_model)
+        self._build()
+
+    @classmethod
+    def from_urdf(cls, path: str | Path) -> CartPole:
+        return cls(path)
+
+    def _build(self) -> None:
+        sym = self.symbolic
+        q = ca.SX.sym("q", self.nv)
+        dq = ca.SX.sym("dq", self.nv)
+        u = ca.SX.sym("u", self.nu)
+        x = ca.vertcat(q, dq)
+        kin = sym.kinematics(self._to_pin(q), self._to_pin(dq))
+        D = self._from_pin_mat(sym.mass_matrix(kin))
+        C = self._from_pin_mat(sym.coriolis_matrix(kin))
+        h = self._from_pin_vec(sym.rnea(kin))
+        G = self._from_pin_vec(sym.gravity_vector(self._to_pin(q)))
+        parents = self._our_parents(sym)
+        L, d = ltdl(D, parents)
+        ddq = ltdl_solve(L, d, parents, ca.mtimes(ca.DM(self.B), u) - h)
+        qn, xn = self.q_names, self.state_names
+        self.D = _checked("D", [q], [D], ["q"], ["D"], [qn])
+        self.C = _checked("C", [q, dq], [C], ["q", "dq"], ["C"], [qn, qn])
+        self.G = _checked("G", [q], [G], ["q"], ["G"], [qn])
+        self.h = _checked("h", [q, dq], [h], ["q", "dq"], ["h"], [qn, qn])
+        self.f = _checked(
+            "f", [x, u], [ca.vertcat(dq, ddq)], ["x", "u"], ["dx"], [xn, self.input_names]
+        )
+
+    def check_state(self, x, name: str = "x") -> np.ndarray:
+        return _check_vector(x, self.state_names, name)
+
+    def masses(self) -> dict[str, float]:
+        return self._masses()
+
+    @property
+    def pole_length(self) -> float:
+        """Distance [m] from the pole joint to the pole's point mass."""
+        jid = self.pin_model.getJointId("pole")
+        return float(np.linalg.norm(self.pin_model.inertias[jid].lever))
+
+
+def _check_vector(x, names: Sequence[str], label: str) -> np.ndarray:
+    try:
+        arr = np.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        raise StateError(f"{label} must be numeric, got {type(x).__name__}") from None
+    if arr.size != len(names) or (arr.ndim > 1 and max(arr.shape) != arr.size):
+        raise StateError(
+            f"{label} has shape {arr.shape}; expected ({len(names)},) = [{', '.join(names)}]"
+        )
+    arr = arr.reshape(-1)
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        k = int(bad[0])
+        raise StateError(f"{label}[{k}] ({names[k]}) is {arr[k]}; every entry must be finite")
+    return arr
