@@ -1,0 +1,825 @@
+"""One step of a periodic stair gait by direct collocation, solved with IPOPT.
+
+The step runs in single stance on the right toe, pinned at the origin, from just after
+one impact to the next touchdown of the left (swing) toe on the next stair.
+
+Formulation (:class:`GaitProblem`):
+
+- **Dynamics.** Hermite–Simpson collocation in separated form of the
+  stance-constrained dynamics: node and midpoint states and torques are decision
+  variables, ``K = nodes - 1`` intervals of ``duration / K``. The dynamics enter in
+  implicit form: at every node and midpoint the accelerations ``ddq`` and the stance
+  force ``lam`` are variables too, tied to (x, u) by ``walker.residual = 0`` (the
+  equations of motion with the toe's acceleration constraint, full Coriolis terms), so
+  the collocation slopes ``[dq; ddq]`` equal ``walker.f(x, u)`` and ``lam`` equals
+  ``walker.grf(x, u)``; this NLP's Hessian is about a tenth of the explicit one's. The
+  initial node is pinned exactly: ``p_stance(q_0) = 0``, ``J(q_0) dq_0 = 0``. The
+  continuous dynamics keep the toe pinned, the collocation lets it drift by O(dt^4);
+  a safety bound (``max_toe_drift``, inactive) caps that drift at every node and
+  midpoint, and the drift is reported (``meta["max_toe_drift_m"]``, below 1 mm).
+- **Virtual constraints in a time phase.** The four actuated joints ``q[3:7]`` follow
+  Bezier polynomials of degree M in ``s = t / T``, enforced on the positions at every
+  node and midpoint. The phase is time, not the stance-leg angle that HZD feedback uses
+  for a time-invariant controller, because the NMPC downstream tracks a time-indexed
+  reference; time is monotone by construction (a stance-leg angle need not be), and
+  FROST's reference gaits use a time phase too. Velocities: with the positions fixed at
+  every node and midpoint, the collocation equations fix the joint velocities up to one
+  offset that alternates between nodes and midpoints; ``dq[3:7](0) = dB/ds(0) / T``
+  removes it, and elsewhere the velocities follow the Bezier derivative to the
+  discretization error (``meta["vc_velocity_error"]``, a few mrad/s). Imposing
+  ``dq = dB/ds / T`` at every point as well would over-determine the NLP: Simpson's
+  rule and the Hermite midpoint are exact only for cubics, so those rows would be
+  redundant or force the Bezier polynomials down to degree 3.
+- **Contact.** At every node and midpoint the stance normal force is at least
+  ``normal_force_min`` and the force lies in the friction cone ``|lam_x| <= mu lam_z``;
+  motor torques are bounded by ``torque_max``.
+- **Swing toe and stairs.** For a rise h (> 0 up, < 0 down, 0 flat) the swing toe
+  starts at (-L, -h) relative to the stance toe (by periodicity) and touches down at
+  (L, h), L = ``speed * duration``, with a downward velocity. "Clearance of 0.10 m above
+  the start level at mid-step" is read as: at t = T/2 the swing toe is at least
+  ``clearance`` above the stance toe (z >= 0.10 m), the stance stair's top being the
+  level every step of a staircase starts from. The stairs are boxes: the previous
+  stair (top -h) ends at the current riser x = -``nose_setback``, the stance stair
+  (top 0) ends at the next riser x = L - ``nose_setback``, the next stair has top h.
+  The swing toe stays above a C2 upper bound of that profile, in which each stair's
+  top reaches ``edge_margin`` past its edge and then falls by a quintic ramp of width
+  ``edge_ramp``, at every node, midpoint and ``stair_checks_per_interval - 2`` further
+  points of the Hermite cubic of each interval, except the two contact points (start
+  and touchdown). The margin and the extra points keep the path from cutting a
+  stair's corner between two checks (the toe moves up to 2.8 m/s, 7 cm per
+  half-interval); the tests check the boxes themselves on a 1 ms grid.
+- **Impact and periodicity.** The state at touchdown goes through ``walker.impact``
+  (rigid swing-toe impact, then leg relabel), is re-based so that the new stance toe
+  is at the origin (subtract ``p_swing(q_T)``) and must equal x_0. The rows of pitch,
+  joints and their rates are imposed; base position and velocity then follow from the
+  pinned initial toe (imposing all 14 rows as well would repeat those 4 constraints),
+  and the tests check all 14. The impact must be physical: normal impulse at least
+  ``impulse_min``, impulse in the friction cone, and the old stance toe leaves the
+  ground (``v_trailing_z >= 0``).
+- **Cost.** The integral of ``||u||^2`` over the step by Simpson's rule on each
+  interval (weights dt/6, 4 dt/6, dt/6 on node, midpoint, node), the quadrature that
+  matches Hermite–Simpson, plus an optional ``regularization`` times the same integral
+  of ``||dq||^2`` (0 by default).
+
+The stair height is a parameter of the NLP: a :class:`GaitProblem` is built once
+(about 1 s) and solved for any height; :func:`optimize_gait` caches the problems it
+builds. IPOPT runs with the monotone barrier strategy and tight tolerances, so a
+rebuild from the same initial guess reproduces a gait.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from math import comb
+
+import casadi as ca
+import numpy as np
+
+from .errors import GaitError, StateError
+
+__all__ = [
+    "Gait",
+    "GaitOptions",
+    "GaitProblem",
+    "optimize_gait",
+    "gait_problem",
+    "gait_metrics",
+    "cold_start_guess",
+    "bezier",
+    "bezier_derivative",
+    "stair_profile",
+    "reset_map",
+]
+
+NQ = 7
+NX = 14
+NU = 4
+ACTUATED = slice(3, 7)
+GRAVITY = 9.81  # [m/s^2], only to scale the force rows
+# Variable scaling (IPOPT works on w / scale): contact forces in body weights,
+# accelerations in units of 10 rad/s^2; without it IPOPT stalls on the cold start.
+ACC_SCALE = 10.0
+# Pivot ordering and scaling of MUMPS: its default scaling costs more than the whole
+# rest of an iteration on this KKT system; METIS ordering with no scaling is 3x faster.
+MUMPS_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0, "mumps_pivot_order": 5}
+
+
+# --------------------------------------------------------------------------- data
+@dataclass(frozen=True)
+class Gait:
+    """One step of a periodic stair gait, stance (right) toe at the origin, ends at
+    touchdown (the state before the impact)."""
+
+    height: float
+    """stair rise [m]: > 0 up, < 0 down, 0 flat"""
+    t: np.ndarray
+    """(K+1,) node times [s], t[0] = 0, t[-1] = duration"""
+    x: np.ndarray
+    """(14, K+1) states [q; dq] at the nodes"""
+    u: np.ndarray
+    """(4, K+1) motor torques at the nodes [N m]"""
+    x_mid: np.ndarray
+    """(14, K) Hermite–Simpson midpoint states"""
+    u_mid: np.ndarray
+    """(4, K) midpoint torques [N m]"""
+    dx: np.ndarray
+    """(14, K+1) f(x, u) at the nodes (slopes of the Hermite interpolant)"""
+    lam: np.ndarray
+    """(2, K+1) ground force [lam_x, lam_z] on the stance toe at the nodes [N]"""
+    bezier: np.ndarray
+    """(4, M+1) Bezier coefficients of q[3:7] in s = t / T [rad]"""
+    meta: dict = field(default_factory=dict)
+    """status, iterations, solve_s, cost, max_abs_u, step_length_m, duration_s, ..."""
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float)
+        n = t.size
+        shapes = {
+            "x": (NX, n),
+            "u": (NU, n),
+            "x_mid": (NX, n - 1),
+            "u_mid": (NU, n - 1),
+            "dx": (NX, n),
+            "lam": (2, n),
+        }
+        for name, shape in shapes.items():
+            arr = np.asarray(getattr(self, name), dtype=float)
+            if arr.shape != shape:
+                raise StateError(f"Gait.{name} has shape {arr.shape}; expected {shape}")
+            object.__setattr__(self, name, arr)
+        alpha = np.asarray(self.bezier, dtype=float)
+        if alpha.ndim != 2 or alpha.shape[0] != NU or alpha.shape[1] < 2:
+            raise StateError(f"Gait.bezier has shape {alpha.shape}; expected (4, M+1), M >= 1")
+        if n < 2 or t[0] != 0.0 or np.any(np.diff(t) <= 0):
+            raise StateError("Gait.t must start at 0 and increase, with at least 2 nodes")
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "bezier", alpha)
+        object.__setattr__(self, "height", float(self.height))
+
+    @property
+    def direction(self) -> str:
+        """ "up", "down" or "flat"."""
+        if self.height > 0:
+            return "up"
+        return "down" if self.height < 0 else "flat"
+
+    @property
+    def duration(self) -> float:
+        """Step duration T [s]."""
+        return float(self.t[-1])
+
+    @property
+    def nodes(self) -> int:
+        """Number of collocation nodes K+1."""
+        return int(self.t.size)
+
+    def _interval(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Interval index k, local phase tau in [0, 1] and interval length for times t."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
+        h = self.t[k + 1] - self.t[k]
+        return k, (t - self.t[k]) / h, h
+
+    def state_at(self, t) -> np.ndarray:
+        """States at times t [s] (clipped to [0, T]) by the Hermite cubic of each
+        interval (through x_k, x_{k+1} with slopes dx_k, dx_{k+1}; it passes through the
+        Hermite–Simpson midpoint): (14,) for a scalar t, (14, n) for n times."""
+        scalar = np.ndim(t) == 0
+        k, tau, h = self._interval(np.atleast_1d(t))
+        h00, h10, h01, h11 = _hermite_basis(tau)
+        x = (
+            h00 * self.x[:, k]
+            + h10 * h * self.dx[:, k]
+            + h01 * self.x[:, k + 1]
+            + h11 * h * self.dx[:, k + 1]
+        )
+        return x[:, 0] if scalar else x
+
+    def input_at(self, t) -> np.ndarray:
+        """Torques [N m] at times t (clipped to [0, T]) by the quadratic through u_k,
+        u_mid_k, u_{k+1} on each interval: (4,) or (4, n)."""
+        scalar = np.ndim(t) == 0
+        k, tau, _ = self._interval(np.atleast_1d(t))
+        w0 = 2 * (tau - 0.5) * (tau - 1)
+        wm = -4 * tau * (tau - 1)
+        w1 = 2 * tau * (tau - 0.5)
+        u = w0 * self.u[:, k] + wm * self.u_mid[:, k] + w1 * self.u[:, k + 1]
+        return u[:, 0] if scalar else u
+
+    def sample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """(x_ref (14, n+1), u_ref (4, n)) at period dt [s], n = round(duration / dt):
+        states at t = 0, dt, ..., n dt by :meth:`state_at`, torques at
+        t = 0, ..., (n-1) dt by :meth:`input_at`."""
+        if not dt > 0:
+            raise ValueError(f"sample period dt must be > 0, got {dt}")
+        n = max(1, round(self.duration / dt))
+        times = np.arange(n + 1) * dt
+        return self.state_at(times), self.input_at(times[:-1])
+
+    def bezier_at(self, t) -> np.ndarray:
+        """The virtual constraints q[3:7] at times t [s]: (4,) or (4, n)."""
+        s = np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)
+        return bezier(self.bezier, s)
+
+
+@dataclass(frozen=True)
+class GaitOptions:
+    """Settings of the gait NLP (the stair height is a parameter of the solve)."""
+
+    nodes: int = 21
+    """collocation nodes K+1 (K Hermite–Simpson intervals)"""
+    duration: float = 1.0
+    """step duration T [s]"""
+    bezier_degree: int = 5
+    """degree M of the virtual constraints"""
+    speed: float = 0.75
+    """average forward speed [m/s]; step length L = speed * duration"""
+    normal_force_min: float = 20.0
+    """lower bound on the stance normal force [N]"""
+    friction: float = 0.6
+    """friction coefficient mu of the stance toe and of the impact"""
+    torque_max: float = 100.0
+    """motor torque bound |u| [N m]"""
+    clearance: float = 0.10
+    """swing-toe height above the stance toe at t = T/2 [m]"""
+    nose_setback: float = 0.15
+    """distance of each stair's riser before the landing point [m]"""
+    edge_margin: float = 0.02
+    """how far the stair bound carries each stair's top past its edge [m]"""
+    edge_ramp: float = 0.02
+    """width of the ramp that then takes the bound down to the lower stair [m]"""
+    stair_checks_per_interval: int = 6
+    """swing-toe stair checks per interval: the node and n - 1 points of the Hermite
+    cubic (n even, so that the midpoint is one of them)"""
+    touchdown_vz_max: float = -0.05
+    """upper bound on the swing-toe vertical velocity at touchdown [m/s]"""
+    impulse_min: float = 1.0
+    """lower bound on the normal impact impulse [N s]"""
+    max_toe_drift: float = 1e-3
+    """bound on the stance-toe drift at the nodes and midpoints [m] (safety, inactive)"""
+    regularization: float = 0.0
+    """weight of the integral of ||dq||^2 added to the cost"""
+    tol: float = 1e-10
+    """IPOPT tolerance (tight, so that rebuilds reproduce the cost)"""
+    max_iter: int = 3000
+    """IPOPT iteration limit"""
+    print_level: int = 0
+    """IPOPT print level (0 silent, 5 one line per iteration)"""
+
+    def __post_init__(self) -> None:
+        checks = {
+            "nodes": self.nodes >= 3,
+            "duration": self.duration > 0,
+            "bezier_degree": self.bezier_degree >= 2,
+            "speed": self.speed > 0,
+            "normal_force_min": self.normal_force_min >= 0,
+            "friction": self.friction > 0,
+            "torque_max": self.torque_max > 0,
+            "nose_setback": self.nose_setback > 0,
+            "edge_margin": self.edge_margin >= 0,
+            "edge_ramp": self.edge_ramp > 0,
+            "stair_checks_per_interval": self.stair_checks_per_interval >= 2
+            and self.stair_checks_per_interval % 2 == 0,
+            "impulse_min": self.impulse_min >= 0,
+            "max_toe_drift": self.max_toe_drift > 0,
+            "regularization": self.regularization >= 0,
+            "tol": self.tol > 0,
+            "max_iter": self.max_iter > 0,
+            "print_level": 0 <= self.print_level <= 12,
+        }
+        bad = [name for name, ok in checks.items() if not ok]
+        if bad:
+            values = ", ".join(f"{name} = {getattr(self, name)!r}" for name in bad)
+            raise ValueError(f"invalid gait options: {values}")
+
+    @property
+    def step_length(self) -> float:
+        """Step length L [m]."""
+        return self.speed * self.duration
+
+
+# ----------------------------------------------------------------- math helpers
+def bezier(alpha, s):
+    """Bezier polynomial with coefficients alpha (n, M+1) at phase s: numbers (s scalar
+    or (m,), result (n,) or (n, m)) or CasADi symbols (s a Python number)."""
+    m = alpha.shape[1] - 1
+    if isinstance(alpha, np.ndarray):
+        s = np.asarray(s, dtype=float)
+        basis = np.array([comb(m, i) * s**i * (1 - s) ** (m - i) for i in range(m + 1)])
+        return alpha @ basis
+    return sum(comb(m, i) * s**i * (1 - s) ** (m - i) * alpha[:, i] for i in range(m + 1))
+
+
+def bezier_derivative(alpha, s):
+    """d/ds of :func:`bezier` (same arguments)."""
+    m = alpha.shape[1] - 1
+    return bezier(m * (alpha[:, 1:] - alpha[:, :-1]), s)
+
+
+def _fit_bezier(joints: np.ndarray, s: np.ndarray, degree: int) -> np.ndarray:
+    """Least-squares Bezier coefficients (4, degree+1) of joint samples (4, n) at phases s."""
+    basis = np.array([comb(degree, i) * s**i * (1 - s) ** (degree - i) for i in range(degree + 1)])
+    coef, *_ = np.linalg.lstsq(basis.T, joints.T, rcond=None)
+    return coef.T
+
+
+def _hermite_basis(tau):
+    """Cubic Hermite basis (h00, h10, h01, h11) at local phase tau in [0, 1]."""
+    return (
+        2 * tau**3 - 3 * tau**2 + 1,
+        tau**3 - 2 * tau**2 + tau,
+        -2 * tau**3 + 3 * tau**2,
+        tau**3 - tau**2,
+    )
+
+
+def _hermite_positions(X, tau: float, dt: float):
+    """Positions (7, K) at local phase tau of every interval, on the Hermite cubic
+    through the node states X (14, K+1) (position slopes dq)."""
+    h00, h10, h01, h11 = _hermite_basis(tau)
+    q, dq = X[:NQ, :], X[NQ:, :]
+    return h00 * q[:, :-1] + h10 * dt * dq[:, :-1] + h01 * q[:, 1:] + h11 * dt * dq[:, 1:]
+
+
+def _ramp(xi, width: float):
+    """0 for xi <= 0, 1 for xi >= width, quintic smootherstep in between (C2)."""
+    r = ca.fmin(ca.fmax(xi / width, 0), 1)
+    return r**3 * (10 - 15 * r + 6 * r**2)
+
+
+def stair_profile(x, height: float, step_length: float = 0.75, nose_setback: float = 0.15):
+    """Top of the stair boxes [m] under swing-toe positions x [m] (stance toe at the
+    origin): -height before the current riser, 0 on the stance stair, height past the
+    next riser."""
+    x = np.asarray(x, dtype=float)
+    return np.where(
+        x < -nose_setback, -height, np.where(x < step_length - nose_setback, 0.0, height)
+    )
+
+
+def _stair_bound(x, height, step_length: float, options: GaitOptions):
+    """C2 upper bound of :func:`stair_profile` (symbolic in x and the height): each
+    stair's top reaches edge_margin past its edge, then a ramp of width edge_ramp joins
+    the lower stair; the ramps sit before a rising riser (h > 0), after a falling one."""
+    ramp, margin = options.edge_ramp, options.edge_margin
+    shift = ca.if_else(height > 0, margin + ramp, -margin)
+    riser_now = -options.nose_setback
+    riser_next = step_length - options.nose_setback
+    return (
+        -height
+        + height * _ramp(x - riser_now + shift, ramp)
+        + height * _ramp(x - riser_next + shift, ramp)
+    )
+
+
+def reset_map(walker, x_minus):
+    """Impact, relabel and re-base to the new stance toe: x_T -> x_0 of the next step.
+    Returns (x_plus (14,), impulse (2,) [N s], v_trailing (2,) [m/s]) as numpy arrays
+    for a numeric state, as CasADi expressions for a symbolic one."""
+    x_plus, impulse, v_trailing = walker.impact(x_minus)
+    toe = walker.p_swing(x_minus[:NQ])
+    if isinstance(x_plus, ca.DM):
+        x_plus = np.array(x_plus).ravel()
+        x_plus[:2] -= np.array(toe).ravel()
+        return x_plus, np.array(impulse).ravel(), np.array(v_trailing).ravel()
+    x_plus = ca.vertcat(x_plus[0] - toe[0], x_plus[1] - toe[1], x_plus[2:])
+    return x_plus, impulse, v_trailing
+
+
+# ------------------------------------------------------------------ cold start
+# Start of a 0.75 m step on flat ground: torso pitch, stance hip and knee, swing hip and
+# knee [rad] (stance leg ahead of the hip, swing leg behind).
+_START_ANGLES = np.array([0.12, 2.17, 0.50, 3.09, 0.71])
+_SWING_KNEE_LIFT = 0.6  # extra swing-knee bend at mid-step in the guess [rad]
+
+
+def _pose_on_toe(walker, angles: np.ndarray) -> np.ndarray:
+    """q (7,) with the given pitch and joint angles (5,) and the stance toe at the origin."""
+    q = np.concatenate([[0.0, 0.0], angles])
+    q[:2] -= np.array(walker.p_stance(q)).ravel()
+    return q
+
+
+def cold_start_guess(walker, height: float = 0.0, options: GaitOptions | None = None) -> Gait:
+    """An initial guess that needs no stored gait: the actuated joints move linearly
+    from a start pose to its mirror image (legs swapped), the swing knee bends by up to
+    0.6 rad more at mid-step, the pitch stays constant, the base follows from the pinned
+    stance toe; velocities and accelerations by differentiation, torques zero."""
+    opt = options or GaitOptions()
+    nodes, T = opt.nodes, opt.duration
+    s_all = np.linspace(0.0, 1.0, 2 * nodes - 1)  # nodes and midpoints
+    start = _START_ANGLES[1:]
+    end = start[[2, 3, 0, 1]]
+    joints = start[:, None] * (1 - s_all) + end[:, None] * s_all
+    joints[3] += _SWING_KNEE_LIFT * np.sin(np.pi * s_all)
+    pitch = _START_ANGLES[0]
+    q = np.array([_pose_on_toe(walker, np.r_[pitch, j]) for j in joints.T]).T
+    t_all = s_all * T
+    dq = np.gradient(q, t_all, axis=1)
+    ddq = np.gradient(dq, t_all, axis=1)
+    x_all = np.vstack([q, dq])
+    return Gait(
+        height=height,
+        t=t_all[::2],
+        x=x_all[:, ::2],
+        u=np.zeros((NU, nodes)),
+        x_mid=x_all[:, 1::2],
+        u_mid=np.zeros((NU, nodes - 1)),
+        dx=np.vstack([dq, ddq])[:, ::2],
+        lam=np.zeros((2, nodes)),
+        bezier=_fit_bezier(joints, s_all, opt.bezier_degree),
+        meta={"status": "cold start guess"},
+    )
+
+
+# ------------------------------------------------------------------ the NLP
+class _Rows:
+    """Constraint rows with their bounds, collected while building the NLP."""
+
+    def __init__(self) -> None:
+        self.exprs: list = []
+        self.lower: list[np.ndarray] = []
+        self.upper: list[np.ndarray] = []
+
+    def equal(self, expr) -> None:
+        self.add(expr, 0.0, 0.0)
+
+    def add(self, expr, lower: float, upper: float) -> None:
+        expr = ca.vec(expr)
+        self.exprs.append(expr)
+        self.lower.append(np.full(expr.numel(), lower))
+        self.upper.append(np.full(expr.numel(), upper))
+
+    def stacked(self):
+        return ca.vertcat(*self.exprs), np.concatenate(self.lower), np.concatenate(self.upper)
+
+
+class GaitProblem:
+    """The gait NLP for one walker and one set of options, built once; :meth:`solve`
+    takes the stair height as a parameter.
+
+    Decision vector, by blocks: node states x (14, K+1) and torques u (4, K+1),
+    midpoint states and torques, accelerations and stance forces at nodes and
+    midpoints, Bezier coefficients (4, M+1).
+    """
+
+    def __init__(self, walker, options: GaitOptions | None = None):
+        self.walker = walker
+        self.options = options or GaitOptions()
+        t0 = time.perf_counter()
+        self._layout()
+        self._build()
+        self.build_s = time.perf_counter() - t0
+        """time to build the NLP and the solver [s]"""
+
+    # -------------------------------------------------------------- layout
+    def _layout(self) -> None:
+        K = self.options.nodes - 1
+        sizes = {
+            "x": (NX, K + 1),
+            "u": (NU, K + 1),
+            "x_mid": (NX, K),
+            "u_mid": (NU, K),
+            "ddq": (NQ, K + 1),
+            "ddq_mid": (NQ, K),
+            "lam": (2, K + 1),
+            "lam_mid": (2, K),
+            "bezier": (NU, self.options.bezier_degree + 1),
+        }
+        self._blocks, n = {}, 0
+        for name, (rows, cols) in sizes.items():
+            self._blocks[name] = (n, rows, cols)
+            n += rows * cols
+        self.n_variables = n
+        weight = self.walker.total_mass * GRAVITY
+        self._scale = {"lam": weight, "lam_mid": weight, "ddq": ACC_SCALE, "ddq_mid": ACC_SCALE}
+
+    def _unpack(self, w) -> dict:
+        """Decision vector -> dict of (rows, cols) blocks in physical units."""
+        out = {}
+        for name, (start, rows, cols) in self._blocks.items():
+            block = w[start : start + rows * cols] * self._scale.get(name, 1.0)
+            if isinstance(block, np.ndarray):
+                out[name] = block.reshape(cols, rows).T
+            else:
+                out[name] = ca.reshape(block, rows, cols)
+        return out
+
+    def _pack(self, blocks: dict) -> np.ndarray:
+        """dict of blocks in physical units -> (scaled) decision vector."""
+        w = np.zeros(self.n_variables)
+        for name, (start, rows, cols) in self._blocks.items():
+            block = np.asarray(blocks[name], dtype=float).reshape(rows, cols).T.ravel()
+            w[start : start + rows * cols] = block / self._scale.get(name, 1.0)
+        return w
+
+    # -------------------------------------------------------------- build
+    def _build(self) -> None:
+        walker, opt = self.walker, self.options
+        xs, us = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
+        qs = xs[:NQ]
+        self._stance = ca.Function("stance", [xs, us], [walker.f(xs, us), walker.grf(xs, us)])
+        self._toe_swing = ca.Function(
+            "toe_swing", [xs], [walker.p_swing(qs), ca.mtimes(walker.J_swing(qs), xs[NQ:])]
+        )
+        self._toe_swing_q = ca.Function("toe_swing_q", [qs], [walker.p_swing(qs)])
+        self._toe_stance_q = ca.Function("toe_stance_q", [qs], [walker.p_stance(qs)])
+
+        w = ca.SX.sym("w", self.n_variables)
+        height = ca.SX.sym("h")
+        v = self._unpack(w)
+        rows = _Rows()
+        self._dynamics_rows(v, rows)
+        self._virtual_constraint_rows(v, rows)
+        self._contact_rows(v, rows)
+        self._swing_rows(v, height, rows)
+        self._impact_rows(v, rows)
+        cost = self._cost(v)
+        g, self._lbg, self._ubg = rows.stacked()
+        self.n_constraints = g.numel()
+        self._lbw, self._ubw = self._variable_bounds()
+
+        ipopt = {
+            "tol": opt.tol,
+            "acceptable_tol": opt.tol,
+            "constr_viol_tol": opt.tol,
+            "max_iter": opt.max_iter,
+            "mu_strategy": "monotone",  # the adaptive strategy fails on cold starts
+            "print_level": opt.print_level,
+            "sb": "yes",
+            "linear_solver": "mumps",
+            **MUMPS_OPTIONS,
+        }
+        nlp = {"x": w, "p": height, "f": cost, "g": g}
+        self.solver = ca.nlpsol(
+            "gait", "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "expand": True}
+        )
+        self._cost_fun = ca.Function("cost", [w], [cost])
+
+    def _dynamics_rows(self, v: dict, rows: _Rows) -> None:
+        """Implicit stance dynamics at nodes and midpoints, Hermite–Simpson defects."""
+        opt = self.options
+        K = opt.nodes - 1
+        dt = opt.duration / K
+        X, Xm = v["x"], v["x_mid"]
+        rows.equal(self.walker.residual.map(K + 1)(X, v["u"], v["ddq"], v["lam"]))
+        rows.equal(self.walker.residual.map(K)(Xm, v["u_mid"], v["ddq_mid"], v["lam_mid"]))
+        F = ca.vertcat(X[NQ:, :], v["ddq"])
+        Fm = ca.vertcat(Xm[NQ:, :], v["ddq_mid"])
+        for k in range(K):
+            mid = (X[:, k] + X[:, k + 1]) / 2 + dt / 8 * (F[:, k] - F[:, k + 1])
+            rows.equal(Xm[:, k] - mid)
+            rows.equal(X[:, k + 1] - X[:, k] - dt / 6 * (F[:, k] + 4 * Fm[:, k] + F[:, k + 1]))
+        # the stance toe: pinned at the start, its collocation drift bounded elsewhere
+        q0, dq0 = X[:NQ, 0], X[NQ:, 0]
+        rows.equal(self.walker.p_stance(q0))
+        rows.equal(ca.mtimes(self.walker.J(q0), dq0))
+        toe = self._toe_stance_q.map(K)
+        drift = ca.horzcat(toe(X[:NQ, 1:]), toe(Xm[:NQ, :]))
+        rows.add(drift, -opt.max_toe_drift, opt.max_toe_drift)
+
+    def _virtual_constraint_rows(self, v: dict, rows: _Rows) -> None:
+        """q[3:7] = B(t / T) at every node and midpoint; dq[3:7](0) = B'(0) / T."""
+        opt = self.options
+        K = opt.nodes - 1
+        alpha = v["bezier"]
+        for k in range(K + 1):
+            rows.equal(v["x"][ACTUATED, k] - bezier(alpha, k / K))
+        for k in range(K):
+            rows.equal(v["x_mid"][ACTUATED, k] - bezier(alpha, (k + 0.5) / K))
+        rows.equal(v["x"][NQ + 3 : NX, 0] - bezier_derivative(alpha, 0.0) / opt.duration)
+
+    def _contact_rows(self, v: dict, rows: _Rows) -> None:
+        """Normal force margin and friction cone at every node and midpoint, in body
+        weights so that the rows are O(1)."""
+        opt = self.options
+        weight = self.walker.total_mass * GRAVITY
+        lam = ca.horzcat(v["lam"], v["lam_mid"]) / weight
+        rows.add(lam[1, :], opt.normal_force_min / weight, ca.inf)
+        rows.add(lam[0, :] - opt.friction * lam[1, :], -ca.inf, 0.0)
+        rows.add(-lam[0, :] - opt.friction * lam[1, :], -ca.inf, 0.0)
+
+    def _swing_rows(self, v: dict, height, rows: _Rows) -> None:
+        """Touchdown at (L, h) moving down, mid-step clearance, stair boxes."""
+        opt = self.options
+        K = opt.nodes - 1
+        dt = opt.duration / K
+        X, Xm = v["x"], v["x_mid"]
+        L = opt.step_length
+        p_T, v_T = self._toe_swing(X[:, K])
+        rows.equal(p_T - ca.vertcat(L, height))
+        rows.add(v_T[1], -ca.inf, opt.touchdown_vz_max)
+        x_half = X[:, K // 2] if K % 2 == 0 else Xm[:, K // 2]
+        rows.add(self._toe_swing(x_half)[0][1], opt.clearance, ca.inf)
+        # stair checks at the inner nodes (the contact points are exempt) and inside
+        # each interval on the Hermite cubic of the positions (its midpoint is x_mid)
+        toe = self._toe_swing_q.map(K)
+        points = [toe(X[:NQ, 1:])[:, : K - 1]]
+        n_sub = opt.stair_checks_per_interval
+        for j in range(1, n_sub):
+            q_sub = Xm[:NQ, :] if 2 * j == n_sub else _hermite_positions(X, j / n_sub, dt)
+            points.append(toe(q_sub))
+        p = ca.horzcat(*points)
+        rows.add(p[1, :] - _stair_bound(p[0, :], height, L, opt), 0.0, ca.inf)
+
+    def _impact_rows(self, v: dict, rows: _Rows) -> None:
+        """Reset map sends x_T to x_0; physical impulse; trailing toe lifts off."""
+        opt = self.options
+        X = v["x"]
+        x_reset, impulse, v_trailing = reset_map(self.walker, X[:, -1])
+        # pitch, joints and their rates; base x, z and their rates follow from the
+        # pinned toe at t = 0 (imposing them too would repeat those rows)
+        periodic = [2, 3, 4, 5, 6, 9, 10, 11, 12, 13]
+        rows.equal(x_reset[periodic] - X[periodic, 0])
+        mu = opt.friction
+        rows.add(impulse[1], opt.impulse_min, ca.inf)
+        rows.add(impulse[0] - mu * impulse[1], -ca.inf, 0.0)
+        rows.add(-impulse[0] - mu * impulse[1], -ca.inf, 0.0)
+        rows.add(v_trailing[1], 0.0, ca.inf)
+
+    def _cost(self, v: dict):
+        """Simpson quadrature of ||u||^2 (+ regularization times that of ||dq||^2)."""
+        opt = self.options
+        dt = opt.duration / (opt.nodes - 1)
+
+        def simpson(nodes, mids):
+            return dt / 6 * (ca.sum2(nodes[:, :-1]) + 4 * ca.sum2(mids) + ca.sum2(nodes[:, 1:]))
+
+        cost = simpson(ca.sum1(v["u"] ** 2), ca.sum1(v["u_mid"] ** 2))
+        if opt.regularization > 0:
+            dq2 = ca.sum1(v["x"][NQ:, :] ** 2)
+            dq2_mid = ca.sum1(v["x_mid"][NQ:, :] ** 2)
+            cost = cost + opt.regularization * simpson(dq2, dq2_mid)
+        return cost
+
+    def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Torque bounds, and wide state bounds that keep IPOPT's iterates where the
+        model is meaningful (hip above the toe, torso within 86 degrees of upright)."""
+        opt = self.options
+        K = opt.nodes - 1
+        q_lo = np.array([-3.0, 0.0, -1.5, 0.0, -np.pi, 0.0, -np.pi])
+        q_hi = np.array([3.0, 2.0, 1.5, 2 * np.pi, 2 * np.pi, 2 * np.pi, 2 * np.pi])
+        dq_max = np.full(NQ, 30.0)  # [m/s], [rad/s]
+        x_lo, x_hi = np.r_[q_lo, -dq_max], np.r_[q_hi, dq_max]
+        ddq_max, alpha_max = 1000.0, 10.0
+        lo, hi = {}, {}
+        for suffix, n in (("", K + 1), ("_mid", K)):
+            lo["x" + suffix] = np.tile(x_lo[:, None], n)
+            hi["x" + suffix] = np.tile(x_hi[:, None], n)
+            lo["u" + suffix] = np.full((NU, n), -opt.torque_max)
+            hi["u" + suffix] = np.full((NU, n), opt.torque_max)
+            lo["ddq" + suffix] = np.full((NQ, n), -ddq_max)
+            hi["ddq" + suffix] = np.full((NQ, n), ddq_max)
+            lo["lam" + suffix] = np.full((2, n), -np.inf)
+            hi["lam" + suffix] = np.full((2, n), np.inf)
+        lo["bezier"] = np.full((NU, opt.bezier_degree + 1), -alpha_max)
+        hi["bezier"] = np.full((NU, opt.bezier_degree + 1), alpha_max)
+        return self._pack(lo), self._pack(hi)
+
+    # -------------------------------------------------------------- solve
+    def initial_vector(self, initial: Gait) -> np.ndarray:
+        """Decision vector from a gait, resampled with its own interpolants when its grid
+        or Bezier degree differ from this problem's; accelerations and forces from
+        walker.f and walker.grf at its states and torques."""
+        opt = self.options
+        K = opt.nodes - 1
+        if initial.nodes == opt.nodes and np.isclose(initial.duration, opt.duration):
+            x, u, xm, um = initial.x, initial.u, initial.x_mid, initial.u_mid
+        else:
+            t = np.linspace(0.0, initial.duration, opt.nodes)
+            tm = (t[:-1] + t[1:]) / 2
+            x, u = initial.state_at(t), initial.input_at(t)
+            xm, um = initial.state_at(tm), initial.input_at(tm)
+        if initial.bezier.shape[1] == opt.bezier_degree + 1:
+            alpha = initial.bezier
+        else:
+            s = np.linspace(0.0, 1.0, 2 * K + 1)
+            alpha = _fit_bezier(initial.bezier_at(s * initial.duration), s, opt.bezier_degree)
+        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(x, u))
+        dx_mid, lam_mid = (np.array(a) for a in self._stance.map(K)(xm, um))
+        blocks = {"x": x, "u": u, "x_mid": xm, "u_mid": um, "bezier": alpha}
+        blocks.update(ddq=dx[NQ:], ddq_mid=dx_mid[NQ:], lam=lam, lam_mid=lam_mid)
+        return self._pack(blocks)
+
+    def solve(self, height: float, initial: Gait | None = None) -> Gait:
+        """Optimal gait for stair rise `height` [m] from the initial guess `initial`
+        (None: :func:`cold_start_guess`). Raises GaitError when IPOPT fails."""
+        height = float(height)
+        if not math.isfinite(height):
+            raise ValueError(f"stair height must be finite, got {height}")
+        if initial is None:
+            initial = cold_start_guess(self.walker, height, self.options)
+        w0 = np.clip(self.initial_vector(initial), self._lbw, self._ubw)
+        t0 = time.perf_counter()
+        sol = self.solver(
+            x0=w0, p=height, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg
+        )
+        solve_s = time.perf_counter() - t0
+        stats = self.solver.stats()
+        status = str(stats["return_status"])
+        iterations = int(stats["iter_count"])
+        if not stats["success"]:
+            raise GaitError(
+                f"gait optimization for stair height {height:+.3f} m failed: IPOPT status "
+                f"{status!r} after {iterations} iterations",
+                status=status,
+                iterations=iterations,
+            )
+        w = np.array(sol["x"]).ravel()
+        meta = {"status": status, "iterations": iterations, "solve_s": solve_s}
+        meta["cost"] = float(self._cost_fun(w))
+        return self._gait(height, w, meta)
+
+    def _gait(self, height: float, w: np.ndarray, meta: dict) -> Gait:
+        opt = self.options
+        K = opt.nodes - 1
+        v = self._unpack(w)
+        # slopes and forces from the explicit model (they equal the solved ddq, lam to
+        # the solver tolerance), so that the interpolant uses walker.f exactly
+        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(v["x"], v["u"]))
+        gait = Gait(
+            height=height,
+            t=np.linspace(0.0, opt.duration, K + 1),
+            x=v["x"],
+            u=v["u"],
+            x_mid=v["x_mid"],
+            u_mid=v["u_mid"],
+            dx=dx,
+            lam=lam,
+            bezier=v["bezier"],
+        )
+        lam_mid = np.array(self._stance.map(K)(v["x_mid"], v["u_mid"])[1])
+        meta.update(gait_metrics(self.walker, gait, lam_mid=lam_mid))
+        meta["options"] = asdict(opt)
+        object.__setattr__(gait, "meta", meta)
+        return gait
+
+
+def gait_metrics(walker, gait: Gait, lam_mid: np.ndarray | None = None) -> dict:
+    """Figures of a gait computed from its arrays: torque size and cost, step length,
+    touchdown height, stance-toe drift, impact-reset error, contact-force margins,
+    agreement of the joint velocities with the Bezier derivative."""
+    K = gait.nodes - 1
+    q_all = np.hstack([gait.x[:NQ], gait.x_mid[:NQ]])
+    drift = np.abs(np.array(walker.p_stance.map(q_all.shape[1])(q_all))).max()
+    x_reset, impulse, v_trailing = reset_map(walker, gait.x[:, K])
+    lam = gait.lam if lam_mid is None else np.hstack([gait.lam, lam_mid])
+    toe_T = np.array(walker.p_swing(gait.x[:NQ, K])).ravel()
+    vc_velocity = bezier_derivative(gait.bezier, gait.t / gait.duration) / gait.duration
+    dt = np.diff(gait.t)
+    u2, um2 = np.sum(gait.u**2, axis=0), np.sum(gait.u_mid**2, axis=0)
+    return {
+        "height": gait.height,
+        "direction": gait.direction,
+        "nodes": gait.nodes,
+        "bezier_degree": gait.bezier.shape[1] - 1,
+        "duration_s": gait.duration,
+        "step_length_m": float(toe_T[0]),
+        "touchdown_z_m": float(toe_T[1]),
+        "torque_cost": float(np.sum(dt / 6 * (u2[:-1] + 4 * um2 + u2[1:]))),
+        "max_abs_u": float(max(np.abs(gait.u).max(), np.abs(gait.u_mid).max())),
+        "max_toe_drift_m": float(drift),
+        "reset_error": float(np.abs(x_reset - gait.x[:, 0]).max()),
+        "impulse_Ns": impulse.tolist(),
+        "v_trailing_mps": v_trailing.tolist(),
+        "min_normal_force_N": float(lam[1].min()),
+        "max_friction_ratio": float(np.max(np.abs(lam[0]) / lam[1])),
+        "vc_velocity_error": float(np.abs(gait.x[NQ + 3 :] - vc_velocity).max()),
+    }
+
+
+_PROBLEMS: dict = {}
+
+
+def gait_problem(walker, options: GaitOptions | None = None) -> GaitProblem:
+    """The :class:`GaitProblem` of this walker and these options, built on first use
+    and kept for the life of the process."""
+    options = options or GaitOptions()
+    key = (id(walker), options)
+    problem = _PROBLEMS.get(key)
+    if problem is None or problem.walker is not walker:
+        problem = _PROBLEMS[key] = GaitProblem(walker, options)
+    return problem
+
+
+def optimize_gait(
+    walker,
+    height: float,
+    *,
+    nodes: int = 21,
+    duration: float = 1.0,
+    bezier_degree: int = 5,
+    initial: Gait | None = None,
+    **options,
+) -> Gait:
+    """Optimal periodic step for stair rise `height` [m] (> 0 up, < 0 down, 0 flat).
+
+    `initial`: the initial guess (a Gait on any grid, e.g. the solution for a nearby
+    height), None for :func:`cold_start_guess`. Further keyword arguments are
+    :class:`GaitOptions` fields. Raises :class:`~fivelink.errors.GaitError` with
+    IPOPT's status when the optimization fails.
+    """
+    opts = GaitOptions(nodes=nodes, duration=duration, bezier_degree=bezier_degree, **options)
+    return gait_problem(walker, opts).solve(height, initial)

@@ -1,0 +1,439 @@
+"""The gait library: build the stair gaits, save them, load them, look them up by rise.
+
+The shipped library (``fivelink/data/gaits/``) holds one step for flat ground and for
+each rise in :data:`HEIGHTS`, up and down: one ``.npz`` per gait and an ``index.json``
+with each gait's figures.
+
+Builds are reproducible: the gait of rise h is defined by its continuation chain,
+the flat gait from :func:`~fivelink.gait.cold_start_guess`, then every library rise of
+the same direction below |h| in increasing order, each solved from the previous
+solution, then h itself (:func:`continuation_chain`). :func:`build_library` walks those
+chains in one pass, :func:`build_gait` walks one; both give the same IPOPT runs, so a
+rebuild reproduces a shipped gait. The chain is stored in each gait's metadata.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .errors import GaitLibraryError
+from .gait import Gait, GaitOptions, gait_problem
+
+__all__ = [
+    "HEIGHTS",
+    "GaitLibrary",
+    "build_library",
+    "build_gait",
+    "continuation_chain",
+    "format_table",
+    "frost_comparison",
+    "save_gait",
+    "load_gait",
+    "shipped_gait_dir",
+]
+
+HEIGHTS = (0.04, 0.05, 0.06, 0.075, 0.10, 0.15, 0.20)
+"""Stair rises of the library [m] (the study's), each up and down, plus flat ground."""
+MATCH_TOL = 1e-9  # [m] two heights closer than this are the same stair
+INDEX_NAME = "index.json"
+_ARRAYS = ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier")
+_GAIT_FILE = re.compile(r"^(flat|(up|down)_\d+\.\d{3})\.npz$")
+DIRECTIONS = ("up", "down", "flat")
+
+# FROST reference gaits beside this checkout (not part of the package; optional).
+FROST_INDEX = (
+    Path(__file__).resolve().parents[2]
+    / "shared"
+    / "reference"
+    / "frost_rabbit_stairs"
+    / INDEX_NAME
+)
+
+
+def shipped_gait_dir() -> Path:
+    """The folder of the gaits shipped with the package."""
+    return Path(str(resources.files("fivelink") / "data" / "gaits"))
+
+
+def gait_file_name(height: float) -> str:
+    """File name of the gait of signed rise `height` [m]: flat.npz, up_0.050.npz, ..."""
+    if abs(height) < MATCH_TOL:
+        return "flat.npz"
+    return f"{'up' if height > 0 else 'down'}_{abs(height):.3f}.npz"
+
+
+# ------------------------------------------------------------------ files
+def _atomic_write(path: Path, write: Callable[[Path], None]) -> None:
+    """Write through a temporary file in the same folder, then rename over `path`."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.chmod(tmp, 0o644)  # mkstemp makes the file private; gait files are data
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _json_default(obj):
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
+
+
+def save_gait(gait: Gait, path: str | Path) -> None:
+    """Write a gait as .npz (arrays, height, metadata as JSON), atomically."""
+    arrays = {name: getattr(gait, name) for name in _ARRAYS}
+    meta = json.dumps(gait.meta, default=_json_default)
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, height=np.array(gait.height), meta=np.array(meta), **arrays)
+
+    _atomic_write(Path(path), write)
+
+
+def load_gait(path: str | Path) -> Gait:
+    """Read a gait written by :func:`save_gait`."""
+    with np.load(Path(path), allow_pickle=False) as data:
+        arrays = {name: data[name] for name in _ARRAYS}
+        height = float(data["height"])
+        meta = json.loads(str(data["meta"]))
+    return Gait(height=height, meta=meta, **arrays)
+
+
+def _index_row(gait: Gait) -> dict:
+    m = gait.meta
+    row = {
+        "file": gait_file_name(gait.height),
+        "height": gait.height,
+        "direction": gait.direction,
+        "status": m.get("status"),
+        "iterations": m.get("iterations"),
+        "solve_s": m.get("solve_s"),
+        "cost": m.get("cost"),
+        "max_abs_u": m.get("max_abs_u"),
+        "step_length_m": m.get("step_length_m"),
+        "duration_s": m.get("duration_s"),
+    }
+    for key in (
+        "touchdown_z_m",
+        "max_toe_drift_m",
+        "reset_error",
+        "min_normal_force_N",
+        "max_friction_ratio",
+        "continuation",
+    ):
+        row[key] = m.get(key)
+    return row
+
+
+def write_library(gaits: Sequence[Gait], out_dir: str | Path) -> Path:
+    """Write the gaits and their index.json into out_dir (atomically, file by file);
+    remove gait files of earlier builds that this one does not hold. Returns the index."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = set()
+    for gait in gaits:
+        name = gait_file_name(gait.height)
+        save_gait(gait, out_dir / name)
+        names.add(name)
+    index = {
+        "description": "RABBIT stair gaits: one impact-consistent step per stair rise",
+        "heights_m": sorted({round(abs(g.height), 12) for g in gaits if g.height != 0}),
+        "options": gaits[0].meta.get("options", {}) if gaits else {},
+        "gaits": [_index_row(g) for g in gaits],
+    }
+    index_path = out_dir / INDEX_NAME
+
+    def write(tmp: Path) -> None:
+        tmp.write_text(json.dumps(index, indent=1, default=_json_default) + "\n")
+
+    _atomic_write(index_path, write)
+    for stale in out_dir.iterdir():
+        if _GAIT_FILE.match(stale.name) and stale.name not in names:
+            stale.unlink()
+    return index_path
+
+
+# ------------------------------------------------------------------ library
+class GaitLibrary:
+    """Gaits by stair rise and direction, loaded from a folder with index.json."""
+
+    def __init__(self, gaits: Iterable[Gait], path: Path | None = None):
+        self.path = path
+        """folder the gaits were loaded from (None if built in memory)"""
+        self._gaits: list[Gait] = sorted(gaits, key=_gait_order)
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> GaitLibrary:
+        """The library in folder `path` (None: the gaits shipped with the package)."""
+        folder = shipped_gait_dir() if path is None else Path(path)
+        index_path = folder / INDEX_NAME
+        if not index_path.is_file():
+            raise GaitLibraryError(
+                f"no gait library at '{folder}': {INDEX_NAME} not found "
+                f"(build one with fivelink.library.build_library)"
+            )
+        index = json.loads(index_path.read_text())
+        gaits = [load_gait(folder / row["file"]) for row in index["gaits"]]
+        return cls(gaits, folder)
+
+    @property
+    def heights(self) -> list[float]:
+        """Stair rises available [m], sorted (> 0; flat ground is get(0.0))."""
+        rises = sorted({abs(g.height) for g in self._gaits if g.direction != "flat"})
+        return rises
+
+    def available(self) -> list[tuple[float, str]]:
+        """(rise [m], direction) of every gait, flat first, then up, then down."""
+        return [(abs(g.height), g.direction) for g in self._gaits]
+
+    def get(self, height: float, direction: str | None = None) -> Gait:
+        """The gait of stair rise `height` [m] going `direction`.
+
+        direction "up" or "down": height > 0 is the rise (a signed height that agrees
+        with the direction is accepted too); "flat" or height 0: flat ground;
+        None: the sign of height decides (> 0 up, < 0 down, 0 flat).
+        Raises GaitLibraryError naming the bad value and listing what is available.
+        """
+        signed = self._signed_height(height, direction)
+        for gait in self._gaits:
+            if abs(gait.height - signed) <= MATCH_TOL:
+                return gait
+        want = "flat" if signed == 0 else ("up" if signed > 0 else "down")
+        rises = [abs(g.height) for g in self._gaits if g.direction == want]
+        listing = ", ".join(f"{r:g}" for r in rises) or "none"
+        raise GaitLibraryError(
+            f"no {want} gait for stair height {abs(signed):g} m; {want} heights available: "
+            f"{listing} m (all heights: {', '.join(f'{h:g}' for h in self.heights)} m, "
+            f"directions: {', '.join(self._directions())})"
+        )
+
+    def _directions(self) -> list[str]:
+        present = {g.direction for g in self._gaits}
+        return [d for d in DIRECTIONS if d in present]
+
+    def _signed_height(self, height: float, direction: str | None) -> float:
+        try:
+            h = float(height)
+        except (TypeError, ValueError):
+            raise GaitLibraryError(f"stair height must be a number, got {height!r}") from None
+        if not np.isfinite(h):
+            raise GaitLibraryError(f"stair height must be finite, got {height!r}")
+        if direction is None:
+            return h
+        if direction not in DIRECTIONS:
+            raise GaitLibraryError(
+                f"unknown direction {direction!r}; directions: {', '.join(DIRECTIONS)} "
+                f"(available in this library: {', '.join(self._directions())})"
+            )
+        if direction == "flat" or abs(h) <= MATCH_TOL:
+            if abs(h) > MATCH_TOL:
+                raise GaitLibraryError(
+                    f"direction 'flat' needs height 0, got {h:g} m; heights for 'up' and "
+                    f"'down': {', '.join(f'{r:g}' for r in self.heights)} m"
+                )
+            return 0.0
+        sign = 1.0 if direction == "up" else -1.0
+        if h < 0 and direction == "up":
+            raise GaitLibraryError(
+                f"stair height {h:g} m is negative but direction is 'up': give the rise "
+                f"(> 0) with 'up' or 'down'; heights: {', '.join(f'{r:g}' for r in self.heights)}"
+            )
+        return sign * abs(h)
+
+    def __len__(self) -> int:
+        return len(self._gaits)
+
+    def __iter__(self) -> Iterator[Gait]:
+        return iter(self._gaits)
+
+    def __repr__(self) -> str:
+        where = f" from '{self.path}'" if self.path else ""
+        return f"GaitLibrary({len(self)} gaits{where}; rises {self.heights} m up and down)"
+
+
+def _gait_order(gait: Gait) -> tuple[int, float]:
+    return (DIRECTIONS.index(gait.direction) if gait.direction != "flat" else -1, abs(gait.height))
+
+
+# ------------------------------------------------------------------ building
+def continuation_chain(height: float, heights: Sequence[float] = HEIGHTS) -> list[float]:
+    """Signed heights solved in turn to build the gait of `height`: 0 (from the cold
+    start), then each rise in `heights` below |height|, with height's sign, then height."""
+    height = float(height)
+    if abs(height) <= MATCH_TOL:
+        return [0.0]
+    sign = 1.0 if height > 0 else -1.0
+    steps = sorted(float(r) for r in heights if MATCH_TOL < r < abs(height) - MATCH_TOL)
+    return [0.0, *(sign * r for r in steps), height]
+
+
+def build_gait(
+    height: float,
+    *,
+    walker=None,
+    heights: Sequence[float] = HEIGHTS,
+    options: GaitOptions | None = None,
+) -> Gait:
+    """The gait of signed rise `height` [m] by its continuation chain (see the module
+    docstring); the same procedure :func:`build_library` uses."""
+    walker = walker if walker is not None else _default_walker()
+    problem = gait_problem(walker, options or GaitOptions())
+    chain = continuation_chain(height, heights)
+    gait = None
+    for h in chain:
+        gait = _solve_step(problem, h, gait, chain)
+    return gait
+
+
+def _solve_step(problem, height: float, previous: Gait | None, chain: Sequence[float]) -> Gait:
+    gait = problem.solve(height, previous)
+    gait.meta["continuation"] = [h for h in chain if abs(h) < abs(height) - MATCH_TOL]
+    return gait
+
+
+def build_library(
+    heights: Sequence[float] | None = None,
+    out_dir: str | Path | None = None,
+    progress: bool | Callable[[int, int, Gait], None] = True,
+    *,
+    walker=None,
+    options: GaitOptions | None = None,
+) -> list[Gait]:
+    """Build the flat gait and the gait of every rise in `heights` (default
+    :data:`HEIGHTS`), up and down, by continuation, and write them with their index
+    to out_dir (None: the package's shipped folder).
+
+    progress: True prints a progress bar to stderr and the summary table to stdout;
+    a callable is called as progress(done, total, gait) after each gait; False is
+    silent. Returns the gaits, flat first, then up and down by increasing rise.
+    """
+    rises = sorted({float(h) for h in (HEIGHTS if heights is None else heights)})
+    bad = [h for h in rises if not (np.isfinite(h) and h > 0)]
+    if bad:
+        raise ValueError(f"library heights must be rises > 0 [m]; got {bad}")
+    walker = walker if walker is not None else _default_walker()
+    problem = gait_problem(walker, options or GaitOptions())
+    total = 1 + 2 * len(rises)
+    report = _progress_bar if progress is True else (progress or None)
+    t_start = time.perf_counter()
+
+    gaits: list[Gait] = []
+    flat = _solve_step(problem, 0.0, None, [0.0])
+    gaits.append(flat)
+    if report:
+        report(len(gaits), total, flat)
+    for sign in (1.0, -1.0):
+        previous = flat
+        for rise in rises:
+            height = sign * rise
+            chain = continuation_chain(height, rises)
+            previous = _solve_step(problem, height, previous, chain)
+            gaits.append(previous)
+            if report:
+                report(len(gaits), total, previous)
+
+    write_library(gaits, shipped_gait_dir() if out_dir is None else out_dir)
+    if progress is True:
+        sys.stderr.write(f"\n{total} gaits in {time.perf_counter() - t_start:.1f} s\n")
+        print(format_table(gaits))
+    return gaits
+
+
+def _progress_bar(done: int, total: int, gait: Gait) -> None:
+    width = 30
+    filled = round(width * done / total)
+    bar = "#" * filled + "-" * (width - filled)
+    label = f"{gait.height:+.3f} m {gait.direction}"
+    solve_s = gait.meta.get("solve_s", float("nan"))
+    sys.stderr.write(f"\r[{bar}] {done:2d}/{total}  {label:<14} {solve_s:5.2f} s")
+    sys.stderr.flush()
+
+
+def _default_walker():
+    from .model import Walker
+
+    return Walker()
+
+
+# ------------------------------------------------------------------ reporting
+def frost_comparison(index_path: str | Path | None = None) -> dict[float, dict] | None:
+    """FROST reference figures by signed stair height [m] (ascend > 0, descend < 0)
+    from its index.json (default: the reference folder beside this checkout), or None
+    when that file does not exist. Each value holds ipopt_iter, ipopt_cpu_s, umax,
+    step_length, duration."""
+    path = FROST_INDEX if index_path is None else Path(index_path)
+    if not path.is_file():
+        return None
+    out = {}
+    for row in json.loads(path.read_text()):
+        sign = 1.0 if row["direction"].startswith("asc") else -1.0
+        out[sign * float(row["stair_height"])] = {
+            key: row.get(key)
+            for key in ("ipopt_iter", "ipopt_cpu_s", "umax", "step_length", "duration")
+        }
+    return out
+
+
+def _frost_row(frost: dict[float, dict], height: float) -> dict | None:
+    for h, row in frost.items():
+        if abs(h - height) <= MATCH_TOL:
+            return row
+    return None
+
+
+def format_table(gaits: Iterable[Gait], frost_index: str | Path | None = None) -> str:
+    """Markdown table of the gaits' figures; with the FROST reference's umax, IPOPT
+    iterations and CPU seconds beside them when its index.json exists."""
+    frost = frost_comparison(frost_index)
+    head = [
+        "height [m]",
+        "direction",
+        "status",
+        "iterations",
+        "solve [s]",
+        "cost",
+        "max \\|u\\| [N m]",
+        "step [m]",
+        "duration [s]",
+    ]
+    if frost is not None:
+        head += ["FROST max \\|u\\|", "FROST iterations", "FROST cpu [s]"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for gait in gaits:
+        m = gait.meta
+        cells = [
+            f"{abs(gait.height):.3f}",
+            gait.direction,
+            str(m.get("status", "")),
+            str(m.get("iterations", "")),
+            f"{m.get('solve_s', float('nan')):.2f}",
+            f"{m.get('cost', float('nan')):.4f}",
+            f"{m.get('max_abs_u', float('nan')):.3f}",
+            f"{m.get('step_length_m', float('nan')):.3f}",
+            f"{m.get('duration_s', float('nan')):.2f}",
+        ]
+        if frost is not None:
+            ref = _frost_row(frost, gait.height)
+            if ref is None:
+                cells += ["–", "–", "–"]
+            else:
+                cells += [f"{ref['umax']:.3f}", str(ref["ipopt_iter"]), f"{ref['ipopt_cpu_s']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
