@@ -12,7 +12,7 @@ Formulation (:class:`GaitProblem`):
   force ``lam`` are variables too, tied to (x, u) by ``walker.residual = 0`` (the
   equations of motion with the toe's acceleration constraint, full Coriolis terms), so
   the collocation slopes ``[dq; ddq]`` equal ``walker.f(x, u)`` and ``lam`` equals
-  ``walker.grf(x, u)``; this NLP's Hessian is about a tenth of the explicit one's. The
+  ``walker.grf(x, u)``; this NLP's Hessian is about an eighth of the explicit one's. The
   initial node is pinned exactly: ``p_stance(q_0) = 0``, ``J(q_0) dq_0 = 0``. The
   continuous dynamics keep the toe pinned, the collocation lets it drift by O(dt^4);
   a safety bound (``max_toe_drift``, inactive) caps that drift at every node and
@@ -34,7 +34,8 @@ Formulation (:class:`GaitProblem`):
   ``normal_force_min`` and the force lies in the friction cone ``|lam_x| <= mu lam_z``;
   motor torques are bounded by ``torque_max``.
 - **Swing toe and stairs.** For a rise h (> 0 up, < 0 down, 0 flat) the swing toe
-  starts at (-L, -h) relative to the stance toe (by periodicity) and touches down at
+  starts at (-L, -h) relative to the stance toe (by periodicity, up to the stance
+  toe's drift at the previous touchdown) and touches down at
   (L, h), L = ``speed * duration``, with a downward velocity. "Clearance of 0.10 m above
   the start level at mid-step" is read as: at t = T/2 the swing toe is at least
   ``clearance`` above the stance toe (z >= 0.10 m), the stance stair's top being the
