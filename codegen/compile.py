@@ -1,0 +1,241 @@
+"""CasADi -> C -> shared library -> ``casadi.external``, cached by content hash.
+
+``compile_solver(fun)`` generates C for a casadi.Function (a whole ``nlpsol`` with
+ipopt, fatrop or sqpmethod, a function holding an HPIPM ``conic``, or plain
+expressions), compiles it with the system C compiler against the headers and libraries
+inside the installed ``casadi`` wheel (with an rpath, so nothing needs
+``LD_LIBRARY_PATH``) and loads it back.
+
+Cache: one folder per user (``$FIVELINK_CACHE``, else ``$XDG_CACHE_HOME/fivelink``, else
+``~/.cache/fivelink``), one entry per SHA-256 of (generated source, compiler version,
+flags, casadi version). Loading a library runs its code, so the folder must be private
+(created with mode 0700; refused if group or others can write it, or if another user
+owns it), and a library is loaded only when the SHA-256 recorded beside it matches the
+file. An entry is built in a temporary folder and renamed into place, so two processes
+building the same entry at once both end with a complete one; a corrupt or truncated
+entry is detected by its hash and rebuilt.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import stat
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+from .errors import CodegenError, CompilerNotFound
+
+__all__ = ["CompiledFunction", "compile_solver", "cache_dir", "find_compiler", "casadi_dirs"]
+
+CACHE_ENV = "FIVELINK_CACHE"
+_FORMAT = 1  # bump when the entry layout changes
+
+
+@dataclass
+class CompiledFunction:
+    """A loaded library and what it cost. ``function`` is the casadi.external."""
+
+    function: ca.Function
+    library: Path  # the shared library [file]
+    source_bytes: int  # size of the generated C [bytes]
+    compile_s: float  # compiler wall time [s] (0 on a cache hit)
+    load_s: float  # time to find, verify and load the library [s]
+    cache_hit: bool
+    key: str  # SHA-256 of the entry
+
+
+def casadi_dirs() -> tuple[Path, Path]:
+    """(include folder, library folder) of the installed casadi wheel."""
+    root = Path(ca.__file__).resolve().parent
+    return root / "include", root
+
+
+def find_compiler() -> str:
+    """Path of the C compiler: $CC, else gcc, else cc."""
+    for cand in (os.environ.get("CC"), "gcc", "cc"):
+        if cand:
+            path = shutil.which(cand)
+            if path:
+                return path
+    raise CompilerNotFound("no C compiler found (looked for $CC, gcc and cc on PATH)")
+
+
+def _compiler_version(cc: str) -> str:
+    try:
+        out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired) as err:
+        raise CompilerNotFound(f"C compiler {cc!r} does not run: {err}") from None
+    return out.stdout.splitlines()[0] if out.stdout else cc
+
+
+def cache_dir() -> Path:
+    """The private cache folder (created with mode 0700 if missing)."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        path = Path(env)
+    else:
+        base = os.environ.get("XDG_CACHE_HOME") or (Path.home() / ".cache")
+        path = Path(base) / "fivelink"
+    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    info = path.stat()
+    if hasattr(os, "getuid") and info.st_uid != os.getuid():
+        raise CodegenError(f"cache folder {path} belongs to another user (uid {info.st_uid})")
+    if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise CodegenError(
+            f"cache folder {path} is writable by others (mode {stat.S_IMODE(info.st_mode):o}); "
+            f"it holds libraries that are loaded and run: chmod 700 it or set ${CACHE_ENV}"
+        )
+    return path
+
+
+def _libraries_for(source: str) -> list[str]:
+    """Link flags for the solvers the generated source calls."""
+    libs = []
+    if "IpStdCInterface.h" in source:
+        libs.append("-lipopt")
+    if "fatrop/" in source:
+        libs += ["-lfatrop", "-lblasfeo"]
+    if "hpipm_" in source:
+        libs += ["-lhpipm", "-lblasfeo"]
+    return list(dict.fromkeys(libs))
+
+
+def _sha256_file(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _entry_ok(entry: Path) -> bool:
+    """True when the entry's library exists and matches its recorded hash."""
+    lib, meta = entry / "lib.so", entry / "meta.json"
+    try:
+        recorded = json.loads(meta.read_text())["library_sha256"]
+    except (OSError, ValueError, KeyError):
+        return False
+    return lib.is_file() and _sha256_file(lib) == recorded
+
+
+def _discard(entry: Path) -> None:
+    """Move a bad entry out of the way (rename is atomic), then delete it."""
+    trash = entry.with_name(f".trash-{entry.name}-{os.getpid()}-{time.time_ns()}")
+    try:
+        os.rename(entry, trash)
+    except FileNotFoundError:
+        return
+    shutil.rmtree(trash, ignore_errors=True)
+
+
+def compile_solver(
+    fun: ca.Function,
+    opt_level: str = "-O2",
+    extra_flags: tuple[str, ...] = (),
+    timeout_s: float = 900.0,
+    cache: Path | None = None,
+) -> CompiledFunction:
+    """Generate, compile (or find in the cache), verify and load ``fun`` as C.
+
+    Raises CompilerNotFound when there is no compiler and CodegenError when the
+    compiler fails (with its message); callers fall back to the in-process function.
+    """
+    cc = find_compiler()
+    cc_version = _compiler_version(cc)
+    root = cache or cache_dir()
+    include, libdir = casadi_dirs()
+    with tempfile.TemporaryDirectory(dir=root, prefix=".gen-") as tmp:
+        src_path = Path(tmp) / f"{fun.name()}.c"
+        cwd = os.getcwd()
+        try:  # generate() writes into the working folder
+            os.chdir(tmp)
+            fun.generate(src_path.name, {"with_header": False})
+        finally:
+            os.chdir(cwd)
+        source = src_path.read_text()
+        flags = [opt_level, "-fPIC", "-shared", *extra_flags]
+        libs = _libraries_for(source)
+        key_text = "\n".join(
+            [f"format {_FORMAT}", cc_version, " ".join(flags + libs), ca.__version__, source]
+        )
+        key = hashlib.sha256(key_text.encode()).hexdigest()
+        entry = root / f"{fun.name()}-{key[:32]}"
+        t0 = time.perf_counter()
+        if entry.exists() and not _entry_ok(entry):
+            _discard(entry)
+        hit = entry.exists()
+        compile_s = 0.0
+        if not hit:
+            compile_s = _build_entry(
+                cc, flags, libs, include, libdir, src_path, entry, key, timeout_s, root
+            )
+        t1 = time.perf_counter()
+        if not _entry_ok(entry):
+            raise CodegenError(f"cache entry {entry} failed its hash check right after building")
+        function = ca.external(fun.name(), str(entry / "lib.so"))
+        load_s = time.perf_counter() - t1 + (t1 - t0 if hit else 0.0)
+        return CompiledFunction(
+            function=function,
+            library=entry / "lib.so",
+            source_bytes=len(source.encode()),
+            compile_s=compile_s,
+            load_s=load_s,
+            cache_hit=hit,
+            key=key,
+        )
+
+
+def _build_entry(cc, flags, libs, include, libdir, src_path, entry, key, timeout_s, root) -> float:
+    """Compile into a fresh temporary folder, then rename it to ``entry``."""
+    build = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
+    try:
+        lib = build / "lib.so"
+        cmd = [
+            cc,
+            *flags,
+            str(src_path),
+            "-o",
+            str(lib),
+            f"-I{include}",
+            f"-L{libdir}",
+            *libs,
+            f"-Wl,-rpath,{libdir}",
+            "-lm",
+        ]
+        t0 = time.perf_counter()
+        try:
+            out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise CodegenError(f"{Path(cc).name} did not finish in {timeout_s:.0f} s") from None
+        compile_s = time.perf_counter() - t0
+        if out.returncode != 0:
+            msg = (out.stderr or out.stdout).strip().splitlines()[-5:]
+            raise CodegenError(
+                f"{Path(cc).name} failed (exit {out.returncode}): " + " | ".join(msg)
+            )
+        meta = {
+            "key": key,
+            "library_sha256": _sha256_file(lib),
+            "command": cmd,
+            "compile_s": compile_s,
+            "casadi": ca.__version__,
+        }
+        (build / "meta.json").write_text(json.dumps(meta, indent=1))
+        try:
+            os.rename(build, entry)  # atomic; fails if another process got there first
+        except OSError:
+            if not _entry_ok(entry):
+                _discard(entry)
+                os.rename(build, entry)
+        return compile_s
+    finally:
+        if build.exists():
+            shutil.rmtree(build, ignore_errors=True)

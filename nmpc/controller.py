@@ -1,0 +1,381 @@
+"""Receding-horizon controllers: TT-NMPC (eqs 1-2, 13) and R-NMPC (eq 3).
+
+``step(x, k)`` solves the NLP for the current state x at sample k and returns a
+:class:`SolveResult` whose ``u0`` is the input to apply (eq 13).
+
+Warm start: the previous solution shifted by one stage (primal, and the multipliers
+where the back end takes them); the first solve starts from the reference window.
+
+Shrinking horizon (finite references): one NLP of the longest horizon N is built; at
+sample k with R = T - k reference intervals left and R < N, the stages 0..R-1 carry
+the running cost, the stage R carries the terminal cost (and terminal constraint, if
+any), and the stages past R are weighted by ``dead_weight`` (1e-6) on the reference end
+point, which keeps them well posed and decouples them from the live stages to that
+relative order. This is the shrunk problem with no solver to rebuild; the last live
+predicted state is the final reference state. Past the end (k >= T) the controller
+holds the final reference state with the full horizon.
+
+Failures: a solve that fails (status, exception, non-finite point) never raises from
+``step``: the result says so, ``u0`` is the next input of the last successful plan
+(or the reference input clipped to the bounds when there is none), and
+``failed_solves`` counts the events.
+"""
+
+from __future__ import annotations
+
+import abc
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .errors import ConfigurationError, NMPCError
+from .ocp import OCP
+from .solvers import make_backend
+from .terminal import linearize, lqr_terminal_cost
+
+__all__ = ["SolveResult", "TrackingNMPC", "RegulatorNMPC", "DEFAULT_BACKEND"]
+
+DEFAULT_BACKEND = "rti"
+
+
+@dataclass
+class SolveResult:
+    """One control step."""
+
+    u0: np.ndarray  # (nu,) input to apply now (eq 13, or the fallback)
+    X: np.ndarray  # (nx, N+1) predicted states
+    U: np.ndarray  # (nu, N) predicted inputs
+    status: str
+    success: bool
+    iterations: int  # solver iterations (-1: not reported)
+    solve_time: float  # [s] wall time of the solver call
+    constraint_violation: float  # largest row / bound violation of the returned point
+    horizon: int  # live stages (shrinks near the reference end)
+    fallback: bool = False  # True when u0 is not this solve's u_0
+    max_slack: float = 0.0  # largest slack (soft bounds) [state units]
+    info: dict = field(default_factory=dict)
+
+
+def _check_x(x, nx: int) -> np.ndarray:
+    arr = np.asarray(x, dtype=float).reshape(-1)
+    if arr.size != nx:
+        raise ConfigurationError(f"state has {arr.size} entries, expected {nx}")
+    if not np.all(np.isfinite(arr)):
+        k = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise NMPCError(f"state entry {k} is {arr[k]}; the controller needs a finite state")
+    return arr
+
+
+class _RecedingHorizon(abc.ABC):
+    """What TT- and R-NMPC share: the NLP, the back end, warm start, fallback."""
+
+    def __init__(
+        self,
+        f: ca.Function,
+        nx: int,
+        nu: int,
+        dt: float,
+        N: int,
+        Q,
+        R,
+        Q_term=None,
+        x_min=None,
+        x_max=None,
+        u_min=None,
+        u_max=None,
+        backend: str = DEFAULT_BACKEND,
+        codegen: bool | None = None,
+        solver_options: dict | None = None,
+        codegen_options: dict | None = None,
+        integrator: str = "euler",
+        substeps: int = 1,
+        soft_bounds: bool = False,
+        slack_weight: float = 1e3,
+        terminal_cost=None,
+        terminal_constraint=None,
+        dead_weight: float = 1e-6,
+    ):
+        self.ocp = OCP(
+            f,
+            nx,
+            nu,
+            dt,
+            N,
+            Q,
+            R,
+            Q_term,
+            x_min,
+            x_max,
+            u_min,
+            u_max,
+            integrator,
+            substeps,
+            soft_bounds,
+            slack_weight,
+        )
+        if codegen is None:  # the fastest thing that works (see nmpc.solvers)
+            codegen = backend in ("rti", "sqp")
+        self.backend_name = backend
+        self.backend = make_backend(self.ocp, backend, codegen, solver_options, codegen_options)
+        self.nx, self.nu, self.N, self.dt = nx, nu, N, dt
+        self.dead_weight = float(dead_weight)
+        self._terminal_cost = self._check_terminal_cost(terminal_cost)
+        self._terminal_constraint = self._check_terminal_constraint(terminal_constraint)
+        self._P_cache: dict[int, np.ndarray] = {}
+        self.reset()
+
+    # ------------------------------------------------------------------ setup
+    def _check_terminal_cost(self, terminal_cost):
+        if terminal_cost is None or (isinstance(terminal_cost, str) and terminal_cost == "lqr"):
+            return terminal_cost
+        P = np.asarray(terminal_cost, float)
+        if P.shape != (self.nx, self.nx):
+            raise ConfigurationError(
+                f"terminal_cost must be None, 'lqr' or a ({self.nx}, {self.nx}) matrix"
+            )
+        return P
+
+    def _check_terminal_constraint(self, tc):
+        """None, "equality", a tolerance (x within +-tol of the reference end) or a
+        (lo, hi) pair of offsets around it."""
+        if tc is None:
+            return None
+        if isinstance(tc, str):
+            if tc != "equality":
+                raise ConfigurationError(
+                    f"terminal_constraint {tc!r}: valid are None, 'equality', a tolerance "
+                    f"or a (lo, hi) pair"
+                )
+            return (np.zeros(self.nx), np.zeros(self.nx))
+        if np.isscalar(tc):
+            tol = float(tc)
+            return (-tol * np.ones(self.nx), tol * np.ones(self.nx))
+        lo, hi = tc
+        return (np.asarray(lo, float).reshape(self.nx), np.asarray(hi, float).reshape(self.nx))
+
+    @property
+    def generated(self) -> bool:
+        """True when the solver runs as generated C."""
+        return self.backend.generated
+
+    def reset(self) -> None:
+        """Forget the previous solution (the next solve is cold)."""
+        self._prev = None  # (w, lam_g, lam_x) of the last successful solve
+        self._plan_U = None  # inputs of the last successful plan, (nu, N)
+        self._plan_age = 0  # samples since that plan was made
+        self.failed_solves = 0
+        self.solves = 0
+
+    # --------------------------------------------------------------- one step
+    @abc.abstractmethod
+    def _window(self, k: int):
+        """(x_ref (nx, N+1), u_ref (nu, N), running weights (N,), terminal weights
+        (N+1,), live stages, reference index of the terminal stage) at sample k."""
+
+    def _terminal_matrix(self, end_index: int, x_end, u_end) -> np.ndarray | None:
+        if self._terminal_cost is None:
+            return None
+        if not isinstance(self._terminal_cost, str):
+            return self._terminal_cost
+        if end_index not in self._P_cache:
+            A, B = linearize(self.ocp.F, x_end, u_end)
+            self._P_cache[end_index] = lqr_terminal_cost(A, B, self.ocp.Q_term, self.ocp.R)
+        return self._P_cache[end_index]
+
+    def step(self, x, k: int = 0, w_preview=None) -> SolveResult:
+        """Solve at state x (nx,), sample k; ``w_preview`` (nx, N) overrides the preview
+        right-hand sides of this window (see TrackingNMPC.set_preview)."""
+        x = _check_x(x, self.nx)
+        ocp = self.ocp
+        x_ref, u_ref, c, t, live, end_index = self._window(k)
+        w = self._preview_window(k) if w_preview is None else np.asarray(w_preview, float)
+        P = self._terminal_matrix(end_index, x_ref[:, live], u_ref[:, max(live - 1, 0)])
+        p = ocp.parameters(x, x_ref, u_ref, w, c, t, P)
+        box = None
+        if self._terminal_constraint is not None:
+            lo, hi = self._terminal_constraint
+            box = (x_ref[:, live] + lo, x_ref[:, live] + hi)
+        lbx, ubx = ocp.variable_bounds(live, box)
+        w0, lam_g0, lam_x0, warm = self._initial_guess(x, x_ref, u_ref)
+        t0 = time.perf_counter()
+        try:
+            raw = self.backend.solve(w0, p, lbx, ubx, lam_g0, lam_x0, warm)
+            error = None
+        except RuntimeError as err:  # CasADi raises RuntimeError on evaluation errors
+            raw, error = None, str(err).strip().splitlines()[-1]
+        solve_time = time.perf_counter() - t0
+        self.solves += 1
+        if raw is not None and raw.success and np.all(np.isfinite(raw.w)):
+            X, U, S = ocp.unpack(raw.w)
+            self._prev = (raw.w, raw.lam_g, raw.lam_x)
+            self._plan_U, self._plan_age = U, 0
+            viol = ocp.constraint_violation(raw.w, p, lbx, ubx)
+            max_slack = max((float(np.max(s)) for s in S.values()), default=0.0)
+            return SolveResult(
+                U[:, 0].copy(),
+                X,
+                U,
+                raw.status,
+                True,
+                raw.iterations,
+                solve_time,
+                viol,
+                live,
+                False,
+                max_slack,
+                raw.info,
+            )
+        self.failed_solves += 1
+        self._prev = None  # the next solve starts cold
+        status = error if raw is None else raw.status
+        X, U = (
+            ocp.unpack(raw.w)[:2]
+            if raw is not None and np.all(np.isfinite(raw.w))
+            else (np.full((self.nx, self.N + 1), np.nan), np.full((self.nu, self.N), np.nan))
+        )
+        viol = (
+            ocp.constraint_violation(raw.w, p, lbx, ubx)
+            if raw is not None and np.all(np.isfinite(raw.w))
+            else float("inf")
+        )
+        return SolveResult(
+            self._fallback_input(u_ref[:, 0]),
+            X,
+            U,
+            f"failed: {status}",
+            False,
+            -1 if raw is None else raw.iterations,
+            solve_time,
+            viol,
+            live,
+            True,
+        )
+
+    def _fallback_input(self, u_ref0) -> np.ndarray:
+        """Next input of the last successful plan, else the reference input clipped."""
+        if self._plan_U is not None and self._plan_age + 1 < self._plan_U.shape[1]:
+            self._plan_age += 1
+            return self._plan_U[:, self._plan_age].copy()
+        return np.clip(u_ref0, self.ocp.u_min, self.ocp.u_max)
+
+    def _initial_guess(self, x, x_ref, u_ref):
+        ocp = self.ocp
+        if self._prev is None:
+            X0 = x_ref.copy()
+            X0[:, 0] = x
+            U0 = np.clip(u_ref, ocp.u_min[:, None], ocp.u_max[:, None])
+            return ocp.pack(X0, U0), None, None, False
+        w, lam_g, lam_x = self._prev
+        X, U, S = ocp.unpack(w)
+        X = np.hstack([X[:, 1:], X[:, -1:]])
+        U = np.hstack([U[:, 1:], U[:, -1:]])
+        X[:, 0] = x
+        S = {j: S.get(j + 1, S[j]) for j in S}
+        w0 = ocp.pack(X, U, S)
+        return w0, self._shift_rows(lam_g), self._shift_vars(lam_x), True
+
+    def _shift_vars(self, v):
+        ocp = self.ocp
+        X, U, S = ocp.unpack(v)
+        X = np.hstack([X[:, 1:], X[:, -1:]])
+        U = np.hstack([U[:, 1:], U[:, -1:]])
+        return ocp.pack(X, U, {j: S.get(j + 1, S[j]) for j in S})
+
+    def _shift_rows(self, lam_g):
+        """Shift the dynamics multipliers by one stage; keep the others."""
+        ocp = self.ocp
+        out = lam_g.copy()
+        rows = ocp.dynamics_rows
+        for k in range(ocp.N - 1):
+            out[rows[k]] = lam_g[rows[k + 1]]
+        return out
+
+    def _preview_window(self, k: int):
+        return None
+
+
+class TrackingNMPC(_RecedingHorizon):
+    """TT-NMPC: track a reference x_ref (nx, T+1), u_ref (nu, T) sampled at dt.
+
+    ``shrinking`` (default True): shrink the horizon at the reference end (see the
+    module docstring). Other arguments as in :class:`nmpc.ocp.OCP`, plus ``backend``
+    (``ipopt``, ``fatrop``, ``sqp``, ``rti``), ``codegen`` (None: generated C for the
+    back ends where it pays, ``rti`` and ``sqp``), ``solver_options``,
+    ``terminal_cost`` (None: Q_term; "lqr": the LQR cost-to-go of the linearization at
+    the window end; or a matrix), ``terminal_constraint``.
+    """
+
+    def __init__(self, f, nx, nu, dt, N, Q, R, x_ref, u_ref, shrinking: bool = True, **kwargs):
+        self.shrinking = bool(shrinking)
+        super().__init__(f, nx, nu, dt, N, Q, R, **kwargs)
+        self.set_reference(x_ref, u_ref)
+
+    def set_reference(self, x_ref, u_ref) -> None:
+        """Replace the reference (e.g. a new gait after a stair-height change)."""
+        x_ref = np.asarray(x_ref, float)
+        u_ref = np.asarray(u_ref, float)
+        if x_ref.ndim != 2 or x_ref.shape[0] != self.nx or x_ref.shape[1] < 2:
+            raise ConfigurationError(
+                f"x_ref must be ({self.nx}, T+1) with T >= 1, got {x_ref.shape}"
+            )
+        T = x_ref.shape[1] - 1
+        if u_ref.shape != (self.nu, T):
+            raise ConfigurationError(f"u_ref must be ({self.nu}, {T}), got {u_ref.shape}")
+        if not (np.all(np.isfinite(x_ref)) and np.all(np.isfinite(u_ref))):
+            raise ConfigurationError("the reference contains NaN or inf")
+        self.x_ref, self.u_ref, self.T = x_ref, u_ref, T
+        self._preview: dict[int, np.ndarray] = {}
+        self._P_cache = {}
+
+    def set_preview(self, k_abs: int, w) -> None:
+        """Eq 17: the dynamics row from sample k_abs to k_abs + 1 gets right-hand side w."""
+        self._preview[int(k_abs)] = np.asarray(w, float).reshape(self.nx)
+
+    def clear_preview(self) -> None:
+        self._preview = {}
+
+    def _preview_window(self, k: int):
+        W = np.zeros((self.nx, self.N))
+        for j in range(self.N):
+            if k + j in self._preview:
+                W[:, j] = self._preview[k + j]
+        return W
+
+    def _window(self, k: int):
+        N, T = self.N, self.T
+        if k < 0:
+            raise ConfigurationError(f"sample index k must be >= 0, got {k}")
+        remaining = T - k
+        live = N if (not self.shrinking or remaining >= N or remaining < 1) else remaining
+        idx_x = np.minimum(k + np.arange(N + 1), T)
+        idx_u = np.minimum(k + np.arange(N), T - 1)
+        x_ref = self.x_ref[:, idx_x]
+        u_ref = self.u_ref[:, idx_u]
+        c = np.ones(N)
+        c[live:] = self.dead_weight
+        t = np.zeros(N + 1)
+        t[live] = 1.0
+        return x_ref, u_ref, c, t, live, int(idx_x[live])
+
+
+class RegulatorNMPC(_RecedingHorizon):
+    """R-NMPC (eq 3): drive the state to a set point (x_set (nx,), u_set (nu,))."""
+
+    def __init__(self, f, nx, nu, dt, N, Q, R, x_set, u_set, **kwargs):
+        super().__init__(f, nx, nu, dt, N, Q, R, **kwargs)
+        self.set_point(x_set, u_set)
+
+    def set_point(self, x_set, u_set) -> None:
+        self.x_set = np.asarray(x_set, float).reshape(self.nx)
+        self.u_set = np.asarray(u_set, float).reshape(self.nu)
+        self._P_cache = {}
+
+    def _window(self, k: int):
+        N = self.N
+        x_ref = np.repeat(self.x_set[:, None], N + 1, axis=1)
+        u_ref = np.repeat(self.u_set[:, None], N, axis=1)
+        t = np.zeros(N + 1)
+        t[N] = 1.0
+        return x_ref, u_ref, np.ones(N), t, N, 0

@@ -1,0 +1,558 @@
+"""The multiple-shooting NLP of the study (eqs 1-3, 17), built once, solved every sample.
+
+Decision variables, stage-wise (the order structure-exploiting solvers need):
+
+    w = [x_0, v_0, x_1, v_1, ..., x_{N-1}, v_{N-1}, x_N],   v_k = [u_k; slacks of stage k]
+
+Constraint rows, stage-wise: for k = 0..N-1 the dynamics rows of stage k,
+
+    x_{k+1} - F(x_k, u_k) - w_k = 0      (F: forward Euler, or RK4; w_k: preview, eq 17)
+
+then the other rows of stage k: the initial-state rows x_0 - x_init = 0 at k = 0, and with
+soft bounds the slack rows of stage k.
+
+Cost (eq 1), with per-stage weights that are parameters:
+
+    sum_k c_k (|x_k - xr_k|_Q^2 + |u_k - ur_k|_R^2) + sum_k t_k |x_k - xr_k|_P^2
+    + rho sum(s) + eps_s |s|^2
+
+Everything that changes between samples is a parameter (initial state, reference window,
+preview w_k, stage weights c_k and t_k, terminal matrix P) or a bound passed at solve
+time, so one built NLP serves every sample. The stage weights implement the shrinking
+horizon (see :mod:`nmpc.controller`): one NLP of the longest horizon, the stages past the
+reference end weighted ~0 and the terminal weight moved to the reference end.
+
+Soft state bounds: x_min - s_k <= x_k <= x_max + s_k with s_k >= 0 and an exact L1
+penalty rho (exact once rho exceeds the largest bound multiplier), so a problem whose
+hard bounds are infeasible still returns the least-violating solution. The slack of x_N
+sits in stage N-1 (stage N has no controls in a stage-wise QP), with rows on the
+predicted F(x_{N-1}, u_{N-1}) + w_{N-1}, which equals x_N.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .errors import ConfigurationError
+
+__all__ = ["OCP", "StageDims", "discretize", "INTEGRATORS"]
+
+INTEGRATORS = ("euler", "rk4")
+
+
+def discretize(
+    f: ca.Function, nx: int, nu: int, dt: float, integrator: str = "euler", substeps: int = 1
+) -> ca.Function:
+    """Discrete step F(x, u) of dx/dt = f(x, u) over dt: forward Euler (the study's
+    choice) or classical RK4, with ``substeps`` equal substeps."""
+    if integrator not in INTEGRATORS:
+        raise ConfigurationError(
+            f"unknown integrator {integrator!r}; valid: {', '.join(INTEGRATORS)}"
+        )
+    if substeps < 1:
+        raise ConfigurationError(f"substeps must be >= 1, got {substeps}")
+    x = ca.SX.sym("x", nx)
+    u = ca.SX.sym("u", nu)
+    h = dt / substeps
+    xk = x
+    for _ in range(substeps):
+        if integrator == "euler":
+            xk = xk + h * f(xk, u)
+        else:
+            k1 = f(xk, u)
+            k2 = f(xk + h / 2 * k1, u)
+            k3 = f(xk + h / 2 * k2, u)
+            k4 = f(xk + h * k3, u)
+            xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("F", [x, u], [xk], ["x", "u"], ["x_next"])
+
+
+def _linear_map(M: ca.SX, placeholders: list) -> tuple:
+    """How each nonzero of M (whose entries are c or c * one placeholder entry) is
+    made: (sparsity, source index (-1: constant), coefficient or constant)."""
+    src = ca.vertcat(*[ca.vec(ph) for ph in placeholders])
+    nz = M.nonzeros()
+    nz = ca.vertcat(*nz) if nz else ca.SX(0, 1)
+    Jm = ca.evalf(ca.jacobian(nz, src)) if src.numel() else ca.DM(nz.numel(), 0)
+    const = np.array(ca.evalf(ca.substitute(nz, src, ca.DM.zeros(src.numel())))).reshape(-1)
+    Jm = ca.sparsify(Jm)
+    idx = np.full(nz.numel(), -1, dtype=int)
+    coef = const.copy()
+    rows_T = Jm.T  # column r of Jm.T = row r of Jm
+    colind, row, data = rows_T.sparsity().colind(), rows_T.sparsity().row(), rows_T.nonzeros()
+    for r in range(nz.numel()):
+        start, end = colind[r], colind[r + 1]
+        if end - start > 1 or (end - start == 1 and const[r] != 0.0):
+            raise AssertionError("QP assembly: an entry mixes several sources")
+        if end - start == 1:
+            idx[r], coef[r] = row[start], data[start]
+    return M.sparsity(), idx, coef, src.numel()
+
+
+def _apply_linear_map(spec: tuple, sources: list):
+    """The MX matrix of ``_linear_map`` filled from MX sources."""
+    sparsity, idx, coef, n_src = spec
+    src = ca.vertcat(*[ca.vec(s) for s in sources], ca.MX(1.0))
+    take = np.where(idx >= 0, idx, n_src).tolist()
+    nz = src[take] * ca.DM(coef)
+    return ca.MX(sparsity, nz) if nz.numel() else ca.MX(sparsity)
+
+
+@dataclass(frozen=True)
+class StageDims:
+    """Per-stage sizes of the stage-wise layout (for HPIPM / FATROP), length N+1."""
+
+    nx: list[int]
+    nu: list[int]  # controls and slacks of each stage; 0 at stage N
+    ng: list[int]  # non-dynamics rows of each stage
+
+
+def _as_matrix(M, n: int, name: str) -> np.ndarray:
+    A = np.asarray(M, dtype=float)
+    if A.ndim == 0:
+        A = A * np.eye(n)
+    elif A.ndim == 1:
+        if A.size != n:
+            raise ConfigurationError(f"{name} has {A.size} diagonal entries, expected {n}")
+        A = np.diag(A)
+    if A.shape != (n, n):
+        raise ConfigurationError(f"{name} has shape {A.shape}, expected ({n}, {n})")
+    if not np.all(np.isfinite(A)):
+        raise ConfigurationError(f"{name} has non-finite entries")
+    if not np.allclose(A, A.T):
+        raise ConfigurationError(f"{name} must be symmetric")
+    if np.linalg.eigvalsh(A).min() < -1e-12:
+        raise ConfigurationError(f"{name} must be positive semidefinite")
+    return A
+
+
+def _as_bound(b, n: int, default: float, name: str) -> np.ndarray:
+    if b is None:
+        return np.full(n, default)
+    arr = np.asarray(b, dtype=float).reshape(-1)
+    if arr.size == 1:
+        arr = np.full(n, float(arr[0]))
+    if arr.size != n:
+        raise ConfigurationError(f"{name} has {arr.size} entries, expected {n}")
+    if np.any(np.isnan(arr)):
+        raise ConfigurationError(f"{name} contains NaN")
+    return arr
+
+
+class OCP:
+    """The multiple-shooting NLP: symbolic expressions, layout, parameters, bounds.
+
+    Args:
+        f: continuous dynamics, a casadi.Function (x (nx,), u (nu,)) -> dx/dt (nx,).
+        nx, nu: state and input sizes.
+        dt: sampling period [s]. N: horizon (number of intervals).
+        Q, R: running weights (nx x nx, nu x nu; a scalar or a diagonal is accepted).
+        Q_term: default terminal weight P (nx x nx); Q if None.
+        x_min, x_max, u_min, u_max: box bounds (None or +-inf: unbounded).
+        integrator: "euler" (the study) or "rk4"; substeps per interval.
+        soft_bounds: soften the state bounds with L1-penalized slacks.
+        slack_weight: rho of the L1 penalty; slack_quadratic: eps_s (keeps QPs strictly
+            convex in the slacks).
+    """
+
+    def __init__(
+        self,
+        f: ca.Function,
+        nx: int,
+        nu: int,
+        dt: float,
+        N: int,
+        Q,
+        R,
+        Q_term=None,
+        x_min=None,
+        x_max=None,
+        u_min=None,
+        u_max=None,
+        integrator: str = "euler",
+        substeps: int = 1,
+        soft_bounds: bool = False,
+        slack_weight: float = 1e3,
+        slack_quadratic: float = 1e-2,
+    ):
+        if int(N) != N or N < 1:
+            raise ConfigurationError(f"horizon N must be an integer >= 1, got {N}")
+        if not dt > 0:
+            raise ConfigurationError(f"sampling period dt must be > 0, got {dt}")
+        if f.n_in() != 2 or f.numel_in(0) != nx or f.numel_in(1) != nu or f.numel_out(0) != nx:
+            raise ConfigurationError(f"f must map (x ({nx},), u ({nu},)) to dx/dt ({nx},); got {f}")
+        self.f, self.nx, self.nu, self.dt, self.N = f, int(nx), int(nu), float(dt), int(N)
+        self.Q = _as_matrix(Q, nx, "Q")
+        self.R = _as_matrix(R, nu, "R")
+        self.Q_term = self.Q.copy() if Q_term is None else _as_matrix(Q_term, nx, "Q_term")
+        self.x_min = _as_bound(x_min, nx, -np.inf, "x_min")
+        self.x_max = _as_bound(x_max, nx, np.inf, "x_max")
+        self.u_min = _as_bound(u_min, nu, -np.inf, "u_min")
+        self.u_max = _as_bound(u_max, nu, np.inf, "u_max")
+        for lo, hi, name in ((self.x_min, self.x_max, "x"), (self.u_min, self.u_max, "u")):
+            if np.any(lo > hi):
+                k = int(np.flatnonzero(lo > hi)[0])
+                raise ConfigurationError(
+                    f"{name}_min[{k}] = {lo[k]} exceeds {name}_max[{k}] = {hi[k]}"
+                )
+        if slack_weight <= 0 or slack_quadratic < 0:
+            raise ConfigurationError("slack_weight must be > 0 and slack_quadratic >= 0")
+        self.integrator, self.substeps = integrator, int(substeps)
+        self.soft_bounds = bool(soft_bounds)
+        self.slack_weight, self.slack_quadratic = float(slack_weight), float(slack_quadratic)
+        self.F = discretize(f, nx, nu, dt, integrator, substeps)
+        self._build()
+
+    # ----------------------------------------------------------------- layout
+    def _slacks_of_stage(self, k: int) -> list[int]:
+        """State indices (stages) whose slacks stage k carries."""
+        if not self.soft_bounds:
+            return []
+        owned = [k] if k >= 1 else []
+        if k == self.N - 1:
+            owned.append(self.N)
+        return owned
+
+    def _build(self) -> None:
+        """The NLP as SX templates that leave the discrete step F as placeholders.
+
+        Rows and cost are affine in the step values F(x_k, u_k), so the NLP is
+        g = g_tmpl(w, p, F(X, U)), and its Jacobian is the constant part of g_tmpl plus
+        the stage Jacobians A_k, B_k put in place. Generated code then holds one stage
+        function run in a loop and a few small linear functions: its size does not
+        grow with the stage count the way a flattened expression does.
+        """
+        nx, nu, N = self.nx, self.nu, self.N
+        # variable layout: offsets of x_k and v_k = [u_k; slacks of stage k]
+        self.x_index, self.u_index, self.s_index = [], [], {}
+        nv, offset = [], 0
+        for k in range(N + 1):
+            self.x_index.append(np.arange(offset, offset + nx))
+            offset += nx
+            if k == N:
+                break
+            self.u_index.append(np.arange(offset, offset + nu))
+            offset += nu
+            stage_nv = nu
+            for j in self._slacks_of_stage(k):
+                self.s_index[j] = np.arange(offset, offset + nx)
+                offset += nx
+                stage_nv += nx
+            nv.append(stage_nv)
+        nv.append(0)
+        self.n_w = offset
+        w = ca.SX.sym("w", self.n_w)
+        F_ph = ca.SX.sym("F", nx, N)  # placeholders for F(x_k, u_k)
+        X = [w[idx] for idx in self.x_index]
+        U = [w[idx] for idx in self.u_index]
+        S = {j: w[idx] for j, idx in self.s_index.items()}
+
+        self._p_sizes = [nx, nx * (N + 1), nu * N, nx * N, N, N + 1, nx * nx]
+        self.n_p = int(sum(self._p_sizes))
+        p = ca.SX.sym("p", self.n_p)
+        x_init, x_ref, u_ref, w_dist, c_run, t_term, P = self.split_parameters(p)
+
+        g_parts, lbg, ubg, ng = [], [], [], []
+        Q, R = ca.DM(self.Q), ca.DM(self.R)
+        cost = 0
+        for k in range(N + 1):
+            dx = X[k] - x_ref[:, k]
+            cost = cost + t_term[k] * ca.bilin(P, dx, dx)
+            if k == N:
+                break
+            du = U[k] - u_ref[:, k]
+            cost = cost + c_run[k] * (ca.bilin(Q, dx, dx) + ca.bilin(R, du, du))
+            # dynamics rows of stage k
+            x_pred = F_ph[:, k] + w_dist[:, k]
+            g_parts.append(X[k + 1] - x_pred)
+            lbg.append(np.zeros(nx))
+            ubg.append(np.zeros(nx))
+            # other rows of stage k
+            rows = 0
+            if k == 0:
+                g_parts.append(X[0] - x_init)
+                lbg.append(np.zeros(nx))
+                ubg.append(np.zeros(nx))
+                rows += nx
+            for j in self._slacks_of_stage(k):
+                x_j = X[j] if j == k else x_pred  # x_N's rows use the prediction
+                g_parts += [x_j - S[j], x_j + S[j]]
+                lbg += [np.full(nx, -np.inf), self.x_min]
+                ubg += [self.x_max, np.full(nx, np.inf)]
+                rows += 2 * nx
+                cost = cost + self.slack_weight * ca.sum1(S[j])
+                cost = cost + self.slack_quadratic * ca.sumsqr(S[j])
+            ng.append(rows)
+        ng.append(0)
+        g_tmpl = ca.vertcat(*g_parts)
+
+        self.lbg = np.concatenate(lbg)
+        self.ubg = np.concatenate(ubg)
+        self.dims = StageDims(nx=[nx] * (N + 1), nu=nv, ng=ng)
+        self.n_g = g_tmpl.numel()
+        self.dynamics_rows = [
+            np.arange(k * nx, (k + 1) * nx) + self._rows_before(k) for k in range(N)
+        ]
+
+        # stage function and the templates
+        xs, us = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
+        Fx = self.F(xs, us)
+        self.stage = ca.Function(
+            "stage",
+            [xs, us],
+            [Fx, ca.jacobian(Fx, xs), ca.jacobian(Fx, us)],
+            ["x", "u"],
+            ["F", "A", "B"],
+        )
+        self.g_template = ca.Function("g_tmpl", [w, p, F_ph], [g_tmpl])
+        self.cost_function = ca.Function("cost", [w, p], [cost])
+        A_ph = ca.SX.sym("A", nx, nx * N)
+        B_ph = ca.SX.sym("B", nx, nu * N)
+        dF_dw = ca.SX(nx * N, self.n_w)
+        for k in range(N):
+            rows = slice(k * nx, (k + 1) * nx)
+            dF_dw[rows, self.x_index[k]] = A_ph[:, k * nx : (k + 1) * nx]
+            dF_dw[rows, self.u_index[k]] = B_ph[:, k * nu : (k + 1) * nu]
+        J = ca.jacobian(g_tmpl, w) + ca.mtimes(ca.jacobian(g_tmpl, ca.vec(F_ph)), dF_dw)
+        self.jacobian_template = ca.Function("jac_g", [A_ph, B_ph], [J])
+        self._x_sel = np.concatenate(self.x_index[:N])
+        self._u_sel = np.concatenate(self.u_index)
+
+        self._build_qp_assembly()
+
+        # the flattened SX NLP, for the in-process solvers
+        Xm = ca.reshape(w[self._x_sel], nx, N)
+        Um = ca.reshape(w[self._u_sel], nu, N)
+        self.w, self.p = w, p
+        self.g = self.g_template(w, p, self.F.map(N)(Xm, Um))
+        self.cost = cost
+
+    def split_parameters(self, p):
+        """(x_init, x_ref (nx, N+1), u_ref (nu, N), w (nx, N), c (N,), t (N+1,), P)
+        as slices of the parameter vector p (SX or MX)."""
+        nx, nu, N = self.nx, self.nu, self.N
+        cuts = np.cumsum([0] + self._p_sizes)
+        part = [p[int(a) : int(b)] for a, b in zip(cuts[:-1], cuts[1:])]
+        return (
+            part[0],
+            ca.reshape(part[1], nx, N + 1),
+            ca.reshape(part[2], nu, N),
+            ca.reshape(part[3], nx, N),
+            part[4],
+            part[5],
+            ca.reshape(part[6], nx, nx),
+        )
+
+    def stage_values(self, w):
+        """(F (nx, N), A (nx, nx N), B (nx, nu N)) at w, for SX or MX w: one call of
+        the stage function mapped over the stages."""
+        X = ca.reshape(w[self._x_sel], self.nx, self.N)
+        U = ca.reshape(w[self._u_sel], self.nu, self.N)
+        return self.stage.map(self.N)(X, U)
+
+    def _rows_before(self, k: int) -> int:
+        """Non-dynamics rows that precede stage k's dynamics rows."""
+        return int(sum(self.dims.ng[:k]))
+
+    # ------------------------------------------------------------ parameters
+    def parameters(
+        self,
+        x_init,
+        x_ref,
+        u_ref,
+        w=None,
+        running_weight=None,
+        terminal_weight=None,
+        P=None,
+    ) -> np.ndarray:
+        """The parameter vector of one sample.
+
+        x_init (nx,): current state; x_ref (nx, N+1), u_ref (nu, N): reference window;
+        w (nx, N): preview right-hand sides (zero by default); running_weight (N,): c_k
+        (ones by default); terminal_weight (N+1,): t_k (one at N by default); P: terminal
+        matrix (Q_term by default).
+        """
+        nx, nu, N = self.nx, self.nu, self.N
+        x_init = np.asarray(x_init, float).reshape(nx)
+        x_ref = np.asarray(x_ref, float).reshape(nx, N + 1)
+        u_ref = np.asarray(u_ref, float).reshape(nu, N)
+        w = np.zeros((nx, N)) if w is None else np.asarray(w, float).reshape(nx, N)
+        c = np.ones(N) if running_weight is None else np.asarray(running_weight, float)
+        if terminal_weight is None:
+            t = np.zeros(N + 1)
+            t[N] = 1.0
+        else:
+            t = np.asarray(terminal_weight, float).reshape(N + 1)
+        P = self.Q_term if P is None else np.asarray(P, float).reshape(nx, nx)
+        parts = [x_init, x_ref, u_ref, w, c, t, P]
+        return np.concatenate([np.asarray(a).reshape(-1, order="F") for a in parts])
+
+    def variable_bounds(self, terminal_stage: int | None = None, terminal_box=None):
+        """(lbx, ubx) of w. Input bounds always; state bounds on x_1..x_N unless soft
+        (x_0 is fixed by its equality rows, so a measured state outside the bounds stays
+        feasible); slacks >= 0. ``terminal_box`` = (lo, hi) (nx,) bounds x at
+        ``terminal_stage`` (a terminal set; lo = hi gives a terminal equality)."""
+        lbx = np.full(self.n_w, -np.inf)
+        ubx = np.full(self.n_w, np.inf)
+        for k in range(1, self.N + 1):
+            if not self.soft_bounds:
+                lbx[self.x_index[k]] = self.x_min
+                ubx[self.x_index[k]] = self.x_max
+        for k in range(self.N):
+            lbx[self.u_index[k]] = self.u_min
+            ubx[self.u_index[k]] = self.u_max
+        for idx in self.s_index.values():
+            lbx[idx] = 0.0
+        if terminal_box is not None:
+            k = self.N if terminal_stage is None else int(terminal_stage)
+            lo, hi = (np.asarray(b, float).reshape(self.nx) for b in terminal_box)
+            idx = self.x_index[k]
+            lbx[idx] = np.maximum(lbx[idx], lo)
+            ubx[idx] = np.minimum(ubx[idx], hi)
+        return lbx, ubx
+
+    def pack(self, X, U, S=None) -> np.ndarray:
+        """w from states (nx, N+1), inputs (nu, N) and slacks ({stage: (nx,)})."""
+        w = np.zeros(self.n_w)
+        X = np.asarray(X, float).reshape(self.nx, self.N + 1)
+        U = np.asarray(U, float).reshape(self.nu, self.N)
+        for k in range(self.N + 1):
+            w[self.x_index[k]] = X[:, k]
+        for k in range(self.N):
+            w[self.u_index[k]] = U[:, k]
+        for j, idx in self.s_index.items():
+            w[idx] = 0.0 if S is None else S.get(j, 0.0)
+        return w
+
+    def unpack(self, w):
+        """(X (nx, N+1), U (nu, N), S {stage: (nx,)}) from w."""
+        w = np.asarray(w, float).reshape(-1)
+        X = np.stack([w[i] for i in self.x_index], axis=1)
+        U = np.stack([w[i] for i in self.u_index], axis=1)
+        S = {j: w[idx] for j, idx in self.s_index.items()}
+        return X, U, S
+
+    # ------------------------------------------------------------- inspection
+    # ----------------------------------------------------- Gauss-Newton QP data
+    def _build_qp_assembly(self) -> None:
+        """Stage functions of the least-squares cost and index maps that place stage
+        blocks into the QP's sparse matrices (for :meth:`gauss_newton_qp`)."""
+        nx, nu, N = self.nx, self.nu, self.N
+        Q, R = ca.DM(self.Q), ca.DM(self.R)
+        x, xr = ca.SX.sym("x", nx), ca.SX.sym("xr", nx)
+        u, ur = ca.SX.sym("u", nu), ca.SX.sym("ur", nu)
+        c, t, P = ca.SX.sym("c"), ca.SX.sym("t"), ca.SX.sym("P", nx, nx)
+        reg = ca.SX.sym("reg")
+        Hxx = 2 * (c * Q + t * P) + reg * ca.DM.eye(nx)
+        self._cost_x = ca.Function(
+            "cost_x", [x, xr, c, t, P, reg], [Hxx, ca.mtimes(Hxx - reg * ca.DM.eye(nx), x - xr)]
+        )
+        Huu = 2 * c * R + reg * ca.DM.eye(nu)
+        self._cost_u = ca.Function(
+            "cost_u", [u, ur, c, reg], [Huu, ca.mtimes(Huu - reg * ca.DM.eye(nu), u - ur)]
+        )
+        n_s = nx * len(self.s_index)
+        s_slices = list(self.s_index.items())
+        self._s_sel = (
+            np.concatenate([idx for _, idx in s_slices]) if s_slices else np.zeros(0, dtype=int)
+        )
+        self._x_all_sel = np.concatenate(self.x_index)
+
+        # placeholders for the stage blocks, then the matrices they fill
+        Hx_ph = ca.SX.sym("Hx", nx, nx * (N + 1))
+        Hu_ph = ca.SX.sym("Hu", nu, nu * N)
+        Hs_ph = ca.SX.sym("Hs", n_s)
+        H = ca.SX(self.n_w, self.n_w)
+        gx_ph = ca.SX.sym("gx", nx, N + 1)
+        gu_ph = ca.SX.sym("gu", nu, N)
+        gs_ph = ca.SX.sym("gs", n_s)
+        grad = ca.SX(self.n_w, 1)
+        for k in range(N + 1):
+            xi = self.x_index[k]
+            H[xi, xi] = Hx_ph[:, k * nx : (k + 1) * nx]
+            grad[xi] = gx_ph[:, k]
+            if k < N:
+                ui = self.u_index[k]
+                H[ui, ui] = Hu_ph[:, k * nu : (k + 1) * nu]
+                grad[ui] = gu_ph[:, k]
+        if n_s:
+            H[self._s_sel, self._s_sel] = ca.diag(Hs_ph)
+            grad[self._s_sel] = gs_ph
+        A_ph = ca.SX.sym("A", nx, nx * N)
+        B_ph = ca.SX.sym("B", nx, nu * N)
+        J = self.jacobian_template(A_ph, B_ph)
+        self._H_map = _linear_map(H, [Hx_ph, Hu_ph, Hs_ph])
+        self._grad_map = _linear_map(grad, [gx_ph, gu_ph, gs_ph])
+        self._J_map = _linear_map(J, [A_ph, B_ph])
+
+    def gauss_newton_qp(self, w, p, regularization: float = 1e-9):
+        """(H, grad, J, g) of the Gauss-Newton QP at w, for MX w and p.
+
+        H is the exact Hessian of the least-squares cost (it depends on the weights in
+        p only) plus ``regularization`` on the diagonal; J stacks the stage Jacobians
+        A_k, B_k, evaluated by one mapped call of the stage function.
+        """
+        nx, nu, N = self.nx, self.nu, self.N
+        _, x_ref, u_ref, _, c, t, P = self.split_parameters(p)
+        X = ca.reshape(w[self._x_all_sel], nx, N + 1)
+        U = ca.reshape(w[self._u_sel], nu, N)
+        F, A, B = self.stage_values(w)
+        c_all = ca.vertcat(c, 0)  # stage N has no running cost
+        Hx, gx = self._cost_x.map(N + 1)(X, x_ref, c_all.T, t.T, P, regularization)
+        Hu, gu = self._cost_u.map(N)(U, u_ref, c.T, regularization)
+        s = w[self._s_sel]
+        Hs = (2 * self.slack_quadratic + regularization) * ca.MX.ones(s.numel())
+        gs = self.slack_weight + 2 * self.slack_quadratic * s
+        H = _apply_linear_map(self._H_map, [Hx, Hu, Hs])
+        grad = _apply_linear_map(self._grad_map, [gx, gu, gs])
+        J = _apply_linear_map(self._J_map, [A, B])
+        return H, grad, J, self.g_template(w, p, F)
+
+    def nlp(self, compact: bool = False) -> dict:
+        """The NLP as a dict for ``casadi.nlpsol`` (x, p, f, g): flattened SX, or with
+        ``compact`` an MX graph that calls the stage function (for generated code)."""
+        if not compact:
+            return {"x": self.w, "p": self.p, "f": self.cost, "g": self.g}
+        w = ca.MX.sym("w", self.n_w)
+        p = ca.MX.sym("p", self.n_p)
+        F, _, _ = self.stage_values(w)
+        return {"x": w, "p": p, "f": self.cost_function(w, p), "g": self.g_template(w, p, F)}
+
+    def describe(self) -> dict:
+        """Sizes and sparsity: variables, rows, parameters, Jacobian and Hessian nnz."""
+        jac = ca.jacobian(self.g, self.w)
+        lam = ca.SX.sym("lam", self.n_g)
+        hess = ca.hessian(self.cost + ca.dot(lam, self.g), self.w)[0]
+        return {
+            "N": self.N,
+            "n_w": self.n_w,
+            "n_g": self.n_g,
+            "n_p": self.n_p,
+            "jac_g_nnz": int(jac.nnz()),
+            "hess_lag_nnz": int(hess.nnz()),
+            "soft_bounds": self.soft_bounds,
+            "integrator": self.integrator,
+            "stage_nu": self.dims.nu,
+            "stage_ng": self.dims.ng,
+        }
+
+    def constraint_violation(self, w, p, lbx=None, ubx=None) -> float:
+        """Largest violation of the rows and of the variable bounds at w."""
+        if not hasattr(self, "_g_fun"):
+            self._g_fun = ca.Function("g", [self.w, self.p], [self.g])
+        g = np.array(self._g_fun(w, p)).reshape(-1)
+        viol = np.maximum(self.lbg - g, g - self.ubg)
+        out = float(np.max(viol, initial=0.0))
+        if lbx is not None:
+            w = np.asarray(w, float).reshape(-1)
+            out = max(out, float(np.max(np.maximum(lbx - w, w - ubx), initial=0.0)))
+        return max(out, 0.0)
+
+    def dynamics_residual(self, w, p) -> np.ndarray:
+        """(nx, N): x_{k+1} - F(x_k, u_k) at w (equals the preview w_k at a solution)."""
+        X, U, _ = self.unpack(w)
+        F = self.F.map(self.N)
+        return X[:, 1:] - np.array(F(X[:, :-1], U))

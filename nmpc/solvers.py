@@ -1,0 +1,352 @@
+"""Solver back ends for an :class:`~nmpc.ocp.OCP`, chosen by name.
+
+- ``ipopt``: interior point with the exact Hessian of the Lagrangian (the study's
+  solver), or limited memory (``hessian="limited-memory"``). Warm starts re-enter with
+  the previous primal-dual point, a small initial barrier parameter and
+  ``warm_start_init_point``; the first solve (and any solve after a failure) is cold.
+- ``fatrop``: stage-structured interior point (Riccati-based), exact Hessian.
+- ``sqp``: CasADi ``sqpmethod`` with the ``qrqp`` QP solver, exact Hessian; with
+  ``rti=True`` one SQP iteration per sample (real-time iteration).
+- ``rti``: Gauss-Newton real-time iteration. The cost is least squares, so its Hessian is
+  exact and constant; the constraint curvature is dropped. Each sample solves one QP
+  by HPIPM's Riccati recursion (``iterations`` > 1 repeats the Gauss-Newton step). The
+  whole step (linearization, QP, update) is one casadi.Function, so generated as C it
+  is one call.
+
+Every back end returns a :class:`RawSolution`; a generated solver reports no
+iteration counts (-1) and its status comes from a check of the returned point.
+"""
+
+from __future__ import annotations
+
+import abc
+import warnings
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .errors import ConfigurationError
+from .ocp import OCP
+
+__all__ = ["BACKENDS", "RawSolution", "make_backend"]
+
+BACKENDS = ("ipopt", "fatrop", "sqp", "rti")
+FEAS_TOL = 1e-6  # largest constraint violation accepted as "solved" where no status exists
+
+
+@dataclass
+class RawSolution:
+    """What a back end returns for one solve."""
+
+    w: np.ndarray  # (n_w,) primal solution
+    lam_g: np.ndarray  # (n_g,) row multipliers
+    lam_x: np.ndarray  # (n_w,) bound multipliers
+    status: str
+    success: bool
+    iterations: int  # -1 when the solver does not report it (generated code)
+    info: dict = field(default_factory=dict)
+
+
+def _compile(fun: ca.Function, codegen_options: dict | None):
+    """The generated-C version of ``fun``, or None with a warning that says why."""
+    from codegen import CodegenError, compile_solver
+
+    try:
+        return compile_solver(fun, **(codegen_options or {}))
+    except CodegenError as err:
+        warnings.warn(
+            f"generated C for {fun.name()!r} is not available ({err}); using the in-process solver",
+            RuntimeWarning,
+            stacklevel=3,
+        )
+        return None
+
+
+class _Backend(abc.ABC):
+    name = ""
+
+    def __init__(self, ocp: OCP):
+        self.ocp = ocp
+        self.generated = False
+        self.compile_info: list = []
+
+    @abc.abstractmethod
+    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm: bool) -> RawSolution:
+        """One solve from the initial guess (w0, multipliers); ``warm`` when w0 is the
+        shifted previous solution."""
+
+
+class _NlpsolBackend(_Backend):
+    """ipopt / fatrop / sqpmethod through ``casadi.nlpsol``."""
+
+    def __init__(
+        self,
+        ocp: OCP,
+        plugin: str,
+        options: dict,
+        warm_options: dict | None,
+        codegen: bool,
+        codegen_options: dict | None,
+        name: str,
+    ):
+        super().__init__(ocp)
+        self.name = name
+        self.plugin = plugin
+        tag = f"{name}_N{ocp.N}"
+        self.cold = ca.nlpsol(f"{tag}_cold", plugin, ocp.nlp(), options)
+        self.warm = None
+        if warm_options is not None:
+            self.warm = ca.nlpsol(f"{tag}_warm", plugin, ocp.nlp(), {**options, **warm_options})
+        self._cold_call, self._warm_call = self.cold, self.warm
+        if codegen:
+            # generate from the compact MX form (the flattened SX would make C whose
+            # size grows with N); the in-process solvers stay on the faster SX form
+            compact = {**options, "expand": False}
+            gen = [ca.nlpsol(f"{tag}_cold_c", plugin, ocp.nlp(compact=True), compact)]
+            if warm_options is not None:
+                gen.append(
+                    ca.nlpsol(
+                        f"{tag}_warm_c", plugin, ocp.nlp(compact=True), {**compact, **warm_options}
+                    )
+                )
+            compiled = [_compile(s, codegen_options) for s in gen]
+            if all(c is not None for c in compiled):
+                self.generated = True
+                self.compile_info = compiled
+                self._cold_call = compiled[0].function
+                if self.warm is not None:
+                    self._warm_call = compiled[1].function
+
+    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
+        use_warm = warm and self.warm is not None
+        call = self._warm_call if use_warm else self._cold_call
+        solver = self.warm if use_warm else self.cold
+        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=self.ocp.lbg, ubg=self.ocp.ubg)
+        if lam_g0 is not None:
+            args.update(lam_g0=lam_g0, lam_x0=lam_x0)
+        sol = call(**args)
+        w = np.array(sol["x"]).reshape(-1)
+        out = RawSolution(
+            w=w,
+            lam_g=np.array(sol["lam_g"]).reshape(-1),
+            lam_x=np.array(sol["lam_x"]).reshape(-1),
+            status="",
+            success=False,
+            iterations=-1,
+        )
+        if self.generated:
+            viol = self.ocp.constraint_violation(w, p, lbx, ubx)
+            out.success = bool(np.all(np.isfinite(w)) and viol <= FEAS_TOL)
+            out.status = "solved (checked)" if out.success else f"infeasible point ({viol:.2e})"
+        else:
+            stats = solver.stats()
+            out.status = str(stats.get("return_status", "unknown"))
+            out.success = bool(stats.get("success", False))
+            out.iterations = int(stats.get("iter_count", -1))
+        return out
+
+
+class _SqpBackend(_NlpsolBackend):
+    def __init__(self, ocp, options, codegen, codegen_options, rti: bool):
+        self.rti = rti
+        super().__init__(
+            ocp, "sqpmethod", options, None, codegen, codegen_options, "sqp-rti" if rti else "sqp"
+        )
+
+    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
+        out = super().solve(w0, p, lbx, ubx, lam_g0, lam_x0, warm)
+        if self.rti and np.all(np.isfinite(out.w)):
+            # one iteration by design: "maximum iterations" is the normal outcome
+            if self.generated or out.status in ("Maximum_Iterations_Exceeded", "Solve_Succeeded"):
+                out.success, out.status = True, "rti"
+        return out
+
+
+class _GaussNewtonRTI(_Backend):
+    """Gauss-Newton real-time iteration with a structure-exploiting QP (HPIPM)."""
+
+    name = "rti"
+
+    def __init__(
+        self,
+        ocp: OCP,
+        iterations: int,
+        qp_solver: str,
+        qp_options: dict,
+        codegen: bool,
+        codegen_options: dict | None,
+        regularization: float,
+    ):
+        super().__init__(ocp)
+        if iterations < 1:
+            raise ConfigurationError(f"rti iterations must be >= 1, got {iterations}")
+        self.iterations = iterations
+        # Gauss-Newton Hessian: the Hessian of the least-squares cost, independent of
+        # w, plus a small regularization that keeps weight-free stages strictly convex.
+        self.regularization = regularization
+        H_sparsity = ocp._H_map[0]
+        J_sparsity = ocp._J_map[0]
+        qp_opts = {"error_on_fail": False, "print_time": False}
+        if qp_solver == "hpipm":
+            d = ocp.dims
+            qp_opts.update(
+                N=ocp.N,
+                nx=d.nx,
+                nu=d.nu,
+                ng=d.ng,
+                print_problem=False,
+                hpipm={"mode": "speed_abs", "iter_max": 100, "pred_corr": 0},
+            )
+        qp_opts.update(qp_options)
+        qp = ca.conic("qp", qp_solver, {"h": H_sparsity, "a": J_sparsity}, qp_opts)
+        self.qp = qp
+        self.step_fun = self._step_function(qp)
+        self._call = self.step_fun
+        if codegen:
+            compiled = _compile(self.step_fun, codegen_options)
+            if compiled is not None:
+                self.generated = True
+                self.compile_info = [compiled]
+                self._call = compiled.function
+
+    def _step_function(self, qp: ca.Function) -> ca.Function:
+        ocp = self.ocp
+        w0 = ca.MX.sym("w0", ocp.n_w)
+        p = ca.MX.sym("p", ocp.n_p)
+        lbx = ca.MX.sym("lbx", ocp.n_w)
+        ubx = ca.MX.sym("ubx", ocp.n_w)
+        lbg, ubg = ca.DM(ocp.lbg), ca.DM(ocp.ubg)
+        w = w0
+        lam_a = ca.MX.zeros(ocp.n_g)
+        lam_x = ca.MX.zeros(ocp.n_w)
+        viol = ca.MX(0)
+        for _ in range(self.iterations):
+            H, grad, J, g = ocp.gauss_newton_qp(w, p, self.regularization)
+            lba, uba = lbg - g, ubg - g
+            sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
+            dw = sol["x"]
+            # a QP that failed returns a point that violates its own constraints
+            Adw = ca.mtimes(J, dw)
+            viol = ca.fmax(
+                viol,
+                ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0))),
+            )
+            w = w + dw
+            lam_a, lam_x = sol["lam_a"], sol["lam_x"]
+        return ca.Function(
+            f"rti_N{ocp.N}",
+            [w0, p, lbx, ubx],
+            [w, lam_a, lam_x, viol],
+            ["w0", "p", "lbx", "ubx"],
+            ["w", "lam_g", "lam_x", "qp_violation"],
+        )
+
+    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
+        # HPIPM's +-inf bounds are masked; huge finite ones would be taken literally
+        w, lam_g, lam_x, viol = self._call(w0, p, lbx, ubx)
+        w = np.array(w).reshape(-1)
+        viol = float(viol)
+        ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
+        return RawSolution(
+            w=w,
+            lam_g=np.array(lam_g).reshape(-1),
+            lam_x=np.array(lam_x).reshape(-1),
+            status="rti" if ok else f"qp failed (violation {viol:.2e})",
+            success=ok,
+            iterations=self.iterations,
+        )
+
+
+def make_backend(
+    ocp: OCP,
+    backend: str = "rti",
+    codegen: bool = False,
+    options: dict | None = None,
+    codegen_options: dict | None = None,
+) -> _Backend:
+    """Build the named back end for ``ocp``.
+
+    options (per back end): ipopt: ``hessian`` ("exact" | "limited-memory"),
+    ``max_iter``, ``tol``, ``warm_start`` (bool), ``ipopt`` (raw IPOPT options);
+    fatrop: ``max_iter``, ``tol``, ``fatrop`` (raw); sqp: ``rti`` (bool), ``max_iter``,
+    ``tol``; rti: ``iterations``, ``qp_solver`` ("hpipm" | "qrqp" | ...),
+    ``qp_options``, ``regularization``.
+    """
+    opts = dict(options or {})
+    if backend not in BACKENDS:
+        raise ConfigurationError(
+            f"unknown solver back end {backend!r}; valid: {', '.join(BACKENDS)}"
+        )
+    base = {"print_time": False, "expand": True}
+    if backend == "ipopt":
+        ipopt = {
+            "print_level": 0,
+            "sb": "yes",
+            "tol": opts.pop("tol", 1e-8),
+            "max_iter": opts.pop("max_iter", 200),
+            "hessian_approximation": opts.pop("hessian", "exact"),
+        }
+        ipopt.update(opts.pop("ipopt", {}))
+        warm = None
+        if opts.pop("warm_start", True):
+            warm = {
+                "ipopt": {
+                    **ipopt,
+                    "warm_start_init_point": "yes",
+                    "mu_init": 1e-5,
+                    "warm_start_bound_push": 1e-6,
+                    "warm_start_mult_bound_push": 1e-6,
+                }
+            }
+        _no_left(opts, backend)
+        return _NlpsolBackend(
+            ocp, "ipopt", {**base, "ipopt": ipopt}, warm, codegen, codegen_options, "ipopt"
+        )
+    if backend == "fatrop":
+        fatrop = {
+            "print_level": 0,
+            "tol": opts.pop("tol", 1e-8),
+            "max_iter": opts.pop("max_iter", 200),
+        }
+        fatrop.update(opts.pop("fatrop", {}))
+        _no_left(opts, backend)
+        equality = [bool(lo == hi) for lo, hi in zip(ocp.lbg, ocp.ubg)]
+        options_ = {
+            **base,
+            "structure_detection": "auto",
+            "equality": equality,
+            "fatrop": fatrop,
+            "debug": False,
+        }
+        return _NlpsolBackend(ocp, "fatrop", options_, None, codegen, codegen_options, "fatrop")
+    if backend == "sqp":
+        rti = bool(opts.pop("rti", False))
+        sqp = {
+            **base,
+            "qpsol": "qrqp",
+            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "max_iter": 1 if rti else opts.pop("max_iter", 50),
+            "tol_pr": opts.pop("tol", 1e-8),
+            "tol_du": 1e-8,
+            "error_on_fail": False,
+        }
+        opts.pop("max_iter", None)
+        _no_left(opts, backend)
+        return _SqpBackend(ocp, sqp, codegen, codegen_options, rti)
+    iterations = int(opts.pop("iterations", 1))
+    qp_solver = opts.pop("qp_solver", "hpipm")
+    qp_options = opts.pop("qp_options", {})
+    reg = float(opts.pop("regularization", 1e-9))
+    _no_left(opts, backend)
+    return _GaussNewtonRTI(ocp, iterations, qp_solver, qp_options, codegen, codegen_options, reg)
+
+
+def _no_left(opts: dict, backend: str) -> None:
+    if opts:
+        raise ConfigurationError(
+            f"unknown option(s) for back end {backend!r}: {', '.join(sorted(opts))}"
+        )
