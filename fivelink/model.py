@@ -383,6 +383,53 @@ class Walker(_Robot):
         return ca.vertcat(c[0], c[2])
 
     # ------------------------------------------------------------------- helpers
+    def scaled_dynamics(self, mass_scale: float = 1.0, input_scale: float = 1.0):
+        """(f, grf, impact) of a walker whose mass matrix is ``mass_scale`` D(q) and whose
+        input matrix is ``input_scale`` B, C and G nominal: the study's model mismatch
+        (Section VI-B) for a plant that differs from the controller's model. The
+        nominal scales return the walker's own functions."""
+        if not (mass_scale > 0 and input_scale > 0):
+            raise ModelError(f"mass_scale {mass_scale} and input_scale {input_scale} must be > 0")
+        if mass_scale == 1.0 and input_scale == 1.0:
+            return self.f, self.grf, self.impact
+        key = (float(mass_scale), float(input_scale))
+        cache = self.__dict__.setdefault("_scaled", {})
+        if key not in cache:
+            cache[key] = self._scaled_functions(*key)
+        return cache[key]
+
+    def _scaled_functions(self, mass_scale: float, input_scale: float):
+        nv = self.nv
+        q, dq, u = ca.SX.sym("q", nv), ca.SX.sym("dq", nv), ca.SX.sym("u", self.nu)
+        x = ca.vertcat(q, dq)
+        D = mass_scale * self.D(q)
+        J, drift = self.J(q), self.dJdq(q, dq)
+        J_sw = self.J_swing(q)
+        parents = self._our_parents(self.symbolic)
+        L, d = ltdl(D, parents)
+        tau = input_scale * ca.mtimes(ca.DM(self.B), u) - self.h(q, dq)
+        Y = ltdl_solve(L, d, parents, ca.horzcat(tau, J.T))
+        lam = solve_spd(ca.mtimes(J, Y[:, 1:]), -drift - ca.mtimes(J, Y[:, 0]))
+        ddq = Y[:, 0] + ca.mtimes(Y[:, 1:], lam)
+        Z = ltdl_solve(L, d, parents, J_sw.T)
+        impulse = solve_spd(ca.mtimes(J_sw, Z), -ca.mtimes(J_sw, dq))
+        dq_plus = dq + ca.mtimes(Z, impulse)
+        Rm = ca.DM(self.relabel_matrix)
+        x_plus = ca.vertcat(ca.mtimes(Rm, q), ca.mtimes(Rm, dq_plus))
+        xn, un = self.state_names, self.input_names
+        tag = f"_m{mass_scale:g}_b{input_scale:g}".replace(".", "p")
+        f = _checked("f" + tag, [x, u], [ca.vertcat(dq, ddq)], ["x", "u"], ["dx"], [xn, un])
+        grf = _checked("grf" + tag, [x, u], [lam], ["x", "u"], ["lam"], [xn, un])
+        impact = _checked(
+            "impact" + tag,
+            [x],
+            [x_plus, impulse, ca.mtimes(J, dq_plus)],
+            ["x"],
+            ["x_plus", "impulse", "v_trailing"],
+            [xn],
+        )
+        return f, grf, impact
+
     def relabel(self, x: np.ndarray) -> np.ndarray:
         """Eq 9 on a state (14,): swap the legs."""
         x = self.check_state(x)

@@ -244,3 +244,22 @@ def test_gravity_is_potential_gradient(walker):
     dV = ca.Function("dV", [q], [ca.gradient(V, q)])
     for qq, _ in random_walker_states(20, seed=9):
         assert rel_err(dV(qq), walker.G(qq)) < TOL
+
+
+def test_scaled_dynamics_solve_the_scaled_equations(walker):
+    """Plant mismatch: s D(q) ddq + h = b B u + J^T lam and J ddq + dJ dq = 0 hold."""
+    s, b = 1.1, 0.9
+    f, grf, impact = walker.scaled_dynamics(s, b)
+    rng = np.random.default_rng(12)
+    for q, dq in random_walker_states(20, seed=12):
+        u = rng.uniform(-1, 1, 4)
+        x = np.concatenate([q, dq])
+        ddq = np.array(f(x, u)).ravel()[7:]
+        lam = np.array(grf(x, u)).ravel()
+        D, h, J = (np.array(walker.D(q)), np.array(walker.h(q, dq)).ravel(), np.array(walker.J(q)))
+        r = s * D @ ddq + h - b * walker.B @ u - J.T @ lam
+        assert np.abs(r).max() < 1e-9 * max(1.0, np.abs(h).max())
+        assert np.abs(J @ ddq + np.array(walker.dJdq(q, dq)).ravel()).max() < 1e-9
+        x_plus = np.array(impact(x)[0]).ravel()
+        assert np.abs(np.array(walker.J(x_plus[:7])) @ x_plus[7:]).max() < 1e-9
+    assert walker.scaled_dynamics(1.0, 1.0)[0] is walker.f
