@@ -21,6 +21,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -96,6 +97,34 @@ def cache_dir() -> Path:
     return path
 
 
+# Fields of HPIPM's d_ocp_qp_ipm_arg that CasADi 3.7-3.8 does not write into generated
+# code: they stay uninitialized on the stack and HPIPM fails at random (MIN_STEP,
+# NaN). The values are what d_ocp_qp_ipm_arg_set_default gives for every mode in the
+# HPIPM shipped with casadi (read from the library), i.e. what the in-process solver uses.
+_HPIPM_MISSING_DEFAULTS = {
+    "dual_gap_max": "1e15",
+    "lam0_min": "1e-9",
+    "t0_min": "1e-9",
+    "t0_init": "2",
+    "update_fact_exit": "1",
+}
+_HPIPM_MODE_LINE = re.compile(r"^(\s*)(\w+)\.hpipm_options\.mode = .*;$", re.MULTILINE)
+
+
+def complete_hpipm_options(source: str) -> str:
+    """Initialize the HPIPM options generated code leaves out (see above)."""
+
+    def add(match: re.Match) -> str:
+        indent, var = match.group(1), match.group(2)
+        lines = [match.group(0)]
+        for field, value in _HPIPM_MISSING_DEFAULTS.items():
+            if f"{var}.hpipm_options.{field} =" not in source:
+                lines.append(f"{indent}{var}.hpipm_options.{field} = {value};")
+        return "\n".join(lines)
+
+    return _HPIPM_MODE_LINE.sub(add, source)
+
+
 def _libraries_for(source: str) -> list[str]:
     """Link flags for the solvers the generated source calls."""
     libs = []
@@ -160,7 +189,8 @@ def compile_solver(
             fun.generate(src_path.name, {"with_header": False})
         finally:
             os.chdir(cwd)
-        source = src_path.read_text()
+        source = complete_hpipm_options(src_path.read_text())
+        src_path.write_text(source)
         flags = [opt_level, "-fPIC", "-shared", *extra_flags]
         libs = _libraries_for(source)
         key_text = "\n".join(

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from nmpc import BACKENDS, NMPCError
+
 from .errors import FiveLinkError
 
 __all__ = ["main", "write_json"]
@@ -89,6 +91,119 @@ def cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, (list, tuple)) and value and isinstance(value[0], float):
+        return "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
+    return str(value)
+
+
+def print_metrics(title: str, metrics: dict, keys=None) -> None:
+    """A short two-column table of a run's figures."""
+    print(title)
+    for key in keys or metrics:
+        if key in metrics:
+            print(f"  {key:<22} {_fmt(metrics[key])}")
+
+
+def cmd_cartpole(args: argparse.Namespace) -> int:
+    from . import cartpole_study as cps
+
+    codegen = False if args.no_codegen else None
+    common = dict(
+        duration=args.duration,
+        backend=args.solver,
+        codegen=codegen,
+        integrator=args.integrator,
+        N=args.N,
+        progress=not args.quiet,
+    )
+    if args.mode == "regulate":
+        run = cps.regulate(args.example, **common)
+    else:
+        run = cps.track(args.example, **common)
+    m = run.metrics
+    m["generated"] = run.generated
+    print_metrics(
+        f"cart-pole {args.mode}, example {args.example} "
+        f"({args.solver or 'default'} back end, N = {args.N})",
+        m,
+        [
+            "final_state",
+            "final_error",
+            "initial_error",
+            "pos_err_rms",
+            "vel_err_rms",
+            "max_bound_violation",
+            "saturated",
+            "solve_ms_median",
+            "solve_ms_p95",
+            "failed_solves",
+            "generated",
+        ],
+    )
+    if args.plot:
+        cps.plot_run(run, args.plot)
+        print(f"  plot: {args.plot}")
+    if args.json:
+        params = {
+            "example": args.example,
+            "mode": args.mode,
+            "N": args.N,
+            "dt": cps.TABLE_I["dt"],
+            "backend": args.solver or "default",
+            "integrator": args.integrator,
+            "duration_s": args.duration,
+        }
+        write_json(args.json, "cartpole", params, m)
+    return 0
+
+
+def cmd_gaits_build(args: argparse.Namespace) -> int:
+    from .library import build_library
+
+    build_library(heights=args.heights, out_dir=args.out, progress=True)
+    return 0
+
+
+def cmd_gaits_list(args: argparse.Namespace) -> int:
+    from .library import GaitLibrary, format_table
+
+    lib = GaitLibrary.load(args.dir)
+    print(format_table(list(lib)))
+    if args.json:
+        rows = [{"height": g.height, "direction": g.direction, **g.meta} for g in lib]
+        write_json(args.json, "gaits list", {"dir": args.dir}, {"count": len(rows)}, rows)
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    import time
+
+    from . import viz
+    from .model import Walker
+
+    walker = Walker()
+    run = viz.load_run(args.run)
+    t, q, stairs = run.t, run.q, run.stairs
+    if args.html:
+        print(f"wrote {viz.write_html(walker, t, q, stairs, args.html, loop=args.loop)}")
+    if args.png:
+        print(f"wrote {viz.plot_filmstrip(walker, t, q, stairs, args.png)}")
+    if args.serve or not (args.html or args.png):
+        vis = viz.serve(walker, t, q, stairs, host=args.host, loop=args.loop)
+        try:
+            print("Ctrl-C stops the server")
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            return 130
+        finally:
+            vis.close()
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="fivelink",
@@ -99,7 +214,52 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--urdf", help="a walker URDF other than the shipped one")
     p.add_argument("--json", help="write the summary as JSON to this path")
     p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("cartpole", help="the cart-pole validation (Table I, Figs 2-3)")
+    p.add_argument("--example", type=int, choices=(1, 2), default=1)
+    p.add_argument("--mode", choices=("regulate", "track"), default="regulate")
+    p.add_argument(
+        "--solver",
+        choices=BACKENDS,
+        default=None,
+        help="NMPC back end (default: rti, Gauss-Newton RTI with HPIPM)",
+    )
+    p.add_argument("--no-codegen", action="store_true", help="solve in process, no C")
+    p.add_argument("--integrator", choices=("euler", "rk4"), default="rk4")
+    p.add_argument("--N", type=_positive_int, default=200, help="horizon (Table I: 200)")
+    p.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", help="write the metrics as JSON")
+    p.add_argument("--plot", help="write the states and input plot (PNG)")
+    p.set_defaults(func=cmd_cartpole)
+
+    p = sub.add_parser("gaits", help="the stair gait library")
+    gsub = p.add_subparsers(dest="gaits_command", required=True)
+    g = gsub.add_parser("build", help="optimize the gaits (direct collocation, IPOPT)")
+    g.add_argument("--heights", type=float, nargs="+", help="rises [m] (default: the study's)")
+    g.add_argument("--out", help="output folder (default: the package's gait folder)")
+    g.set_defaults(func=cmd_gaits_build)
+    g = gsub.add_parser("list", help="print the gaits of a library")
+    g.add_argument("--dir", help="library folder (default: the shipped one)")
+    g.add_argument("--json", help="write the table as JSON")
+    g.set_defaults(func=cmd_gaits_list)
+
+    p = sub.add_parser("animate", help="play a run in the browser or export it")
+    p.add_argument("run", help="a run file (JSON with t, q, stairs)")
+    p.add_argument("--html", help="write a self-contained HTML animation")
+    p.add_argument("--png", help="write a filmstrip picture")
+    p.add_argument("--serve", action="store_true", help="start the meshcat server")
+    p.add_argument("--host", default="127.0.0.1", help="server address (default 127.0.0.1)")
+    p.add_argument("--loop", action="store_true", help="play in a loop")
+    p.set_defaults(func=cmd_animate)
     return parser
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -107,7 +267,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except FiveLinkError as err:
+    except (FiveLinkError, NMPCError) as err:
         print(f"fivelink {args.command}: error: {err}", file=sys.stderr)
         return 2
 

@@ -182,6 +182,7 @@ class _GaussNewtonRTI(_Backend):
         if iterations < 1:
             raise ConfigurationError(f"rti iterations must be >= 1, got {iterations}")
         self.iterations = iterations
+        self.step_tol = 1e-12  # relative step size at which repeated iterations stop
         # Gauss-Newton Hessian: the Hessian of the least-squares cost, independent of
         # w, plus a small regularization that keeps weight-free stages strictly convex.
         self.regularization = regularization
@@ -196,7 +197,7 @@ class _GaussNewtonRTI(_Backend):
                 nu=d.nu,
                 ng=d.ng,
                 print_problem=False,
-                hpipm={"mode": "speed_abs", "iter_max": 100, "pred_corr": 0},
+                hpipm={"mode": "speed_abs", "iter_max": 100, "stat_max": 100},
             )
         qp_opts.update(qp_options)
         qp = ca.conic("qp", qp_solver, {"h": H_sparsity, "a": J_sparsity}, qp_opts)
@@ -211,50 +212,50 @@ class _GaussNewtonRTI(_Backend):
                 self._call = compiled.function
 
     def _step_function(self, qp: ca.Function) -> ca.Function:
+        """One Gauss-Newton step: linearize at w0, solve the QP, return w0 + dw.
+
+        (Two calls of one HPIPM conic inside one function crash CasADi 3.8, in process
+        and generated, so repeated iterations loop over this function instead.)
+        """
         ocp = self.ocp
-        w0 = ca.MX.sym("w0", ocp.n_w)
+        w = ca.MX.sym("w0", ocp.n_w)
         p = ca.MX.sym("p", ocp.n_p)
         lbx = ca.MX.sym("lbx", ocp.n_w)
         ubx = ca.MX.sym("ubx", ocp.n_w)
         lbg, ubg = ca.DM(ocp.lbg), ca.DM(ocp.ubg)
-        w = w0
-        lam_a = ca.MX.zeros(ocp.n_g)
-        lam_x = ca.MX.zeros(ocp.n_w)
-        viol = ca.MX(0)
-        for _ in range(self.iterations):
-            H, grad, J, g = ocp.gauss_newton_qp(w, p, self.regularization)
-            lba, uba = lbg - g, ubg - g
-            sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
-            dw = sol["x"]
-            # a QP that failed returns a point that violates its own constraints
-            Adw = ca.mtimes(J, dw)
-            viol = ca.fmax(
-                viol,
-                ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0))),
-            )
-            w = w + dw
-            lam_a, lam_x = sol["lam_a"], sol["lam_x"]
+        H, grad, J, g = ocp.gauss_newton_qp(w, p, self.regularization)
+        lba, uba = lbg - g, ubg - g
+        sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
+        dw = sol["x"]
+        # a QP that failed returns a point that violates its own constraints
+        Adw = ca.mtimes(J, dw)
+        viol = ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0)))
         return ca.Function(
             f"rti_N{ocp.N}",
-            [w0, p, lbx, ubx],
-            [w, lam_a, lam_x, viol],
+            [w, p, lbx, ubx],
+            [w + dw, sol["lam_a"], sol["lam_x"], viol, ca.norm_inf(dw)],
             ["w0", "p", "lbx", "ubx"],
-            ["w", "lam_g", "lam_x", "qp_violation"],
+            ["w", "lam_g", "lam_x", "qp_violation", "step_inf"],
         )
 
     def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
-        # HPIPM's +-inf bounds are masked; huge finite ones would be taken literally
-        w, lam_g, lam_x, viol = self._call(w0, p, lbx, ubx)
-        w = np.array(w).reshape(-1)
-        viol = float(viol)
-        ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
+        w = np.asarray(w0, float)
+        done, ok = 0, True
+        while done < self.iterations:
+            done += 1
+            w_next, lam_g, lam_x, viol, step = self._call(w, p, lbx, ubx)
+            w = np.array(w_next).reshape(-1)
+            viol, step = float(viol), float(step)
+            ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
+            if not ok or step <= self.step_tol * max(1.0, float(np.max(np.abs(w)))):
+                break
         return RawSolution(
             w=w,
             lam_g=np.array(lam_g).reshape(-1),
             lam_x=np.array(lam_x).reshape(-1),
             status="rti" if ok else f"qp failed (violation {viol:.2e})",
             success=ok,
-            iterations=self.iterations,
+            iterations=done,
         )
 
 
