@@ -211,7 +211,11 @@ class _RecedingHorizon(abc.ABC):
             X, U, S = ocp.unpack(raw.w)
             self._prev = (raw.w, raw.lam_g, raw.lam_x)
             self._plan_U, self._plan_age = U, 0
-            viol = ocp.constraint_violation(raw.w, p, lbx, ubx)
+            viol = (
+                raw.violation
+                if raw.violation is not None
+                else ocp.constraint_violation(raw.w, p, lbx, ubx)
+            )
             max_slack = max((float(np.max(s)) for s in S.values()), default=0.0)
             return SolveResult(
                 U[:, 0].copy(),
@@ -268,29 +272,9 @@ class _RecedingHorizon(abc.ABC):
             U0 = np.clip(u_ref, ocp.u_min[:, None], ocp.u_max[:, None])
             return ocp.pack(X0, U0), None, None, False
         w, lam_g, lam_x = self._prev
-        X, U, S = ocp.unpack(w)
-        X = np.hstack([X[:, 1:], X[:, -1:]])
-        U = np.hstack([U[:, 1:], U[:, -1:]])
-        X[:, 0] = x
-        S = {j: S.get(j + 1, S[j]) for j in S}
-        w0 = ocp.pack(X, U, S)
-        return w0, self._shift_rows(lam_g), self._shift_vars(lam_x), True
-
-    def _shift_vars(self, v):
-        ocp = self.ocp
-        X, U, S = ocp.unpack(v)
-        X = np.hstack([X[:, 1:], X[:, -1:]])
-        U = np.hstack([U[:, 1:], U[:, -1:]])
-        return ocp.pack(X, U, {j: S.get(j + 1, S[j]) for j in S})
-
-    def _shift_rows(self, lam_g):
-        """Shift the dynamics multipliers by one stage; keep the others."""
-        ocp = self.ocp
-        out = lam_g.copy()
-        rows = ocp.dynamics_rows
-        for k in range(ocp.N - 1):
-            out[rows[k]] = lam_g[rows[k + 1]]
-        return out
+        w0 = w[ocp.shift_w]
+        w0[ocp.x_index[0]] = x
+        return w0, lam_g[ocp.shift_g], lam_x[ocp.shift_w], True
 
     def _preview_window(self, k: int):
         return None

@@ -322,6 +322,7 @@ class OCP:
         self._u_sel = np.concatenate(self.u_index)
 
         self._build_qp_assembly()
+        self._shift_indices()
 
         # the flattened SX NLP, for the in-process solvers
         Xm = ca.reshape(w[self._x_sel], nx, N)
@@ -417,23 +418,35 @@ class OCP:
     def pack(self, X, U, S=None) -> np.ndarray:
         """w from states (nx, N+1), inputs (nu, N) and slacks ({stage: (nx,)})."""
         w = np.zeros(self.n_w)
-        X = np.asarray(X, float).reshape(self.nx, self.N + 1)
-        U = np.asarray(U, float).reshape(self.nu, self.N)
-        for k in range(self.N + 1):
-            w[self.x_index[k]] = X[:, k]
-        for k in range(self.N):
-            w[self.u_index[k]] = U[:, k]
-        for j, idx in self.s_index.items():
-            w[idx] = 0.0 if S is None else S.get(j, 0.0)
+        w[self._x_all_sel] = np.asarray(X, float).reshape(self.nx, self.N + 1).ravel(order="F")
+        w[self._u_sel] = np.asarray(U, float).reshape(self.nu, self.N).ravel(order="F")
+        if S:
+            for j, idx in self.s_index.items():
+                w[idx] = S.get(j, 0.0)
         return w
 
     def unpack(self, w):
         """(X (nx, N+1), U (nu, N), S {stage: (nx,)}) from w."""
         w = np.asarray(w, float).reshape(-1)
-        X = np.stack([w[i] for i in self.x_index], axis=1)
-        U = np.stack([w[i] for i in self.u_index], axis=1)
+        X = w[self._x_all_sel].reshape(self.N + 1, self.nx).T
+        U = w[self._u_sel].reshape(self.N, self.nu).T
         S = {j: w[idx] for j, idx in self.s_index.items()}
         return X, U, S
+
+    def _shift_indices(self) -> None:
+        """Index arrays that shift w and the rows by one stage (warm start): stage k
+        takes stage k+1's values, the last stage keeps its own."""
+        shift = np.arange(self.n_w)
+        for k in range(self.N + 1):
+            shift[self.x_index[k]] = self.x_index[min(k + 1, self.N)]
+        for k in range(self.N):
+            shift[self.u_index[k]] = self.u_index[min(k + 1, self.N - 1)]
+        for j, idx in self.s_index.items():
+            shift[idx] = self.s_index.get(j + 1, idx)
+        rows = np.arange(self.n_g)
+        for k in range(self.N - 1):
+            rows[self.dynamics_rows[k]] = self.dynamics_rows[k + 1]
+        self.shift_w, self.shift_g = shift, rows
 
     # ------------------------------------------------------------- inspection
     # ----------------------------------------------------- Gauss-Newton QP data

@@ -46,6 +46,7 @@ class RawSolution:
     success: bool
     iterations: int  # -1 when the solver does not report it (generated code)
     info: dict = field(default_factory=dict)
+    violation: float | None = None  # largest row / bound violation, when computed
 
 
 def _compile(fun: ca.Function, codegen_options: dict | None):
@@ -137,6 +138,7 @@ class _NlpsolBackend(_Backend):
         )
         if self.generated:
             viol = self.ocp.constraint_violation(w, p, lbx, ubx)
+            out.violation = viol
             out.success = bool(np.all(np.isfinite(w)) and viol <= FEAS_TOL)
             out.status = "solved (checked)" if out.success else f"infeasible point ({viol:.2e})"
         else:
@@ -230,12 +232,18 @@ class _GaussNewtonRTI(_Backend):
         # a QP that failed returns a point that violates its own constraints
         Adw = ca.mtimes(J, dw)
         viol = ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0)))
+        # violation of the nonlinear rows at the new point (what RTI leaves unsolved)
+        w_new = w + dw
+        X = ca.reshape(w_new[ocp._x_sel], ocp.nx, ocp.N)
+        U = ca.reshape(w_new[ocp._u_sel], ocp.nu, ocp.N)
+        g_new = ocp.g_template(w_new, p, ocp.F.map(ocp.N)(X, U))
+        nlp_viol = ca.mmax(ca.vertcat(lbg - g_new, g_new - ubg, lbx - w_new, w_new - ubx, ca.MX(0)))
         return ca.Function(
             f"rti_N{ocp.N}",
             [w, p, lbx, ubx],
-            [w + dw, sol["lam_a"], sol["lam_x"], viol, ca.norm_inf(dw)],
+            [w_new, sol["lam_a"], sol["lam_x"], viol, ca.norm_inf(dw), nlp_viol],
             ["w0", "p", "lbx", "ubx"],
-            ["w", "lam_g", "lam_x", "qp_violation", "step_inf"],
+            ["w", "lam_g", "lam_x", "qp_violation", "step_inf", "violation"],
         )
 
     def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
@@ -243,7 +251,7 @@ class _GaussNewtonRTI(_Backend):
         done, ok = 0, True
         while done < self.iterations:
             done += 1
-            w_next, lam_g, lam_x, viol, step = self._call(w, p, lbx, ubx)
+            w_next, lam_g, lam_x, viol, step, nlp_viol = self._call(w, p, lbx, ubx)
             w = np.array(w_next).reshape(-1)
             viol, step = float(viol), float(step)
             ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
@@ -256,6 +264,7 @@ class _GaussNewtonRTI(_Backend):
             status="rti" if ok else f"qp failed (violation {viol:.2e})",
             success=ok,
             iterations=done,
+            violation=float(nlp_viol),
         )
 
 
