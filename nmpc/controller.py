@@ -96,6 +96,8 @@ class _RecedingHorizon(abc.ABC):
         terminal_cost=None,
         terminal_constraint=None,
         dead_weight: float = 1e-6,
+        output: ca.Function | None = None,
+        output_weight=None,
     ):
         self.ocp = OCP(
             f,
@@ -114,7 +116,10 @@ class _RecedingHorizon(abc.ABC):
             substeps,
             soft_bounds,
             slack_weight,
+            output=output,
+            output_weight=output_weight,
         )
+        self._y_window = None if output is None else output.map(N + 1)
         if codegen is None:  # the fastest thing that works (see nmpc.solvers)
             codegen = backend in ("rti", "sqp")
         self.backend_name = backend
@@ -192,7 +197,8 @@ class _RecedingHorizon(abc.ABC):
         x_ref, u_ref, c, t, live, end_index = self._window(k)
         w = self._preview_window(k) if w_preview is None else np.asarray(w_preview, float)
         P = self._terminal_matrix(end_index, x_ref[:, live], u_ref[:, max(live - 1, 0)])
-        p = ocp.parameters(x, x_ref, u_ref, w, c, t, P)
+        y_ref = None if self._y_window is None else np.array(self._y_window(x_ref))
+        p = ocp.parameters(x, x_ref, u_ref, w, c, t, P, y_ref)
         box = None
         if self._terminal_constraint is not None:
             lo, hi = self._terminal_constraint

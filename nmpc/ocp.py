@@ -156,6 +156,9 @@ class OCP:
         soft_bounds: soften the state bounds with L1-penalized slacks.
         slack_weight: rho of the L1 penalty; slack_quadratic: eps_s (keeps QPs strictly
             convex in the slacks).
+        output, output_weight: an optional output y = output(x) (ny,) tracked with
+            weight W at every stage with that stage's weight, |y(x_k) - y_ref_k|_W^2
+            (e.g. a swing-foot position); y_ref is a parameter like x_ref.
     """
 
     def __init__(
@@ -177,6 +180,8 @@ class OCP:
         soft_bounds: bool = False,
         slack_weight: float = 1e3,
         slack_quadratic: float = 1e-2,
+        output: ca.Function | None = None,
+        output_weight=None,
     ):
         if int(N) != N or N < 1:
             raise ConfigurationError(f"horizon N must be an integer >= 1, got {N}")
@@ -200,6 +205,12 @@ class OCP:
                 )
         if slack_weight <= 0 or slack_quadratic < 0:
             raise ConfigurationError("slack_weight must be > 0 and slack_quadratic >= 0")
+        self.output = output
+        self.ny = 0 if output is None else int(output.numel_out(0))
+        if output is not None:
+            if output.n_in() != 1 or output.numel_in(0) != nx:
+                raise ConfigurationError(f"output must map x ({nx},) to y; got {output}")
+            self.W = _as_matrix(1.0 if output_weight is None else output_weight, self.ny, "W")
         self.integrator, self.substeps = integrator, int(substeps)
         self.soft_bounds = bool(soft_bounds)
         self.slack_weight, self.slack_quadratic = float(slack_weight), float(slack_quadratic)
@@ -250,10 +261,10 @@ class OCP:
         U = [w[idx] for idx in self.u_index]
         S = {j: w[idx] for j, idx in self.s_index.items()}
 
-        self._p_sizes = [nx, nx * (N + 1), nu * N, nx * N, N, N + 1, nx * nx]
+        self._p_sizes = [nx, nx * (N + 1), nu * N, nx * N, N, N + 1, nx * nx, self.ny * (N + 1)]
         self.n_p = int(sum(self._p_sizes))
         p = ca.SX.sym("p", self.n_p)
-        x_init, x_ref, u_ref, w_dist, c_run, t_term, P = self.split_parameters(p)
+        x_init, x_ref, u_ref, w_dist, c_run, t_term, P, y_ref = self.split_parameters(p)
 
         g_parts, lbg, ubg, ng = [], [], [], []
         Q, R = ca.DM(self.Q), ca.DM(self.R)
@@ -261,6 +272,10 @@ class OCP:
         for k in range(N + 1):
             dx = X[k] - x_ref[:, k]
             cost = cost + t_term[k] * ca.bilin(P, dx, dx)
+            if self.output is not None:
+                dy = self.output(X[k]) - y_ref[:, k]
+                weight = t_term[k] + (c_run[k] if k < N else 0)
+                cost = cost + weight * ca.bilin(ca.DM(self.W), dy, dy)
             if k == N:
                 break
             du = U[k] - u_ref[:, k]
@@ -332,8 +347,8 @@ class OCP:
         self.cost = cost
 
     def split_parameters(self, p):
-        """(x_init, x_ref (nx, N+1), u_ref (nu, N), w (nx, N), c (N,), t (N+1,), P)
-        as slices of the parameter vector p (SX or MX)."""
+        """(x_init, x_ref (nx, N+1), u_ref (nu, N), w (nx, N), c (N,), t (N+1,), P,
+        y_ref (ny, N+1)) as slices of the parameter vector p (SX or MX)."""
         nx, nu, N = self.nx, self.nu, self.N
         cuts = np.cumsum([0] + self._p_sizes)
         part = [p[int(a) : int(b)] for a, b in zip(cuts[:-1], cuts[1:])]
@@ -345,6 +360,7 @@ class OCP:
             part[4],
             part[5],
             ca.reshape(part[6], nx, nx),
+            ca.reshape(part[7], self.ny, N + 1),
         )
 
     def stage_values(self, w):
@@ -368,13 +384,14 @@ class OCP:
         running_weight=None,
         terminal_weight=None,
         P=None,
+        y_ref=None,
     ) -> np.ndarray:
         """The parameter vector of one sample.
 
         x_init (nx,): current state; x_ref (nx, N+1), u_ref (nu, N): reference window;
         w (nx, N): preview right-hand sides (zero by default); running_weight (N,): c_k
         (ones by default); terminal_weight (N+1,): t_k (one at N by default); P: terminal
-        matrix (Q_term by default).
+        matrix (Q_term by default); y_ref (ny, N+1): output reference (with an output).
         """
         nx, nu, N = self.nx, self.nu, self.N
         x_init = np.asarray(x_init, float).reshape(nx)
@@ -388,7 +405,10 @@ class OCP:
         else:
             t = np.asarray(terminal_weight, float).reshape(N + 1)
         P = self.Q_term if P is None else np.asarray(P, float).reshape(nx, nx)
-        parts = [x_init, x_ref, u_ref, w, c, t, P]
+        if self.ny and y_ref is None:
+            raise ConfigurationError("this problem tracks an output: y_ref is needed")
+        y_ref = np.zeros((0, N + 1)) if not self.ny else np.asarray(y_ref, float)
+        parts = [x_init, x_ref, u_ref, w, c, t, P, y_ref.reshape(self.ny, N + 1)]
         return np.concatenate([np.asarray(a).reshape(-1, order="F") for a in parts])
 
     def variable_bounds(self, terminal_stage: int | None = None, terminal_box=None):
@@ -459,9 +479,17 @@ class OCP:
         u, ur = ca.SX.sym("u", nu), ca.SX.sym("ur", nu)
         c, t, P = ca.SX.sym("c"), ca.SX.sym("t"), ca.SX.sym("P", nx, nx)
         reg = ca.SX.sym("reg")
-        Hxx = 2 * (c * Q + t * P) + reg * ca.DM.eye(nx)
+        yr = ca.SX.sym("yr", self.ny)
+        Hxx = 2 * (c * Q + t * P)
+        gx = ca.mtimes(Hxx, x - xr)
+        if self.output is not None:  # Gauss-Newton on the output residual
+            y = self.output(x)
+            Jy = ca.jacobian(y, x)
+            JW = ca.mtimes(Jy.T, ca.DM(self.W))
+            Hxx = Hxx + 2 * (c + t) * ca.mtimes(JW, Jy)
+            gx = gx + 2 * (c + t) * ca.mtimes(JW, y - yr)
         self._cost_x = ca.Function(
-            "cost_x", [x, xr, c, t, P, reg], [Hxx, ca.mtimes(Hxx - reg * ca.DM.eye(nx), x - xr)]
+            "cost_x", [x, xr, c, t, P, reg, yr], [Hxx + reg * ca.DM.eye(nx), gx]
         )
         Huu = 2 * c * R + reg * ca.DM.eye(nu)
         self._cost_u = ca.Function(
@@ -509,12 +537,12 @@ class OCP:
         A_k, B_k, evaluated by one mapped call of the stage function.
         """
         nx, nu, N = self.nx, self.nu, self.N
-        _, x_ref, u_ref, _, c, t, P = self.split_parameters(p)
+        _, x_ref, u_ref, _, c, t, P, y_ref = self.split_parameters(p)
         X = ca.reshape(w[self._x_all_sel], nx, N + 1)
         U = ca.reshape(w[self._u_sel], nu, N)
         F, A, B = self.stage_values(w)
         c_all = ca.vertcat(c, 0)  # stage N has no running cost
-        Hx, gx = self._cost_x.map(N + 1)(X, x_ref, c_all.T, t.T, P, regularization)
+        Hx, gx = self._cost_x.map(N + 1)(X, x_ref, c_all.T, t.T, P, regularization, y_ref)
         Hu, gu = self._cost_u.map(N)(U, u_ref, c.T, regularization)
         s = w[self._s_sel]
         Hs = (2 * self.slack_quadratic + regularization) * ca.MX.ones(s.numel())

@@ -277,3 +277,39 @@ def test_lqr_terminal_cost_with_uncontrollable_modes():
     riccati = Ac.T @ Pc @ Ac - Ac.T @ Pc @ Bc @ K + np.eye(2) - Pc
     np.testing.assert_allclose(riccati, 0.0, atol=1e-9)
     assert P[2, 2] == pytest.approx(1.0) and abs(P[0, 2]) < 1e-12
+
+
+def test_output_cost_same_point_for_exact_and_gauss_newton():
+    """A nonlinear output term |y(x) - y_ref|_W^2 (here y = sin(angle)): IPOPT with the
+    exact Hessian and iterated Gauss-Newton reach the same KKT point (1e-6), and the
+    output weight pulls the trajectory towards the output reference."""
+    xs = ca.SX.sym("x", 2)
+    y = ca.Function("y", [xs], [ca.sin(xs[0])])
+
+    def solve(backend, weight, **options):
+        ctl = nmpc.RegulatorNMPC(
+            pendulum(),
+            2,
+            1,
+            0.05,
+            15,
+            Q=[1.0, 0.1],
+            R=0.1,
+            x_set=[0.0, 0.0],
+            u_set=[0.0],
+            u_min=-4.0,
+            u_max=4.0,
+            backend=backend,
+            codegen=False,
+            solver_options=options,
+            output=y,
+            output_weight=weight,
+        )
+        return ctl.step([1.0, 0.0])
+
+    exact = solve("ipopt", 50.0, tol=1e-10)
+    gn = solve("rti", 50.0, iterations=60)
+    assert exact.success and gn.success
+    np.testing.assert_allclose(gn.X, exact.X, atol=1e-6)
+    weak = solve("ipopt", 1e-6, tol=1e-10)
+    assert np.sum(np.sin(exact.X[0]) ** 2) < np.sum(np.sin(weak.X[0]) ** 2)
