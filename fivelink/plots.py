@@ -109,3 +109,77 @@ def plot_states_inputs(
     if title:
         fig.suptitle(title)
     return save_figure(fig, path)
+
+
+def plot_track(path, t, x, u, x_ref, u_ref, walker, stair_boxes=(), title: str = "") -> Path:
+    """One tracked step: joint angles against the reference, the swing toe's path
+    over the stairs, and the motor torques. x (14, n), u (4, n-1), references as long."""
+    fig, axes = new_figure(3, 3, size=(13.0, 9.0))
+    names = ["pitch", "q1 stance", "q2 stance", "q1 swing", "q2 swing"]
+    n = x.shape[1]
+    for i, name in enumerate(names):
+        ax = axes.ravel()[i]
+        ax.plot(t, x[2 + i], color=CLOSED_LOOP, lw=1.4, label="closed loop")
+        ax.plot(t, x_ref[2 + i, :n], color=REFERENCE, lw=1.1, ls="--", label="reference")
+        ax.set_ylabel(f"{name} [rad]")
+        ax.grid(alpha=0.3)
+    axes.ravel()[0].legend(fontsize=8)
+    ax = axes.ravel()[5]
+    toe = np.array([np.array(walker.p_swing(x[:7, k])).ravel() for k in range(n)]).T
+    toe_ref = np.array([np.array(walker.p_swing(x_ref[:7, k])).ravel() for k in range(n)]).T
+    for x0, x1, top in stair_boxes:
+        ax.fill_between([x0, x1], [top - 0.3, top - 0.3], [top, top], color="0.8", lw=0)
+    ax.plot(toe[0], toe[1], color=CLOSED_LOOP, lw=1.4)
+    ax.plot(toe_ref[0], toe_ref[1], color=REFERENCE, lw=1.1, ls="--")
+    ax.set_xlabel("swing toe x [m]")
+    ax.set_ylabel("swing toe z [m]")
+    ax.set_ylim(min(toe[1].min(), toe_ref[1].min()) - 0.05, max(toe[1].max(), 0.0) + 0.05)
+    ax.grid(alpha=0.3)
+    ax = axes.ravel()[6]
+    for j in range(u.shape[0]):
+        ax.step(t[: u.shape[1]], u[j], where="post", lw=1.0, label=f"u{j + 1}")
+    ax.set_ylabel("torque [N m]")
+    ax.set_xlabel("t [s]")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(alpha=0.3)
+    ax = axes.ravel()[7]
+    err_q = np.linalg.norm(x[:7] - x_ref[:7, :n], axis=0)
+    err_v = np.linalg.norm(x[7:] - x_ref[7:, :n], axis=0)
+    ax.semilogy(t, np.maximum(err_q, 1e-9), color=CLOSED_LOOP, label="|q - q_ref|")
+    ax.semilogy(t, np.maximum(err_v, 1e-9), color="tab:orange", label="|dq - dq_ref|")
+    ax.set_xlabel("t [s]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax = axes.ravel()[8]
+    ax.plot(t, x[1], color=CLOSED_LOOP, lw=1.4)
+    ax.plot(t, x_ref[1, :n], color=REFERENCE, lw=1.1, ls="--")
+    ax.set_ylabel("hip z [m]")
+    ax.set_xlabel("t [s]")
+    ax.grid(alpha=0.3)
+    if title:
+        fig.suptitle(title)
+    return save_figure(fig, path)
+
+
+def plot_table(path, rows, table: str) -> Path:
+    """Bar charts of a table's touchdown errors and tracking errors, ours per row."""
+    fig, axes = new_figure(1, 2, size=(12.0, 4.0))
+    labels = []
+    for r in rows:
+        label = f"{r['height']:g}{'↑' if r['direction'] == 'up' else '↓'}"
+        if table == "table3":
+            label = f"N={r['N']}"
+        if table == "table4":
+            label = f"{r['old_height']:g}→{r['height']:g}"
+        labels.append(label)
+    idx = np.arange(len(rows))
+    axes[0, 0].bar(idx, [1e3 * r["touchdown_error_m"] for r in rows], color=CLOSED_LOOP)
+    axes[0, 0].set_ylabel("touchdown error [mm]")
+    axes[0, 1].bar(idx - 0.2, [r["pos_err_rms"] for r in rows], 0.4, label="pos rms")
+    axes[0, 1].bar(idx + 0.2, [r["vel_err_rms"] for r in rows], 0.4, label="vel rms")
+    axes[0, 1].legend(fontsize=8)
+    for ax in axes[0]:
+        ax.set_xticks(idx, labels, rotation=45, fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    fig.suptitle(table)
+    return save_figure(fig, path)

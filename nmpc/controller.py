@@ -98,6 +98,9 @@ class _RecedingHorizon(abc.ABC):
         dead_weight: float = 1e-6,
         output: ca.Function | None = None,
         output_weight=None,
+        path: ca.Function | None = None,
+        path_min=None,
+        path_max=None,
     ):
         self.ocp = OCP(
             f,
@@ -118,6 +121,9 @@ class _RecedingHorizon(abc.ABC):
             slack_weight,
             output=output,
             output_weight=output_weight,
+            path=path,
+            path_min=path_min,
+            path_max=path_max,
         )
         self._y_window = None if output is None else output.map(N + 1)
         if codegen is None:  # the fastest thing that works (see nmpc.solvers)

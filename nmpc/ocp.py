@@ -156,6 +156,9 @@ class OCP:
         soft_bounds: soften the state bounds with L1-penalized slacks.
         slack_weight: rho of the L1 penalty; slack_quadratic: eps_s (keeps QPs strictly
             convex in the slacks).
+        path, path_min, path_max: optional path constraints path_min <= h(x_k, u_k) <=
+            path_max at the stages k = 0..N-1 (h a casadi.Function (x, u) -> (nh,)),
+            e.g. a contact force inside its friction cone.
         output, output_weight: an optional output y = output(x) (ny,) tracked with
             weight W at every stage with that stage's weight, |y(x_k) - y_ref_k|_W^2
             (e.g. a swing-foot position); y_ref is a parameter like x_ref.
@@ -182,6 +185,9 @@ class OCP:
         slack_quadratic: float = 1e-2,
         output: ca.Function | None = None,
         output_weight=None,
+        path: ca.Function | None = None,
+        path_min=None,
+        path_max=None,
     ):
         if int(N) != N or N < 1:
             raise ConfigurationError(f"horizon N must be an integer >= 1, got {N}")
@@ -211,6 +217,13 @@ class OCP:
             if output.n_in() != 1 or output.numel_in(0) != nx:
                 raise ConfigurationError(f"output must map x ({nx},) to y; got {output}")
             self.W = _as_matrix(1.0 if output_weight is None else output_weight, self.ny, "W")
+        self.path = path
+        self.nh = 0 if path is None else int(path.numel_out(0))
+        if path is not None:
+            if path.n_in() != 2 or path.numel_in(0) != nx or path.numel_in(1) != nu:
+                raise ConfigurationError(f"path must map (x ({nx},), u ({nu},)) to h; got {path}")
+            self.path_min = _as_bound(path_min, self.nh, -np.inf, "path_min")
+            self.path_max = _as_bound(path_max, self.nh, np.inf, "path_max")
         self.integrator, self.substeps = integrator, int(substeps)
         self.soft_bounds = bool(soft_bounds)
         self.slack_weight, self.slack_quadratic = float(slack_weight), float(slack_quadratic)
@@ -256,7 +269,8 @@ class OCP:
         nv.append(0)
         self.n_w = offset
         w = ca.SX.sym("w", self.n_w)
-        F_ph = ca.SX.sym("F", nx, N)  # placeholders for F(x_k, u_k)
+        nv_out = nx + self.nh
+        F_ph = ca.SX.sym("V", nv_out, N)  # placeholders for [F(x_k, u_k); h(x_k, u_k)]
         X = [w[idx] for idx in self.x_index]
         U = [w[idx] for idx in self.u_index]
         S = {j: w[idx] for j, idx in self.s_index.items()}
@@ -281,7 +295,7 @@ class OCP:
             du = U[k] - u_ref[:, k]
             cost = cost + c_run[k] * (ca.bilin(Q, dx, dx) + ca.bilin(R, du, du))
             # dynamics rows of stage k
-            x_pred = F_ph[:, k] + w_dist[:, k]
+            x_pred = F_ph[:nx, k] + w_dist[:, k]
             g_parts.append(X[k + 1] - x_pred)
             lbg.append(np.zeros(nx))
             ubg.append(np.zeros(nx))
@@ -292,6 +306,11 @@ class OCP:
                 lbg.append(np.zeros(nx))
                 ubg.append(np.zeros(nx))
                 rows += nx
+            if self.nh:
+                g_parts.append(F_ph[nx:, k])
+                lbg.append(self.path_min)
+                ubg.append(self.path_max)
+                rows += self.nh
             for j in self._slacks_of_stage(k):
                 x_j = X[j] if j == k else x_pred  # x_N's rows use the prediction
                 g_parts += [x_j - S[j], x_j + S[j]]
@@ -315,20 +334,23 @@ class OCP:
         # stage function and the templates
         xs, us = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
         Fx = self.F(xs, us)
+        if self.nh:
+            Fx = ca.vertcat(Fx, self.path(xs, us))
+        self.stage_value = ca.Function("stage_value", [xs, us], [Fx], ["x", "u"], ["V"])
         self.stage = ca.Function(
             "stage",
             [xs, us],
             [Fx, ca.jacobian(Fx, xs), ca.jacobian(Fx, us)],
             ["x", "u"],
-            ["F", "A", "B"],
+            ["V", "A", "B"],
         )
         self.g_template = ca.Function("g_tmpl", [w, p, F_ph], [g_tmpl])
         self.cost_function = ca.Function("cost", [w, p], [cost])
-        A_ph = ca.SX.sym("A", nx, nx * N)
-        B_ph = ca.SX.sym("B", nx, nu * N)
-        dF_dw = ca.SX(nx * N, self.n_w)
+        A_ph = ca.SX.sym("A", nv_out, nx * N)
+        B_ph = ca.SX.sym("B", nv_out, nu * N)
+        dF_dw = ca.SX(nv_out * N, self.n_w)
         for k in range(N):
-            rows = slice(k * nx, (k + 1) * nx)
+            rows = slice(k * nv_out, (k + 1) * nv_out)
             dF_dw[rows, self.x_index[k]] = A_ph[:, k * nx : (k + 1) * nx]
             dF_dw[rows, self.u_index[k]] = B_ph[:, k * nu : (k + 1) * nu]
         J = ca.jacobian(g_tmpl, w) + ca.mtimes(ca.jacobian(g_tmpl, ca.vec(F_ph)), dF_dw)
@@ -343,7 +365,7 @@ class OCP:
         Xm = ca.reshape(w[self._x_sel], nx, N)
         Um = ca.reshape(w[self._u_sel], nu, N)
         self.w, self.p = w, p
-        self.g = self.g_template(w, p, self.F.map(N)(Xm, Um))
+        self.g = self.g_template(w, p, self.stage_value.map(N)(Xm, Um))
         self.cost = cost
 
     def split_parameters(self, p):
@@ -364,8 +386,9 @@ class OCP:
         )
 
     def stage_values(self, w):
-        """(F (nx, N), A (nx, nx N), B (nx, nu N)) at w, for SX or MX w: one call of
-        the stage function mapped over the stages."""
+        """(V (nx+nh, N), A (nx+nh, nx N), B (nx+nh, nu N)) at w, V_k = [F(x_k, u_k);
+        h(x_k, u_k)], for SX or MX w: one call of the stage function mapped over the
+        stages."""
         X = ca.reshape(w[self._x_sel], self.nx, self.N)
         U = ca.reshape(w[self._u_sel], self.nu, self.N)
         return self.stage.map(self.N)(X, U)
@@ -522,8 +545,8 @@ class OCP:
         if n_s:
             H[self._s_sel, self._s_sel] = ca.diag(Hs_ph)
             grad[self._s_sel] = gs_ph
-        A_ph = ca.SX.sym("A", nx, nx * N)
-        B_ph = ca.SX.sym("B", nx, nu * N)
+        A_ph = ca.SX.sym("A", nx + self.nh, nx * N)
+        B_ph = ca.SX.sym("B", nx + self.nh, nu * N)
         J = self.jacobian_template(A_ph, B_ph)
         self._H_map = _linear_map(H, [Hx_ph, Hu_ph, Hs_ph])
         self._grad_map = _linear_map(grad, [gx_ph, gu_ph, gs_ph])
@@ -591,6 +614,12 @@ class OCP:
             w = np.asarray(w, float).reshape(-1)
             out = max(out, float(np.max(np.maximum(lbx - w, w - ubx), initial=0.0)))
         return max(out, 0.0)
+
+    def path_values(self, X, U) -> np.ndarray:
+        """(nh, N): h(x_k, u_k) of the path constraints at states X, inputs U."""
+        if not self.nh:
+            return np.zeros((0, self.N))
+        return np.array(self.path.map(self.N)(np.asarray(X)[:, : self.N], U))
 
     def dynamics_residual(self, w, p) -> np.ndarray:
         """(nx, N): x_{k+1} - F(x_k, u_k) at w (equals the preview w_k at a solution)."""

@@ -236,7 +236,7 @@ class _GaussNewtonRTI(_Backend):
         w_new = w + dw
         X = ca.reshape(w_new[ocp._x_sel], ocp.nx, ocp.N)
         U = ca.reshape(w_new[ocp._u_sel], ocp.nu, ocp.N)
-        g_new = ocp.g_template(w_new, p, ocp.F.map(ocp.N)(X, U))
+        g_new = ocp.g_template(w_new, p, ocp.stage_value.map(ocp.N)(X, U))
         nlp_viol = ca.mmax(ca.vertcat(lbg - g_new, g_new - ubg, lbx - w_new, w_new - ubx, ca.MX(0)))
         return ca.Function(
             f"rti_N{ocp.N}",

@@ -313,3 +313,25 @@ def test_output_cost_same_point_for_exact_and_gauss_newton():
     np.testing.assert_allclose(gn.X, exact.X, atol=1e-6)
     weak = solve("ipopt", 1e-6, tol=1e-10)
     assert np.sum(np.sin(exact.X[0]) ** 2) < np.sum(np.sin(weak.X[0]) ** 2)
+
+
+def test_path_constraints_hold_and_back_ends_agree():
+    """A path constraint h(x, u) = u + 0.5 rate <= 1.5 at every stage: active in the
+    solution, satisfied (1e-7), the same point for IPOPT and iterated Gauss-Newton."""
+    xs, us = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
+    h = ca.Function("h", [xs, us], [us + 0.5 * xs[1]])
+
+    def solve(backend, **options):
+        ctl = nmpc.RegulatorNMPC(pendulum(), 2, 1, 0.05, 15, Q=[10.0, 1.0], R=0.1,
+                                 x_set=[0.0, 0.0], u_set=[0.0], u_min=-4.0, u_max=4.0,
+                                 backend=backend, codegen=False, solver_options=options,
+                                 path=h, path_max=[1.5])
+        return ctl, ctl.step([-1.0, 0.0])
+
+    ctl, exact = solve("ipopt", tol=1e-10)
+    _, gn = solve("rti", iterations=60)
+    assert exact.success and gn.success
+    values = ctl.ocp.path_values(exact.X, exact.U)
+    # IPOPT relaxes bounds by bound_relax_factor (1e-8, relative) before it solves
+    assert np.max(values) <= 1.5 + 1e-7 and np.max(values) > 1.5 - 1e-6  # active
+    np.testing.assert_allclose(gn.U, exact.U, atol=1e-6)
