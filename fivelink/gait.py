@@ -16,23 +16,42 @@ Formulation (:class:`GaitProblem`):
   initial node is pinned exactly: ``p_stance(q_0) = 0``, ``J(q_0) dq_0 = 0``. The
   continuous dynamics keep the toe pinned, the collocation lets it drift by O(dt^4);
   a safety bound (``max_toe_drift``, inactive) caps that drift at every node and
-  midpoint, and the drift is reported (``meta["max_toe_drift_m"]``, below 1 mm).
+  midpoint, and the drift is reported (``meta["max_toe_drift_m"]``, below 0.05 mm).
 - **Virtual constraints in a time phase.** The four actuated joints ``q[3:7]`` follow
-  Bezier polynomials of degree M in ``s = t / T``, enforced on the positions at every
-  node and midpoint. The phase is time, not the stance-leg angle that HZD feedback uses
-  for a time-invariant controller, because the NMPC downstream tracks a time-indexed
-  reference; time is monotone by construction (a stance-leg angle need not be), and
-  FROST's reference gaits use a time phase too. Velocities: with the positions fixed at
-  every node and midpoint, the collocation equations fix the joint velocities up to one
-  offset that alternates between nodes and midpoints; ``dq[3:7](0) = dB/ds(0) / T``
-  removes it, and elsewhere the velocities follow the Bezier derivative to the
-  discretization error (``meta["vc_velocity_error"]``, a few mrad/s). Imposing
-  ``dq = dB/ds / T`` at every point as well would over-determine the NLP: Simpson's
-  rule and the Hermite midpoint are exact only for cubics, so those rows would be
-  redundant or force the Bezier polynomials down to degree 3.
+  Bezier polynomials B of degree M in ``s = t / T``: positions and rates,
+  ``q = B(s)`` and ``dq = B'(s) / T``, at every node, and the accelerations at the
+  start, ``ddq(0) = B''(0) / T^2``. The phase is time, not the stance-leg angle that
+  HZD feedback uses for a time-invariant controller, because the NMPC downstream tracks
+  a time-indexed reference; time is monotone by construction (a stance-leg angle need
+  not be), and FROST's reference gaits use a time phase too. Per joint these are
+  2K + 3 rows; with the 4K collocation rows of its position and rate they fix all its
+  6K + 3 node and midpoint positions, rates and accelerations, so the midpoint
+  positions lie on the Hermite cubic through the nodes (within 3e-5 rad of B,
+  ``meta["vc_midpoint_error"]``) and the accelerations follow ``B'' / T^2`` to
+  0.15 rad/s^2 (``meta["vc_acceleration_error"]``, against up to 35 rad/s^2). Imposing
+  positions at the nodes and midpoints instead leaves per joint one mode that the
+  collocation rows do not see, accelerations +c at the nodes and -c/2 at the
+  midpoints; the Simpson cost uses it, with up to 6 rad/s^2 of alternating
+  acceleration error and 0.3 N m of torque ringing between node and midpoint, and the
+  interpolated reference then leaves the friction cone between the collocation points
+  (|lam_x| / lam_z = 0.77 on a 1 ms grid for the 0.20 m descent, with mu = 0.6 at
+  every point).
+- **Posture.** At every node and midpoint (as variable bounds) the torso pitch lies in
+  [``pitch_min``, ``pitch_max``] (default [-0.1, 0.45] rad: upright, with some forward
+  lean) and both knees in [``knee_min``, ``knee_max``] (default [0.1, 2.0] rad: a knee
+  never hyperextends, and 0.1 rad keeps the leg away from the straight-leg
+  singularity, hip at most 0.8 cos(0.05) = 0.799 m above the toe). Without them the
+  torque-optimal gaits lean up to 1.2 rad forward, hyperextend the knees to -0.45 rad
+  and straighten the stance leg. Every library height is feasible with the defaults:
+  the torque optimum leans forward, so ``pitch_max`` is active on flat ground, on every
+  rise up and on the descents to 0.075 m, while the 0.10-0.20 m descents stay at
+  0.09-0.42 rad; a more upright bound costs torque (flat ground: cost 0.47 at 0.45 rad,
+  0.55 at 0.3, 0.68 at 0.12).
 - **Contact.** At every node and midpoint the stance normal force is at least
-  ``normal_force_min`` and the force lies in the friction cone ``|lam_x| <= mu lam_z``;
-  motor torques are bounded by ``torque_max``.
+  ``normal_force_min`` and the force lies in the design friction cone
+  ``|lam_x| <= mu_design lam_z``, ``mu_design`` (0.5) below the ground's ``friction``
+  (0.6), so that a closed loop near the gait keeps a margin against slip; motor torques
+  are bounded by ``torque_max``.
 - **Swing toe and stairs.** For a rise h (> 0 up, < 0 down, 0 flat) the swing toe
   starts at (-L, -h) relative to the stance toe (by periodicity, up to the stance
   toe's drift at the previous touchdown) and touches down at
@@ -55,8 +74,8 @@ Formulation (:class:`GaitProblem`):
   joints and their rates are imposed; base position and velocity then follow from the
   pinned initial toe (imposing all 14 rows as well would repeat those 4 constraints),
   and the tests check all 14. The impact must be physical: normal impulse at least
-  ``impulse_min``, impulse in the friction cone, and the old stance toe leaves the
-  ground (``v_trailing_z >= 0``).
+  ``impulse_min``, impulse in the design friction cone (``mu_design``), and the old
+  stance toe leaves the ground (``v_trailing_z >= 0``).
 - **Cost.** The integral of ``||u||^2`` over the step by Simpson's rule on each
   interval (weights dt/6, 4 dt/6, dt/6 on node, midpoint, node), the quadrature that
   matches Hermite–Simpson, plus an optional ``regularization`` times the same integral
@@ -240,7 +259,21 @@ class GaitOptions:
     normal_force_min: float = 20.0
     """lower bound on the stance normal force [N]"""
     friction: float = 0.6
-    """friction coefficient mu of the stance toe and of the impact"""
+    """friction coefficient of the ground, stance toe and impact (the plant's); the
+    gaits are designed with the smaller mu_design"""
+    mu_design: float = 0.5
+    """friction coefficient the gaits are designed with, for the stance force and the
+    impact impulse (<= friction: the difference is the closed loop's slip margin)"""
+    knee_min: float = 0.1
+    """lower bound on both knee angles q2R, q2L [rad] (> 0: no hyperextension, and the
+    legs stay away from the straight-leg singularity)"""
+    knee_max: float = 2.0
+    """upper bound on both knee angles [rad]"""
+    pitch_min: float = -0.1
+    """lower bound on the torso pitch [rad] (< 0: leaning back)"""
+    pitch_max: float = 0.45
+    """upper bound on the torso pitch [rad] (> 0: leaning forward; 26 degrees, active
+    in the torque-optimal gaits of flat ground, every rise up and the shallow descents)"""
     torque_max: float = 100.0
     """motor torque bound |u| [N m]"""
     clearance: float = 0.10
@@ -277,6 +310,11 @@ class GaitOptions:
             "speed": self.speed > 0,
             "normal_force_min": self.normal_force_min >= 0,
             "friction": self.friction > 0,
+            "mu_design": 0 < self.mu_design <= self.friction,
+            "knee_min": 0 <= self.knee_min < self.knee_max,
+            "knee_max": self.knee_max <= math.pi,
+            "pitch_min": -1.5 <= self.pitch_min < self.pitch_max,
+            "pitch_max": self.pitch_max <= 1.5,
             "torque_max": self.torque_max > 0,
             "nose_setback": self.nose_setback > 0,
             "edge_margin": self.edge_margin >= 0,
@@ -315,8 +353,13 @@ def bezier(alpha, s):
 
 def bezier_derivative(alpha, s):
     """d/ds of :func:`bezier` (same arguments)."""
+    return bezier(_derivative_coefficients(alpha), s)
+
+
+def _derivative_coefficients(alpha):
+    """Coefficients (n, M) of the derivative of the Bezier polynomial alpha (n, M+1)."""
     m = alpha.shape[1] - 1
-    return bezier(m * (alpha[:, 1:] - alpha[:, :-1]), s)
+    return m * (alpha[:, 1:] - alpha[:, :-1])
 
 
 def _fit_bezier(joints: np.ndarray, s: np.ndarray, degree: int) -> np.ndarray:
@@ -582,25 +625,26 @@ class GaitProblem:
         rows.add(drift, -opt.max_toe_drift, opt.max_toe_drift)
 
     def _virtual_constraint_rows(self, v: dict, rows: _Rows) -> None:
-        """q[3:7] = B(t / T) at every node and midpoint; dq[3:7](0) = B'(0) / T."""
+        """q[3:7] = B(t / T) and dq[3:7] = B'(t / T) / T at every node;
+        ddq[3:7](0) = B''(0) / T^2."""
         opt = self.options
-        K = opt.nodes - 1
+        K, T = opt.nodes - 1, opt.duration
         alpha = v["bezier"]
         for k in range(K + 1):
             rows.equal(v["x"][ACTUATED, k] - bezier(alpha, k / K))
-        for k in range(K):
-            rows.equal(v["x_mid"][ACTUATED, k] - bezier(alpha, (k + 0.5) / K))
-        rows.equal(v["x"][NQ + 3 : NX, 0] - bezier_derivative(alpha, 0.0) / opt.duration)
+            rows.equal(v["x"][NQ + 3 : NX, k] - bezier_derivative(alpha, k / K) / T)
+        ddalpha = _derivative_coefficients(alpha)
+        rows.equal(v["ddq"][ACTUATED, 0] - bezier_derivative(ddalpha, 0.0) / T**2)
 
     def _contact_rows(self, v: dict, rows: _Rows) -> None:
-        """Normal force margin and friction cone at every node and midpoint, in body
-        weights so that the rows are O(1)."""
+        """Normal force margin and design friction cone at every node and midpoint, in
+        body weights so that the rows are O(1)."""
         opt = self.options
         weight = self.walker.total_mass * GRAVITY
         lam = ca.horzcat(v["lam"], v["lam_mid"]) / weight
         rows.add(lam[1, :], opt.normal_force_min / weight, ca.inf)
-        rows.add(lam[0, :] - opt.friction * lam[1, :], -ca.inf, 0.0)
-        rows.add(-lam[0, :] - opt.friction * lam[1, :], -ca.inf, 0.0)
+        rows.add(lam[0, :] - opt.mu_design * lam[1, :], -ca.inf, 0.0)
+        rows.add(-lam[0, :] - opt.mu_design * lam[1, :], -ca.inf, 0.0)
 
     def _swing_rows(self, v: dict, height, rows: _Rows) -> None:
         """Touchdown at (L, h) moving down, mid-step clearance, stair boxes."""
@@ -634,7 +678,7 @@ class GaitProblem:
         # pinned toe at t = 0 (imposing them too would repeat those rows)
         periodic = [2, 3, 4, 5, 6, 9, 10, 11, 12, 13]
         rows.equal(x_reset[periodic] - X[periodic, 0])
-        mu = opt.friction
+        mu = opt.mu_design
         rows.add(impulse[1], opt.impulse_min, ca.inf)
         rows.add(impulse[0] - mu * impulse[1], -ca.inf, 0.0)
         rows.add(-impulse[0] - mu * impulse[1], -ca.inf, 0.0)
@@ -656,12 +700,13 @@ class GaitProblem:
         return cost
 
     def _variable_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Torque bounds, and wide state bounds that keep IPOPT's iterates where the
-        model is meaningful (hip above the toe, torso within 86 degrees of upright)."""
+        """Torque bounds; the posture bounds on the torso pitch and the knees; wide
+        bounds on the rest of the state that keep IPOPT's iterates where the model is
+        meaningful (hip above the toe, hips within one turn)."""
         opt = self.options
         K = opt.nodes - 1
-        q_lo = np.array([-3.0, 0.0, -1.5, 0.0, -np.pi, 0.0, -np.pi])
-        q_hi = np.array([3.0, 2.0, 1.5, 2 * np.pi, 2 * np.pi, 2 * np.pi, 2 * np.pi])
+        q_lo = np.array([-3.0, 0.0, opt.pitch_min, 0.0, opt.knee_min, 0.0, opt.knee_min])
+        q_hi = np.array([3.0, 2.0, opt.pitch_max, 2 * np.pi, opt.knee_max, 2 * np.pi, opt.knee_max])
         dq_max = np.full(NQ, 30.0)  # [m/s], [rad/s]
         x_lo, x_hi = np.r_[q_lo, -dq_max], np.r_[q_hi, dq_max]
         ddq_max, alpha_max = 1000.0, 10.0
@@ -760,15 +805,20 @@ class GaitProblem:
 
 def gait_metrics(walker, gait: Gait, lam_mid: np.ndarray | None = None) -> dict:
     """Figures of a gait computed from its arrays: torque size and cost, step length,
-    touchdown height, stance-toe drift, impact-reset error, contact-force margins,
-    agreement of the joint velocities with the Bezier derivative."""
-    K = gait.nodes - 1
+    touchdown height, stance-toe drift, impact-reset error, contact-force and impulse
+    margins, posture (pitch and knee ranges, hip height) at the nodes and midpoints,
+    agreement of the joints with the Bezier polynomials and their derivatives."""
+    K, T = gait.nodes - 1, gait.duration
     q_all = np.hstack([gait.x[:NQ], gait.x_mid[:NQ]])
     drift = np.abs(np.array(walker.p_stance.map(q_all.shape[1])(q_all))).max()
     x_reset, impulse, v_trailing = reset_map(walker, gait.x[:, K])
     lam = gait.lam if lam_mid is None else np.hstack([gait.lam, lam_mid])
     toe_T = np.array(walker.p_swing(gait.x[:NQ, K])).ravel()
-    vc_velocity = bezier_derivative(gait.bezier, gait.t / gait.duration) / gait.duration
+    s_nodes, s_mid = gait.t / T, (gait.t[:-1] + gait.t[1:]) / (2 * T)
+    vc_velocity = bezier_derivative(gait.bezier, s_nodes) / T
+    ddalpha = _derivative_coefficients(gait.bezier)
+    vc_acceleration = bezier_derivative(ddalpha, s_nodes) / T**2
+    knees = q_all[[4, 6]]
     dt = np.diff(gait.t)
     u2, um2 = np.sum(gait.u**2, axis=0), np.sum(gait.u_mid**2, axis=0)
     return {
@@ -787,7 +837,13 @@ def gait_metrics(walker, gait: Gait, lam_mid: np.ndarray | None = None) -> dict:
         "v_trailing_mps": v_trailing.tolist(),
         "min_normal_force_N": float(lam[1].min()),
         "max_friction_ratio": float(np.max(np.abs(lam[0]) / lam[1])),
+        "impulse_friction_ratio": float(abs(impulse[0]) / impulse[1]),
+        "pitch_range_rad": [float(q_all[2].min()), float(q_all[2].max())],
+        "knee_range_rad": [float(knees.min()), float(knees.max())],
+        "hip_z_max_m": float(q_all[1].max()),
+        "vc_midpoint_error": float(np.abs(gait.x_mid[ACTUATED] - bezier(gait.bezier, s_mid)).max()),
         "vc_velocity_error": float(np.abs(gait.x[NQ + 3 :] - vc_velocity).max()),
+        "vc_acceleration_error": float(np.abs(gait.dx[NQ + 3 :] - vc_acceleration).max()),
     }
 
 

@@ -136,6 +136,10 @@ def _index_row(gait: Gait) -> dict:
         "reset_error",
         "min_normal_force_N",
         "max_friction_ratio",
+        "impulse_friction_ratio",
+        "pitch_range_rad",
+        "knee_range_rad",
+        "hip_z_max_m",
         "continuation",
     ):
         row[key] = m.get(key)
@@ -398,8 +402,15 @@ def _frost_row(frost: dict[float, dict], height: float) -> dict | None:
     return None
 
 
+def _range_cell(bounds) -> str:
+    if not bounds:
+        return "–"
+    return f"{bounds[0]:+.3f} to {bounds[1]:+.3f}"
+
+
 def format_table(gaits: Iterable[Gait], frost_index: str | Path | None = None) -> str:
-    """Markdown table of the gaits' figures; with the FROST reference's umax, IPOPT
+    """Markdown table of the gaits' figures (solve, cost, torque, step, posture and
+    contact margins at the nodes and midpoints); with the FROST reference's umax, IPOPT
     iterations and CPU seconds beside them when its index.json exists."""
     frost = frost_comparison(frost_index)
     head = [
@@ -412,6 +423,11 @@ def format_table(gaits: Iterable[Gait], frost_index: str | Path | None = None) -
         "max \\|u\\| [N m]",
         "step [m]",
         "duration [s]",
+        "pitch [rad]",
+        "knee [rad]",
+        "hip z max [m]",
+        "max \\|lam_x\\|/lam_z",
+        "min lam_z [N]",
     ]
     if frost is not None:
         head += ["FROST max \\|u\\|", "FROST iterations", "FROST cpu [s]"]
@@ -428,6 +444,11 @@ def format_table(gaits: Iterable[Gait], frost_index: str | Path | None = None) -
             f"{m.get('max_abs_u', float('nan')):.3f}",
             f"{m.get('step_length_m', float('nan')):.3f}",
             f"{m.get('duration_s', float('nan')):.2f}",
+            _range_cell(m.get("pitch_range_rad")),
+            _range_cell(m.get("knee_range_rad")),
+            f"{m.get('hip_z_max_m', float('nan')):.3f}",
+            f"{m.get('max_friction_ratio', float('nan')):.3f}",
+            f"{m.get('min_normal_force_N', float('nan')):.1f}",
         ]
         if frost is not None:
             ref = _frost_row(frost, gait.height)

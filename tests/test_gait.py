@@ -33,6 +33,12 @@ def gait(request) -> Gait:
     return request.param
 
 
+def _derivative(alpha: np.ndarray) -> np.ndarray:
+    """Bezier coefficients of d/ds of the polynomial with coefficients alpha (4, M+1)."""
+    m = alpha.shape[1] - 1
+    return m * (alpha[:, 1:] - alpha[:, :-1])
+
+
 def _f(walker, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     return np.array(walker.f.map(x.shape[1])(x, u))
 
@@ -60,29 +66,89 @@ def test_collocation_defects(walker, gait):
 
 
 def test_contact_force_and_friction(walker, gait):
-    """Normal force >= 20 N and friction cone mu = 0.6 at every node and midpoint, from
-    walker.grf (1e-6 N: the solver's constraint tolerance in body weights)."""
+    """Normal force >= 20 N and the design friction cone mu_design = 0.5 (below the
+    ground's 0.6) at every node and midpoint, from walker.grf: the ratio |lam_x| / lam_z
+    within 1e-6 of 0.5 (the solver's constraint tolerance; the rows are in body weights,
+    the forces O(100 N)), the normal force within 1e-6 N of its bound."""
+    assert OPTIONS.mu_design == 0.5 and OPTIONS.friction == 0.6
     x = np.hstack([gait.x, gait.x_mid])
     u = np.hstack([gait.u, gait.u_mid])
     lam = np.array(walker.grf.map(x.shape[1])(x, u))
     assert lam[1].min() >= OPTIONS.normal_force_min - 1e-6
-    assert np.all(np.abs(lam[0]) <= OPTIONS.friction * lam[1] + 1e-6)
+    assert np.max(np.abs(lam[0]) / lam[1]) <= OPTIONS.mu_design + 1e-6
+    assert gait.meta["max_friction_ratio"] <= OPTIONS.mu_design + 1e-6
     assert np.allclose(gait.lam, lam[:, : gait.nodes], atol=1e-9)
     assert np.abs(gait.u).max() <= OPTIONS.torque_max
 
 
+def test_posture_bounds(gait):
+    """Torso pitch in [-0.1, 0.45] rad and both knees in [0.1, 2.0] rad at every node
+    and midpoint (1e-6 rad: IPOPT relaxes variable bounds by 1e-8), so no knee bends
+    backwards and the stance leg never goes straight: the hip stays below the leg's
+    reach at the smallest knee angle, 0.8 cos(0.05) = 0.799 m above the toe."""
+    assert (OPTIONS.pitch_min, OPTIONS.pitch_max) == (-0.1, 0.45)
+    assert (OPTIONS.knee_min, OPTIONS.knee_max) == (0.1, 2.0)
+    q = np.hstack([gait.x[:7], gait.x_mid[:7]])
+    assert q[2].min() >= OPTIONS.pitch_min - 1e-6 and q[2].max() <= OPTIONS.pitch_max + 1e-6
+    knees = q[[4, 6]]
+    assert knees.min() >= OPTIONS.knee_min - 1e-6 and knees.max() <= OPTIONS.knee_max + 1e-6
+    assert q[1].max() <= 0.8 * np.cos(OPTIONS.knee_min / 2) + 1e-6
+    m = gait.meta
+    assert m["pitch_range_rad"] == [q[2].min(), q[2].max()]
+    assert m["knee_range_rad"] == [knees.min(), knees.max()]
+    assert m["hip_z_max_m"] == q[1].max()
+
+
+def test_bounds_on_a_fine_grid(walker, gait):
+    """On a 1 ms grid of the interpolants (Gait.state_at, Gait.input_at: what a tracking
+    controller is handed), not only at the collocation points: the force walker.grf of
+    the interpolated state and torque keeps lam_z >= 20 N and |lam_x| / lam_z <= 0.5
+    + 1e-3 (measured: within 1e-9 of 0.5 on the 0.20 m descent, where the cone is active
+    at touchdown), so a closed loop near the gait keeps the 0.1 margin to the ground's
+    0.6; pitch and knees stay within 1e-3 rad of their bounds (measured 0.6 mrad: the
+    Hermite cubic between two points that touch a bound)."""
+    t = np.linspace(0.0, gait.duration, 1001)
+    x, u = gait.state_at(t), gait.input_at(t)
+    lam = np.array(walker.grf.map(t.size)(x, u))
+    assert lam[1].min() >= OPTIONS.normal_force_min
+    assert np.max(np.abs(lam[0]) / lam[1]) <= OPTIONS.mu_design + 1e-3
+    assert x[2].min() >= OPTIONS.pitch_min - 1e-3 and x[2].max() <= OPTIONS.pitch_max + 1e-3
+    knees = x[[4, 6]]
+    assert knees.min() >= OPTIONS.knee_min - 1e-3 and knees.max() <= OPTIONS.knee_max + 1e-3
+
+
 def test_virtual_constraints(gait):
-    """q[3:7] on the Bezier polynomials at every node and midpoint (solver tolerance),
-    and the joint velocities within 0.01 rad/s of the Bezier derivative (the
-    collocation's discretization error; they are not imposed except at t = 0)."""
-    K = gait.nodes - 1
+    """q[3:7] and dq[3:7] on the Bezier polynomials B and their derivative at every node,
+    and the accelerations on the second derivative at t = 0 (solver tolerance). The
+    midpoint positions follow from the collocation: they lie on the Hermite cubic through
+    the nodes, within its interpolation error max|B^(4)| dt^4 / (384 T^4) of the quintic
+    (measured up to 0.96 of that bound, 3e-5 rad). The accelerations f(x, u) follow
+    B''(s) / T^2 within 1 % of its largest value (measured 0.35 %, 0.14 rad/s^2), and the
+    torques do not ring between node and midpoint: |u_mid - (u_k + u_k+1) / 2| <= 0.05
+    N m (measured 0.03; a free alternating mode +c / -c/2 of the accelerations would show
+    there, at 0.1-0.3 N m)."""
+    K, T = gait.nodes - 1, gait.duration
+    dt = T / K
     s_nodes = np.arange(K + 1) / K
     s_mid = (np.arange(K) + 0.5) / K
-    assert np.abs(gait.x[3:7] - bezier(gait.bezier, s_nodes)).max() <= 1e-8
-    assert np.abs(gait.x_mid[3:7] - bezier(gait.bezier, s_mid)).max() <= 1e-8
-    velocity = bezier_derivative(gait.bezier, s_nodes) / gait.duration
-    assert np.abs(gait.x[10:14, 0] - velocity[:, 0]).max() <= 1e-8
-    assert np.abs(gait.x[10:14] - velocity).max() <= 0.01
+    alpha = gait.bezier
+    d1 = _derivative(alpha)
+    d2 = _derivative(d1)
+    d4 = _derivative(_derivative(d2))
+    assert np.abs(gait.x[3:7] - bezier(alpha, s_nodes)).max() <= 1e-8
+    assert np.abs(gait.x[10:14] - bezier(d1, s_nodes) / T).max() <= 1e-8
+    assert np.abs(gait.dx[10:14, 0] - bezier(d2, 0.0) / T**2).max() <= 1e-6
+    s_fine = np.linspace(0.0, 1.0, 2001)
+    q4_max = np.abs(bezier(d4, s_fine)).max() / T**4
+    mid_error = np.abs(gait.x_mid[3:7] - bezier(alpha, s_mid)).max()
+    assert mid_error <= q4_max * dt**4 / 384 + 1e-8
+    assert mid_error == pytest.approx(gait.meta["vc_midpoint_error"], rel=1e-12)
+    acc_max = np.abs(bezier(d2, s_fine)).max() / T**2
+    acc_error = np.abs(gait.dx[10:14] - bezier(d2, s_nodes) / T**2).max()
+    assert acc_error <= 0.01 * acc_max
+    assert acc_error == pytest.approx(gait.meta["vc_acceleration_error"], rel=1e-12)
+    assert np.abs(gait.u_mid - (gait.u[:, :-1] + gait.u[:, 1:]) / 2).max() <= 0.05
+    assert np.allclose(bezier_derivative(alpha, s_nodes), bezier(d1, s_nodes), atol=1e-12)
 
 
 def test_stance_toe_pinned(walker, gait):
@@ -99,11 +165,13 @@ def test_stance_toe_pinned(walker, gait):
 
 def test_impact_reset_gives_initial_state(walker, gait):
     """Impact + relabel + re-basing sends x_T to x_0 (all 14 entries, 1e-6: the solver
-    tolerance), with a physical impulse and the trailing toe lifting off."""
+    tolerance), with a physical impulse (at least 1 N s, in the design friction cone
+    mu_design = 0.5) and the trailing toe lifting off."""
     x_reset, impulse, v_trailing = reset_map(walker, gait.x[:, -1])
     assert np.abs(x_reset - gait.x[:, 0]).max() <= 1e-6
-    assert impulse[1] > 0
-    assert abs(impulse[0]) <= OPTIONS.friction * impulse[1] + 1e-9
+    assert impulse[1] >= OPTIONS.impulse_min - 1e-9
+    assert abs(impulse[0]) <= OPTIONS.mu_design * impulse[1] + 1e-9
+    assert abs(impulse[0]) / impulse[1] == pytest.approx(gait.meta["impulse_friction_ratio"])
     assert v_trailing[1] >= -1e-9
 
 
@@ -164,23 +232,21 @@ def _replay(walker, gait: Gait, kp: float, kd: float, dt: float = 1e-3) -> np.nd
 
 def test_replay_in_the_plant(walker, gait):
     """The gait's torques in the stance-constrained plant (walker.f, RK4 at 1 ms) keep
-    the actuated joints within 5e-3 rad of the gait (the joint coordinates are angles:
-    on the 0.4 m links that is 2 mm at the knee).
+    the actuated joints within 2e-3 rad of the gait over the whole step open loop (the
+    joint coordinates are angles: on the 0.4 m links that is 0.8 mm at the knee), and
+    within 1e-4 rad with a weak PD on the actuated joints.
 
     The single-stance walker is an unstable inverted pendulum (its zero dynamics grow
-    by e in about 0.25 s), so the collocation's discretization error (~1e-4 at the
-    nodes) grows open loop: the shipped gaits stay within 1.8 mrad over the first half
-    step and reach 2-31 mrad at touchdown. The full-step check therefore adds a weak
-    PD on the actuated joints around the reference, Kp = 1 N m/rad and
-    Kd = 0.1 N m s/rad on the motor side (50 N m/rad and 5 N m s/rad at the joint,
-    about a third of the walker's gravitational stiffness m g l), which keeps them
-    within 1 mrad; the open-loop first half is checked as it is.
+    by e in about 0.25 s), so the collocation's discretization error grows open loop:
+    the shipped gaits stay within 0.05 mrad over the first half step and reach
+    0.06-0.95 mrad at touchdown. The PD, Kp = 1 N m/rad and Kd = 0.1 N m s/rad on the
+    motor side (50 N m/rad and 5 N m s/rad at the joint, about a third of the walker's
+    gravitational stiffness m g l), keeps them within 0.05 mrad.
     """
     open_loop = _replay(walker, gait, kp=0.0, kd=0.0)
-    half = open_loop.size // 2
-    assert open_loop[: half + 1].max() <= 5e-3
+    assert open_loop.max() <= 2e-3
     closed_loop = _replay(walker, gait, kp=1.0, kd=0.1)
-    assert closed_loop.max() <= 5e-3
+    assert closed_loop.max() <= 1e-4
 
 
 def test_metadata_matches_the_arrays(gait):
@@ -252,11 +318,33 @@ def test_direction_and_validation():
 
 # ----------------------------------------------------------------- optimizer
 def test_cold_start_guess_is_a_stance_pose(walker):
-    """The hand-made guess keeps the stance toe at the origin and swaps the legs."""
+    """The hand-made guess keeps the stance toe at the origin, swaps the legs, and lies
+    inside the posture bounds (pitch 0.12 rad, knees 0.5-1.3 rad)."""
     guess = cold_start_guess(walker)
     q = np.hstack([guess.x[:7], guess.x_mid[:7]])
     assert np.abs(np.array(walker.p_stance.map(q.shape[1])(q))).max() <= 1e-12
     assert np.allclose(guess.x[[3, 4, 5, 6], 0], guess.x[[5, 6, 3, 4], -1])
+    assert OPTIONS.pitch_min < q[2].min() and q[2].max() < OPTIONS.pitch_max
+    assert OPTIONS.knee_min < q[[4, 6]].min() and q[[4, 6]].max() < OPTIONS.knee_max
+
+
+@pytest.mark.parametrize(
+    ("field", "options"),
+    [
+        ("mu_design", {"mu_design": 0.7}),
+        ("mu_design", {"mu_design": 0.0}),
+        ("knee_min", {"knee_min": 2.5}),
+        ("knee_min", {"knee_min": -0.1}),
+        ("knee_max", {"knee_max": 4.0}),
+        ("pitch_min", {"pitch_min": 0.5}),
+        ("pitch_max", {"pitch_max": 2.0}),
+    ],
+)
+def test_posture_and_friction_options_are_validated(field, options):
+    """mu_design in (0, friction]; 0 <= knee_min < knee_max <= pi;
+    -1.5 <= pitch_min < pitch_max <= 1.5 (the error names the bad field and value)."""
+    with pytest.raises(ValueError, match=rf"{field} = "):
+        GaitOptions(**options)
 
 
 def test_iteration_limit_raises_gait_error(walker):
@@ -269,7 +357,7 @@ def test_iteration_limit_raises_gait_error(walker):
 
 def test_impossible_height_raises_gait_error(walker):
     """A 1.5 m rise puts the toes 1.68 m apart at touchdown, beyond the reach of the two
-    0.8 m legs: IPOPT reports the problem infeasible (about 9 s). (0.6 m, by contrast,
+    0.8 m legs: IPOPT reports the problem infeasible (about 7 s). (0.6 m, by contrast,
     is feasible for this model within the 100 N m torque bound.)"""
     with pytest.raises(GaitError, match="Infeasible") as err:
         optimize_gait(walker, 1.5, initial=LIBRARY.get(0.2, "up"))

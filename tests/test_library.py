@@ -96,6 +96,10 @@ def test_index_agrees_with_the_gait_files():
         assert row["step_length_m"] == pytest.approx(0.75, abs=1e-6)
         assert row["duration_s"] == pytest.approx(1.0)
         assert row["iterations"] > 0 and row["solve_s"] > 0
+        for key in ("pitch_range_rad", "knee_range_rad", "hip_z_max_m", "max_friction_ratio"):
+            assert row[key] == gait.meta[key], key
+    assert index["options"]["mu_design"] == 0.5 and index["options"]["friction"] == 0.6
+    assert index["options"]["knee_min"] == 0.1 and index["options"]["pitch_max"] == 0.45
 
 
 def test_save_and_load_round_trip(tmp_path):
@@ -165,8 +169,13 @@ def test_format_table_without_frost(tmp_path):
     assert "FROST" not in table
     assert lines[0].startswith("| height [m] | direction | status | iterations")
     cells = [len(re.findall(r"(?<!\\)\|", line)) for line in lines]  # unescaped pipes
-    assert cells == [10] * len(lines)
+    assert cells == [15] * len(lines)
     assert "| 0.075 | down | Solve_Succeeded |" in table
+    assert lines[0].endswith("| hip z max [m] | max \\|lam_x\\|/lam_z | min lam_z [N] |")
+    flat = LIBRARY.get(0.0).meta
+    lo, hi = flat["pitch_range_rad"]
+    assert f"| {lo:+.3f} to {hi:+.3f} |" in lines[2]
+    assert f"| {flat['max_friction_ratio']:.3f} | {flat['min_normal_force_N']:.1f} |" in lines[2]
     assert frost_comparison(tmp_path / "missing.json") is None
 
 
