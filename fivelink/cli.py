@@ -7,6 +7,7 @@ import json
 import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -179,8 +180,6 @@ def cmd_gaits_list(args: argparse.Namespace) -> int:
 
 
 def cmd_animate(args: argparse.Namespace) -> int:
-    import time
-
     from . import viz
     from .model import Walker
 
@@ -497,6 +496,100 @@ def cmd_compare_io(args: argparse.Namespace) -> int:
     return 0
 
 
+def _staircase_rises(args: argparse.Namespace) -> tuple[float, ...]:
+    from .climb import DEFAULT_RISES
+
+    if args.random is not None:
+        rng = np.random.default_rng(args.seed)
+        return tuple(float(r) for r in rng.uniform(-args.rise_max, args.rise_max, args.random))
+    if args.staircase:
+        try:
+            rises = [float(v) for v in args.staircase.split(",") if v.strip()]
+        except ValueError:
+            raise FiveLinkError(
+                f"--staircase {args.staircase!r}: expected rises in m separated by commas, "
+                f"e.g. '0.1,0.1,0,-0.05'"
+            ) from None
+    else:
+        rises = list(DEFAULT_RISES)
+    if args.steps is not None:
+        rises = [rises[i % len(rises)] for i in range(args.steps)]
+    return tuple(rises)
+
+
+def cmd_climb(args: argparse.Namespace) -> int:
+    from . import climb as cl
+    from . import viz
+    from .plots import plot_climb
+
+    config = cl.ClimbConfig(
+        rises=_staircase_rises(args),
+        N=args.N,
+        backend=args.solver,
+        codegen=False if args.no_codegen else None,
+        preview_s=args.preview,
+        torque_noise=args.torque_noise,
+        seed=args.seed,
+        mass_scale=args.mass_scale,
+    )
+    walker = cl.Walker()
+    print(
+        f"climbing {len(config.rises)} steps, rises [m]: "
+        + ", ".join(f"{r:+.3f}" for r in config.rises),
+        flush=True,
+    )
+    result = cl.climb(config, walker=walker, progress=not args.quiet)
+    print(
+        "| step | rise [m] | touchdown err [mm] | landing offset [mm] | max track err | "
+        "min λz [N] | max |λx|/λz | solve ms |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for r in result.rows:
+        print(
+            f"| {r['step'] + 1} | {r['rise_m']:+.3f} | {1e3 * r['touchdown_error_m']:.2f} | "
+            f"{1e3 * r['landing_offset_m']:+.1f} | {r['pos_err_max']:.4f} | "
+            f"{r['min_normal_force_N']:.1f} | {r['max_friction_ratio']:.3f} | "
+            f"{r['solve_ms_median']:.2f} |"
+        )
+    m = result.metrics
+    print(
+        f"steps completed: {m['steps_completed']}/{m['steps_planned']}, "
+        f"failure: {m['failure'] or 'none'}, wall {m['wall_s']:.1f} s"
+    )
+    stairs = result.staircase.boxes()
+    if args.html:
+        print(
+            f"animation: {viz.write_html(walker, result.t, result.q_physical, stairs, args.html)}"
+        )
+    if args.png:
+        print(f"plot: {plot_climb(args.png, result, walker)}")
+    if args.run:
+        print(f"run: {viz.save_run(args.run, result.t, result.q_physical, stairs)}")
+    if args.json:
+        write_json(args.json, "climb", cl.config_params(config), m, result.rows)
+    if args.serve:
+        vis = viz.serve(walker, result.t, result.q_physical, stairs, host=args.host, loop=args.loop)
+        try:
+            print("Ctrl-C stops the server")
+            while True:
+                time.sleep(3600)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            vis.close()
+    return 0 if m["failure"] is None else 1
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    rows, metrics = bench.run(quick=args.quick)
+    bench.print_tables(rows, metrics)
+    if args.json:
+        write_json(args.json, "bench", {"quick": args.quick, "period_ms": 5.0}, metrics, rows)
+    return 0
+
+
 def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
     if single:
         p.add_argument("--height", type=float, default=0.05, help="stair rise [m]")
@@ -605,6 +698,47 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--height", type=float, default=0.05)
     p.add_argument("--direction", choices=("up", "down"), default="up")
     p.set_defaults(func=cmd_compare_io)
+
+    p = sub.add_parser("climb", help="walk up and down a staircase (the main job)")
+    p.add_argument(
+        "--staircase",
+        help="rises [m], one per step, e.g. '0.1,0.1,0,-0.05' "
+        "(default: 6 x 0.10 up, a landing, 4 x 0.05 down)",
+    )
+    p.add_argument("--steps", type=_positive_int, help="number of steps (the rises repeat)")
+    p.add_argument(
+        "--random",
+        type=_positive_int,
+        metavar="N",
+        help="N steps of random rises in [-rise-max, rise-max] (seeded)",
+    )
+    p.add_argument("--rise-max", type=float, default=0.15, help="[m] for --random")
+    p.add_argument(
+        "--preview",
+        type=float,
+        default=None,
+        help="[s] a step's rise becomes known this long before its touchdown",
+    )
+    p.add_argument("--N", type=_positive_int, default=10)
+    p.add_argument("--solver", choices=BACKENDS, default=None)
+    p.add_argument("--no-codegen", action="store_true")
+    p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")
+    p.add_argument("--mass-scale", type=float, default=1.0, help="plant D scaled")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--html", default="climb.html", help="animation file ('' for none)")
+    p.add_argument("--png", default="climb.png", help="plot file ('' for none)")
+    p.add_argument("--run", help="write the run file for 'fivelink animate'")
+    p.add_argument("--serve", action="store_true", help="play it in the browser (meshcat)")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--loop", action="store_true")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--json")
+    p.set_defaults(func=cmd_climb)
+
+    p = sub.add_parser("bench", help="solve and evaluation times, generated C vs in process")
+    p.add_argument("--quick", action="store_true", help="N = 10 only, shorter runs")
+    p.add_argument("--json", help="write every row as JSON")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("gaits", help="the stair gait library")
     gsub = p.add_subparsers(dest="gaits_command", required=True)

@@ -103,6 +103,10 @@ class TrackConfig:
     preview_from: float | None = None  # [m] old gait tracked until t_d (Table IV)
     t_d: float = 0.055  # [s] switch time of the preview experiment
     contact_constraints: bool = True  # predicted stance force in a friction cone (not in the study)
+    terminal_cost: str | None = None  # None: Q_term = I (the study); "tvlqr": cost-to-go
+    solver_options: dict | None = None  # passed to the back end (see nmpc.solvers)
+    position_weight: float = 1.0  # Q = diag(position_weight I_7, velocity_weight I_7)
+    velocity_weight: float = 1.0
 
     def check(self) -> None:
         if self.direction not in ("up", "down"):
@@ -135,6 +139,7 @@ class TrackResult:
     plant: HybridPlant
     metrics: dict = field(default_factory=dict)
     generated: bool = False
+    controller: object = None  # the nmpc.TrackingNMPC that ran (its back end, compile info)
 
     @property
     def pre_impact(self) -> int:
@@ -211,6 +216,8 @@ def _controller(config: TrackConfig, walker: Walker, x_ref, u_ref) -> nmpc.Track
         u_max=u_max,
         soft_bounds=config.slack,
         codegen=config.codegen,
+        terminal_cost=config.terminal_cost,
+        solver_options=config.solver_options,
         backend=config.backend or nmpc.DEFAULT_BACKEND,
     )
     if config.swing_foot_weight > 0:
@@ -220,8 +227,10 @@ def _controller(config: TrackConfig, walker: Walker, x_ref, u_ref) -> nmpc.Track
     if config.contact_constraints:
         path, lo, hi = contact_path(walker)
         kwargs.update(path=path, path_min=lo, path_max=hi)
+    Q = np.diag([config.position_weight] * 7 + [config.velocity_weight] * 7)
+    kwargs["Q_term"] = Q
     return nmpc.TrackingNMPC(
-        walker.f, 14, 4, config.dt, config.N, np.eye(14), np.eye(4), x_ref, u_ref, **kwargs
+        walker.f, 14, 4, config.dt, config.N, Q, np.eye(4), x_ref, u_ref, **kwargs
     )
 
 
@@ -268,7 +277,7 @@ def track(
 
     steps = u_ref.shape[1] + EXTRA_SAMPLES
     sim = nmpc.simulate(ctl, plant, x0, steps, stop=stop, progress=progress)
-    result = TrackResult(config, sim, x_ref, u_ref, plant, generated=ctl.generated)
+    result = TrackResult(config, sim, x_ref, u_ref, plant, generated=ctl.generated, controller=ctl)
     result.metrics = track_metrics(result, walker)
     return result
 

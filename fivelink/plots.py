@@ -183,3 +183,53 @@ def plot_table(path, rows, table: str) -> Path:
         ax.grid(alpha=0.3, axis="y")
     fig.suptitle(table)
     return save_figure(fig, path)
+
+
+def plot_climb(path, result, walker) -> Path:
+    """A climb: joint angles (physical legs) and both toes' heights over the treads."""
+    t, q = result.t, result.q_physical
+    fig, axes = new_figure(3, 1, size=(12.0, 9.0))
+    ax = axes[0, 0]
+    for i, name in zip(range(3, 7), ["q1 right", "q2 right", "q1 left", "q2 left"]):
+        ax.plot(t, q[i], lw=1.1, label=name)
+    ax.plot(t, q[2], lw=1.1, color="k", label="pitch")
+    ax.set_ylabel("angle [rad]")
+    ax.legend(fontsize=8, ncol=5)
+    ax.grid(alpha=0.3)
+    ax = axes[1, 0]
+    toes = {"right_toe": [], "left_toe": []}
+    model = walker.pin_model
+    import pinocchio as pin
+
+    data = model.createData()
+    for k in range(q.shape[1]):
+        q_pin = np.zeros(7)
+        q_pin[walker.perm] = q[:, k]
+        pin.framesForwardKinematics(model, data, q_pin)
+        for name in toes:
+            toes[name].append(data.oMf[model.getFrameId(name)].translation[[0, 2]])
+    right, left = np.array(toes["right_toe"]).T, np.array(toes["left_toe"]).T
+    ax.plot(t, right[1], color="tab:blue", label="right toe z")
+    ax.plot(t, left[1], color="tab:orange", label="left toe z")
+    for row in result.rows:
+        ax.axhline(row["touchdown_z_m"], color="0.75", lw=0.8, ls=":")
+    ax.set_ylabel("toe height [m]")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax = axes[2, 0]
+    for x0, x1, top in result.staircase.boxes():
+        ax.fill_between([x0, x1], [top - 0.5, top - 0.5], [top, top], color="0.82", lw=0)
+    ax.plot(right[0], right[1], color="tab:blue", lw=1.0, label="right toe")
+    ax.plot(left[0], left[1], color="tab:orange", lw=1.0, label="left toe")
+    ax.plot(q[0], q[1], color="k", lw=1.0, label="hip")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("z [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    m = result.metrics
+    fig.suptitle(
+        f"climb: {m['steps_completed']}/{m['steps_planned']} steps, "
+        f"failure: {m['failure'] or 'none'}"
+    )
+    return save_figure(fig, path)

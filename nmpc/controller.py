@@ -33,7 +33,7 @@ import numpy as np
 from .errors import ConfigurationError, NMPCError
 from .ocp import OCP
 from .solvers import make_backend
-from .terminal import linearize, lqr_terminal_cost
+from .terminal import linearize, lqr_terminal_cost, riccati_sequence
 
 __all__ = ["SolveResult", "TrackingNMPC", "RegulatorNMPC", "DEFAULT_BACKEND"]
 
@@ -139,12 +139,14 @@ class _RecedingHorizon(abc.ABC):
 
     # ------------------------------------------------------------------ setup
     def _check_terminal_cost(self, terminal_cost):
-        if terminal_cost is None or (isinstance(terminal_cost, str) and terminal_cost == "lqr"):
+        if terminal_cost is None or (
+            isinstance(terminal_cost, str) and terminal_cost in ("lqr", "tvlqr")
+        ):
             return terminal_cost
         P = np.asarray(terminal_cost, float)
         if P.shape != (self.nx, self.nx):
             raise ConfigurationError(
-                f"terminal_cost must be None, 'lqr' or a ({self.nx}, {self.nx}) matrix"
+                f"terminal_cost must be None, 'lqr', 'tvlqr' or a ({self.nx}, {self.nx}) matrix"
             )
         return P
 
@@ -190,15 +192,16 @@ class _RecedingHorizon(abc.ABC):
             return None
         if not isinstance(self._terminal_cost, str):
             return self._terminal_cost
+        if self._terminal_cost == "tvlqr":
+            return self._riccati()[end_index]
         if end_index not in self._P_cache:
             A, B = linearize(self.ocp.F, x_end, u_end)
             self._P_cache[end_index] = lqr_terminal_cost(A, B, self.ocp.Q_term, self.ocp.R)
         return self._P_cache[end_index]
 
-    def step(self, x, k: int = 0, w_preview=None) -> SolveResult:
-        """Solve at state x (nx,), sample k; ``w_preview`` (nx, N) overrides the preview
-        right-hand sides of this window (see TrackingNMPC.set_preview)."""
-        x = _check_x(x, self.nx)
+    def problem_data(self, x, k: int = 0, w_preview=None):
+        """What one solve at (x, k) hands to the back end: (w0, p, lbx, ubx, lam_g0,
+        lam_x0, warm, live stages, reference input at k)."""
         ocp = self.ocp
         x_ref, u_ref, c, t, live, end_index = self._window(k)
         w = self._preview_window(k) if w_preview is None else np.asarray(w_preview, float)
@@ -211,6 +214,14 @@ class _RecedingHorizon(abc.ABC):
             box = (x_ref[:, live] + lo, x_ref[:, live] + hi)
         lbx, ubx = ocp.variable_bounds(live, box)
         w0, lam_g0, lam_x0, warm = self._initial_guess(x, x_ref, u_ref)
+        return w0, p, lbx, ubx, lam_g0, lam_x0, warm, live, u_ref[:, 0]
+
+    def step(self, x, k: int = 0, w_preview=None) -> SolveResult:
+        """Solve at state x (nx,), sample k; ``w_preview`` (nx, N) overrides the preview
+        right-hand sides of this window (see TrackingNMPC.set_preview)."""
+        x = _check_x(x, self.nx)
+        ocp = self.ocp
+        w0, p, lbx, ubx, lam_g0, lam_x0, warm, live, u_ref0 = self.problem_data(x, k, w_preview)
         t0 = time.perf_counter()
         try:
             raw = self.backend.solve(w0, p, lbx, ubx, lam_g0, lam_x0, warm)
@@ -257,7 +268,7 @@ class _RecedingHorizon(abc.ABC):
             else float("inf")
         )
         return SolveResult(
-            self._fallback_input(u_ref[:, 0]),
+            self._fallback_input(u_ref0),
             X,
             U,
             f"failed: {status}",
@@ -300,7 +311,9 @@ class TrackingNMPC(_RecedingHorizon):
     (``ipopt``, ``fatrop``, ``sqp``, ``rti``), ``codegen`` (None: generated C for the
     back ends where it pays, ``rti`` and ``sqp``), ``solver_options``,
     ``terminal_cost`` (None: Q_term; "lqr": the LQR cost-to-go of the linearization at
-    the window end; or a matrix), ``terminal_constraint``.
+    the window end; "tvlqr": the time-varying LQR cost-to-go from the window end to the
+    reference end, by a Riccati recursion along the reference; or a matrix),
+    ``terminal_constraint``.
     """
 
     def __init__(self, f, nx, nu, dt, N, Q, R, x_ref, u_ref, shrinking: bool = True, **kwargs):
@@ -324,6 +337,14 @@ class TrackingNMPC(_RecedingHorizon):
         self.x_ref, self.u_ref, self.T = x_ref, u_ref, T
         self._preview: dict[int, np.ndarray] = {}
         self._P_cache = {}
+
+    def _riccati(self) -> np.ndarray:
+        """P_k along the reference (terminal_cost="tvlqr"), computed once per reference."""
+        if "riccati" not in self._P_cache:
+            self._P_cache["riccati"] = riccati_sequence(
+                self.ocp.F, self.x_ref, self.u_ref, self.ocp.Q, self.ocp.R, self.ocp.Q_term
+            )
+        return self._P_cache["riccati"]
 
     def set_preview(self, k_abs: int, w) -> None:
         """Eq 17: the dynamics row from sample k_abs to k_abs + 1 gets right-hand side w."""

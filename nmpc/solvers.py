@@ -94,7 +94,7 @@ class _NlpsolBackend(_Backend):
         super().__init__(ocp)
         self.name = name
         self.plugin = plugin
-        tag = f"{name}_N{ocp.N}"
+        tag = f"{name.replace('-', '_')}_N{ocp.N}"
         self.cold = ca.nlpsol(f"{tag}_cold", plugin, ocp.nlp(), options)
         self.warm = None
         if warm_options is not None:
@@ -111,7 +111,9 @@ class _NlpsolBackend(_Backend):
                         f"{tag}_warm_c", plugin, ocp.nlp(compact=True), {**compact, **warm_options}
                     )
                 )
-            compiled = [_compile(s, codegen_options) for s in gen]
+            # exact-Hessian code is large (the walker's: minutes at -O2): -O1 unless asked
+            opts = {"opt_level": "-O1", **(codegen_options or {})}
+            compiled = [_compile(s, opts) for s in gen]
             if all(c is not None for c in compiled):
                 self.generated = True
                 self.compile_info = compiled

@@ -9,7 +9,7 @@ import scipy.linalg
 
 from .errors import ConfigurationError
 
-__all__ = ["linearize", "controllable_basis", "lqr_terminal_cost"]
+__all__ = ["linearize", "controllable_basis", "lqr_terminal_cost", "riccati_sequence"]
 
 
 def linearize(F: ca.Function, x, u) -> tuple[np.ndarray, np.ndarray]:
@@ -74,3 +74,34 @@ def lqr_terminal_cost(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
     Pu = np.eye(n) - T @ T.T
     P = T @ Pc @ T.T + Pu @ Q @ Pu
     return 0.5 * (P + P.T)
+
+
+def riccati_sequence(
+    F, x_ref: np.ndarray, u_ref: np.ndarray, Q: np.ndarray, R: np.ndarray, P_end: np.ndarray
+) -> np.ndarray:
+    """Cost-to-go matrices P_k (T+1, n, n) of the time-varying LQR along a reference.
+
+    The discrete step F is linearized at (x_ref[:, k], u_ref[:, k]) and the Riccati
+    recursion runs backwards from P_T = P_end with stage cost Q, R:
+    P_k = Q + A^T P_{k+1} (A - B K_k), K_k = (R + B^T P_{k+1} B)^-1 B^T P_{k+1} A.
+    A finite-horizon recursion needs no stabilizability, so modes no input reaches
+    (a pinned contact) are fine. As a terminal cost at sample j, P_j tells a short
+    horizon what an error at j costs until the reference ends.
+    """
+    xs = ca.SX.sym("x", F.numel_in(0))
+    us = ca.SX.sym("u", F.numel_in(1))
+    y = F(xs, us)
+    AB = ca.Function("AB", [xs, us], [ca.jacobian(y, xs), ca.jacobian(y, us)])
+    T = u_ref.shape[1]
+    As, Bs = AB.map(T)(x_ref[:, :T], u_ref)
+    As, Bs = np.array(As), np.array(Bs)
+    n, m = x_ref.shape[0], u_ref.shape[0]
+    P = np.zeros((T + 1, n, n))
+    P[T] = P_end
+    for k in range(T - 1, -1, -1):
+        A, B = As[:, k * n : (k + 1) * n], Bs[:, k * m : (k + 1) * m]
+        PA, PB = P[k + 1] @ A, P[k + 1] @ B
+        K = np.linalg.solve(R + B.T @ PB, PB.T @ A)
+        Pk = Q + A.T @ PA - (A.T @ PB) @ K
+        P[k] = 0.5 * (Pk + Pk.T)
+    return P

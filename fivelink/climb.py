@@ -1,0 +1,409 @@
+"""Climbing a staircase: TT-NMPC step after step through impacts.
+
+For each step the controller tracks the library gait of that step's rise, re-based to
+the current stance toe (world frame). At touchdown the plant applies the impact map
+and the relabel map (:class:`~fivelink.hybrid.HybridPlant`); the controller then
+switches to the next step's gait and absorbs the mismatch between the post-impact
+state and the gait's start (a change of stair height included) by feedback: the
+previous solution is not a warm start for a new reference, so each step starts cold.
+
+Rises between the library's (e.g. 0.083 m) use a gait blended linearly between the
+two library gaits that bracket it (flat ground and 0.04 m below 0.04 m): states,
+torques and forces are interpolated sample by sample. A blend is not an exact
+solution of the dynamics; the feedback corrects it, and the swing-foot cost (whose
+reference is the blend's swing-toe path, moved at touchdown onto the true tread) lands
+the toe on the stair.
+
+Perception preview: the rise of the step being taken becomes known ``preview_s``
+before that step's planned touchdown (the gait's duration). Until then the controller
+assumes the previous step's rise (a staircase of constant height); when the true rise
+becomes known, the reference switches to its gait and the dynamics row at the switch
+carries the jump of the reference as its right-hand side (eq 17), as in Table IV.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field
+
+import casadi as ca
+import numpy as np
+
+import nmpc
+
+from .errors import FiveLinkError
+from .experiments import DT, U_MAX, X_MAX, contact_path
+from .gait import Gait
+from .hybrid import HybridPlant, Staircase, physical_q, rebase_reference
+from .library import GaitLibrary
+from .model import Walker
+
+__all__ = ["ClimbConfig", "ClimbResult", "climb", "DEFAULT_RISES", "gait_for_rise"]
+
+# the README's main job: 6 steps up of 0.10 m, a landing, 4 steps down of 0.05 m
+DEFAULT_RISES = (0.10,) * 6 + (0.0,) + (-0.05,) * 4
+TREAD = 0.75  # [m] = the gaits' step length, so every step lands where its gait does
+
+
+@dataclass(frozen=True)
+class ClimbConfig:
+    """A staircase and how to climb it."""
+
+    rises: tuple[float, ...] = DEFAULT_RISES  # [m] one per step (> 0 up, < 0 down)
+    tread: float = TREAD  # [m]
+    N: int = 10
+    dt: float = DT
+    backend: str | None = None
+    codegen: bool | None = None
+    preview_s: float | None = None  # [s] rise known this long before touchdown; None: always
+    swing_foot_weight: float = 0.0
+    position_weight: float = 100.0  # Q = diag(position_weight I_7, velocity_weight I_7)
+    velocity_weight: float = 1.0
+    terminal_cost: str | None = None
+    torque_noise: float = 0.0  # [N m]
+    seed: int = 0
+    mass_scale: float = 1.0
+    input_scale: float = 1.0
+    phase_indexing: bool = True  # reference sample from the hip's progress, not the clock
+    transition: str = "blend"  # how a known change of rise enters: "blend" or "switch" (eq 17)
+    failures_in_row: int = 20  # this many failed solves in a row end the run
+    extra_samples: int = 40  # samples past a gait's end allowed before "no touchdown"
+
+    def check(self) -> None:
+        if not self.rises:
+            raise FiveLinkError("a staircase needs at least one step")
+        bad = [r for r in self.rises if not np.isfinite(r) or abs(r) > 0.2 + 1e-9]
+        if bad:
+            raise FiveLinkError(f"rises {bad} are outside the gait library's range [-0.20, 0.20] m")
+        if self.preview_s is not None and not self.preview_s > 0:
+            raise FiveLinkError(f"preview must be > 0 s, got {self.preview_s}")
+        if self.torque_noise < 0:
+            raise FiveLinkError(f"torque noise sigma must be >= 0, got {self.torque_noise}")
+        if self.transition not in ("blend", "switch"):
+            raise FiveLinkError(f"transition {self.transition!r}: valid are 'blend', 'switch'")
+
+
+@dataclass
+class ClimbResult:
+    """A climb: the run in world coordinates, one row per completed step."""
+
+    config: ClimbConfig
+    staircase: Staircase
+    t: np.ndarray  # (n,) [s]
+    x: np.ndarray  # (14, n) plant states, stance leg labelled "right"
+    q_physical: np.ndarray  # (7, n) configurations with physical leg labels
+    u: np.ndarray  # (4, n-1) applied torques [N m]
+    rows: list[dict] = field(default_factory=list)
+    metrics: dict = field(default_factory=dict)
+
+
+def _blend(a: Gait, b: Gait, weight: float, height: float) -> Gait:
+    """Gait (1 - weight) a + weight b, sample by sample (same nodes and duration)."""
+    arrays = {}
+    for name in ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier"):
+        arrays[name] = (1 - weight) * getattr(a, name) + weight * getattr(b, name)
+    meta = {"blend_of": [a.height, b.height], "blend_weight": weight}
+    return Gait(height=height, meta=meta, **arrays)
+
+
+def gait_for_rise(library: GaitLibrary, rise: float) -> Gait:
+    """The library gait of this signed rise, or a blend of the two that bracket it."""
+    levels = sorted({0.0, *library.heights, *(-h for h in library.heights)})
+    for h in levels:
+        if abs(h - rise) <= 1e-9:
+            return library.get(h)
+    if not levels[0] <= rise <= levels[-1]:
+        raise FiveLinkError(f"rise {rise} m is outside the library [{levels[0]}, {levels[-1]}] m")
+    hi = next(h for h in levels if h > rise)
+    lo = max(h for h in levels if h < rise)
+    weight = (rise - lo) / (hi - lo)
+    return _blend(library.get(lo), library.get(hi), weight, rise)
+
+
+class _StepReference:
+    """The reference of one step in world coordinates."""
+
+    def __init__(
+        self, x_ref: np.ndarray, u_ref: np.ndarray, target_z: float, known: bool, toe: np.ndarray
+    ):
+        self.toe = toe  # (2,) [m] where the reference puts the stance toe
+        self.x_ref = x_ref  # (14, T+1)
+        self.u_ref = u_ref  # (4, T)
+        self.target_z = target_z  # [m] world height of the tread this step lands on
+        self.known = known  # False while the controller assumes the previous rise
+
+
+def climb(
+    config: ClimbConfig = ClimbConfig(),
+    walker: Walker | None = None,
+    library: GaitLibrary | None = None,
+    progress: bool = False,
+) -> ClimbResult:
+    """Walk the staircase of ``config`` with TT-NMPC through every impact."""
+    config.check()
+    walker = walker or Walker()
+    lib = library or GaitLibrary.load()
+    stairs = Staircase.from_rises(list(config.rises), tread=config.tread)
+    plant = HybridPlant(
+        walker,
+        config.dt,
+        stairs,
+        u_min=-U_MAX,
+        u_max=U_MAX,
+        input_noise=config.torque_noise,
+        seed=config.seed,
+        mass_scale=config.mass_scale,
+        input_scale=config.input_scale,
+    )
+    first = gait_for_rise(lib, config.rises[0])
+    ctl = _controller(config, walker, first)
+    x = first.x[:, 0].copy()
+    t_start = time.perf_counter()
+    xs, us, rows = [x.copy()], [], []
+    step, k, fails_in_row, failure = 0, 0, 0, None
+    solve_ms: list[float] = []
+    ref = _begin_step(ctl, walker, lib, config, plant, step, known=_known_at_start(config))
+    k_known = _known_sample(config, ref)
+    k_ref = 0
+    while failure is None:
+        if k_known is not None and k == k_known:  # the true rise becomes known now
+            ref = _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k)
+            k_known = None
+        k_ref = _phase_index(ref, x, k_ref, plant.stance_toe) if config.phase_indexing else k
+        res = ctl.step(x, k_ref)
+        solve_ms.append(1e3 * res.solve_time)
+        fails_in_row = 0 if res.success else fails_in_row + 1
+        applied = plant.applied_input(res.u0)
+        x = plant.step(x, applied)
+        us.append(applied)
+        xs.append(x.copy())
+        if plant.failure is not None:
+            failure = plant.failure.cause
+            break
+        if fails_in_row >= config.failures_in_row:
+            failure = f"{fails_in_row} solver failures in a row"
+            break
+        if plant.last_event is not None:
+            rows.append(_step_row(step, plant, ref, xs, solve_ms, config))
+            if progress:
+                print(
+                    f"  step {step + 1}/{len(config.rises)}: touchdown error "
+                    f"{1e3 * rows[-1]['touchdown_error_m']:.2f} mm",
+                    flush=True,
+                )
+            step += 1
+            solve_ms = []
+            if step >= len(config.rises):
+                break
+            ref = _begin_step(ctl, walker, lib, config, plant, step, known=_known_at_start(config))
+            k_known = _known_sample(config, ref)
+            k, k_ref = 0, 0
+            continue
+        k += 1
+        if k > ref.u_ref.shape[1] + config.extra_samples:
+            failure = "no touchdown"
+    x_arr = np.stack(xs, axis=1)
+    n = x_arr.shape[1]
+    flags = np.array(plant.stance_is_right_samples[:n], bool)
+    q_phys = physical_q(x_arr[:7], flags)
+    result = ClimbResult(
+        config,
+        stairs,
+        config.dt * np.arange(n),
+        x_arr,
+        q_phys,
+        np.stack(us, axis=1) if us else np.zeros((4, 0)),
+        rows,
+    )
+    result.metrics = _metrics(result, plant, failure, time.perf_counter() - t_start)
+    return result
+
+
+def _phase_index(ref: _StepReference, x: np.ndarray, k_prev: int, toe: np.ndarray) -> int:
+    """Reference sample whose hip position over the stance toe matches the walker's.
+
+    The hip moves forward monotonically over the stance toe during a step, so its
+    horizontal distance to the toe is a phase variable (the role the stance-leg angle
+    plays in HZD): tracking the reference at the walker's own phase, not the clock's,
+    keeps a walker that is late or early from being pulled along by time. The index
+    never moves back, and the phase only picks the sample (velocities stay in the
+    cost, so the walker is still driven to the gait's pace).
+    """
+    hip = ref.x_ref[0] - ref.toe[0]  # hip ahead of the stance toe, reference and walker
+    T = ref.u_ref.shape[1]
+    k = int(np.searchsorted(hip[:T], x[0] - toe[0]))
+    return int(min(max(k, k_prev), T - 1))
+
+
+def _known_at_start(config: ClimbConfig) -> bool:
+    return config.preview_s is None
+
+
+def _known_sample(config: ClimbConfig, ref: _StepReference) -> int | None:
+    """Sample of the step at which its true rise becomes known (None: known already)."""
+    if config.preview_s is None or ref.known:
+        return None
+    T = ref.u_ref.shape[1]
+    return max(1, T - int(round(config.preview_s / config.dt)))
+
+
+def blend_references(x_a, u_a, x_b, u_b, dt: float, k_start: int = 0):
+    """A reference that follows (x_a, u_a) until sample k_start and then moves smoothly
+    onto (x_b, u_b), reaching it at the end: s(k) = 3 tau^2 - 2 tau^3 with tau running
+    from 0 at k_start to 1 at T. Positions and torques blend as (1 - s) a + s b; rates
+    carry the blend's own rate, (1 - s) dq_a + s dq_b + ds/dt (q_b - q_a), so the
+    reference stays consistent (its rates are its positions' derivatives)."""
+    T = u_a.shape[1]
+    if x_b.shape != x_a.shape or u_b.shape != u_a.shape:
+        raise FiveLinkError(f"references of different lengths: {x_a.shape} and {x_b.shape}")
+    k = np.arange(T + 1)
+    span = max(T - k_start, 1)
+    tau = np.clip((k - k_start) / span, 0.0, 1.0)
+    s = 3 * tau**2 - 2 * tau**3
+    ds = np.where((k >= k_start) & (k <= T), 6 * tau * (1 - tau) / (span * dt), 0.0)
+    x = (1 - s) * x_a + s * x_b
+    x[7:] += ds * (x_b[:7] - x_a[:7])
+    u = (1 - s[:-1]) * u_a + s[:-1] * u_b
+    return x, u
+
+
+def _reference_toe(plant: HybridPlant, step: int) -> np.ndarray:
+    """Where a step's reference puts its stance toe: where it actually came down (the
+    gait is a motion over the stance toe). Landing offsets then add up from step to
+    step; they stay millimetres per step (the rows report them), well inside the
+    0.15 m between a landing point and its riser."""
+    return plant.stance_toe.copy()
+
+
+def _gait_reference(lib, rise: float, dt: float, toe: np.ndarray):
+    x_ref, u_ref = gait_for_rise(lib, rise).sample(dt)
+    return rebase_reference(x_ref, toe), u_ref
+
+
+def _begin_step(ctl, walker, lib, config, plant, step, known: bool) -> _StepReference:
+    """Reference of step ``step``. With its rise known: its gait, entered by a smooth
+    transition from the previous step's gait when the rise changes (the walker starts
+    the step from the previous gait's touchdown). Unknown yet: the previous step's gait
+    (a staircase of constant height is assumed until the preview arrives)."""
+    rise = config.rises[step]
+    previous = config.rises[step - 1] if step > 0 else rise
+    known = known or step == 0 or abs(previous - rise) < 1e-12
+    toe = _reference_toe(plant, step)
+    x_prev, u_prev = _gait_reference(lib, previous, config.dt, toe)
+    if known and abs(previous - rise) > 1e-12:
+        x_new, u_new = _gait_reference(lib, rise, config.dt, toe)
+        x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, config.dt, 0)
+    else:
+        x_ref, u_ref = x_prev, u_prev
+    ref = _StepReference(x_ref, u_ref, toe[1] + (rise if known else previous), known, toe)
+    ctl.set_reference(ref.x_ref, ref.u_ref)
+    ctl.reset()  # a new reference: the shifted previous plan is no warm start
+    return ref
+
+
+def _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k) -> _StepReference:
+    """The step's true rise is known from sample k on: the reference moves from the
+    assumed gait onto the true one over the rest of the step ("blend"), or jumps to it
+    at k with the jump as the preview right-hand side of eq 17 ("switch")."""
+    rise = config.rises[step]
+    toe = _reference_toe(plant, step)
+    x_new, u_new = _gait_reference(lib, rise, config.dt, toe)
+    if config.transition == "blend":
+        x_mix, u_mix = blend_references(ref.x_ref, ref.u_ref, x_new, u_new, config.dt, k)
+        ctl.set_reference(x_mix, u_mix)
+    else:
+        x_mix, u_mix = ref.x_ref.copy(), ref.u_ref.copy()
+        x_mix[:, k:] = x_new[:, k:]
+        u_mix[:, k:] = u_new[:, k:]
+        ctl.set_reference(x_mix, u_mix)
+        ctl.set_preview(k - 1, x_new[:, k] - ref.x_ref[:, k])  # eq 17
+    return _StepReference(x_mix, u_mix, toe[1] + rise, True, toe)
+
+
+def _controller(config: ClimbConfig, walker: Walker, gait: Gait) -> nmpc.TrackingNMPC:
+    x_ref, u_ref = gait.sample(config.dt)
+    path, lo, hi = contact_path(walker)
+    xs = ca.SX.sym("x", 14)
+    kwargs = dict(
+        Q_term=np.eye(14),
+        x_min=-X_MAX,
+        x_max=X_MAX,
+        u_min=-U_MAX,
+        u_max=U_MAX,
+        backend=config.backend or nmpc.DEFAULT_BACKEND,
+        codegen=config.codegen,
+        path=path,
+        path_min=lo,
+        path_max=hi,
+    )
+    if config.swing_foot_weight > 0:
+        kwargs.update(
+            output=ca.Function("swing_toe", [xs], [walker.p_swing(xs[:7])]),
+            output_weight=config.swing_foot_weight * np.eye(2),
+        )
+    # base x is unbounded on a staircase: eq 14's 10 m would end the walk
+    kwargs["x_min"] = np.where(np.arange(14) == 0, -np.inf, -X_MAX)
+    kwargs["x_max"] = np.where(np.arange(14) == 0, np.inf, X_MAX)
+    Q = np.diag([config.position_weight] * 7 + [config.velocity_weight] * 7)
+    kwargs.update(Q_term=Q, terminal_cost=config.terminal_cost)
+    return nmpc.TrackingNMPC(
+        walker.f, 14, 4, config.dt, config.N, Q, np.eye(4), x_ref, u_ref, **kwargs
+    )
+
+
+def _step_row(step, plant, ref, xs, solve_ms, config) -> dict:
+    event = plant.last_event
+    n_ref = ref.x_ref.shape[1]
+    T_step = len(solve_ms)
+    seg = np.stack(xs[-T_step - 1 : -1], axis=1)  # this step's pre-impact states
+    k = np.minimum(np.arange(seg.shape[1]), n_ref - 1)
+    err = np.linalg.norm(seg[:7] - ref.x_ref[:7, k], axis=0)
+    return {
+        "step": step,
+        "rise_m": config.rises[step],
+        "time_s": float(event.time),
+        "touchdown_x_m": float(event.toe[0]),
+        "touchdown_z_m": float(event.toe[1]),
+        "touchdown_error_m": float(event.touchdown_error_m),
+        "landing_offset_m": float(event.landing_offset_m),
+        "pos_err_max": float(np.max(err)),
+        "pos_err_rms": float(np.sqrt(np.mean(err**2))),
+        "min_normal_force_N": float(event.min_normal_force_N),
+        "max_friction_ratio": float(event.max_friction_ratio),
+        "solve_ms_median": float(np.median(solve_ms)),
+        "solve_ms_p95": float(np.percentile(solve_ms, 95)),
+    }
+
+
+def _metrics(result: ClimbResult, plant: HybridPlant, failure, wall_s: float) -> dict:
+    rows = result.rows
+    pm = plant.metrics()
+    return {
+        "steps_completed": len(rows),
+        "steps_planned": len(result.config.rises),
+        "failure": failure,
+        "failure_time_s": pm["failure_time_s"] if failure == pm["failure"] else None,
+        "touchdown_error_m_max": max((r["touchdown_error_m"] for r in rows), default=None),
+        "min_normal_force_N": pm["min_normal_force_N"],
+        "max_friction_ratio": pm["max_friction_ratio"],
+        "max_bound_violation": _state_violation(result),
+        "solve_ms_median": float(np.median([r["solve_ms_median"] for r in rows])) if rows else None,
+        "wall_s": wall_s,
+    }
+
+
+def _state_violation(result: ClimbResult) -> float:
+    """Largest amount by which a state (base x excluded) or input left eq 14's bounds."""
+    x = result.x[1:]
+    lo, hi = -X_MAX[1:, None], X_MAX[1:, None]
+    v = max(float(np.max(lo - x, initial=0.0)), float(np.max(x - hi, initial=0.0)), 0.0)
+    if result.u.size:
+        v = max(v, float(np.max(np.abs(result.u) - U_MAX, initial=0.0)))
+    return v
+
+
+def config_params(config: ClimbConfig) -> dict:
+    d = asdict(config)
+    d["rises"] = list(config.rises)
+    d["backend"] = d["backend"] or nmpc.DEFAULT_BACKEND
+    return d
