@@ -279,7 +279,7 @@ def cmd_track(args: argparse.Namespace) -> int:
         print(f"  plot: {args.plot}")
     if args.json:
         write_json(args.json, "track", ex.config_params(cfg), m)
-    return 0 if m["failure"] is None else 1
+    return 0  # a fall is a result (reported above and in the JSON), not an error
 
 
 def _padded(x_ref, n):
@@ -405,7 +405,7 @@ def cmd_regulate(args: argparse.Namespace) -> int:
             },
             m,
         )
-    return 0 if m["failure"] is None else 1
+    return 0
 
 
 def cmd_robustness(args: argparse.Namespace) -> int:
@@ -577,7 +577,7 @@ def cmd_climb(args: argparse.Namespace) -> int:
             pass
         finally:
             vis.close()
-    return 0 if m["failure"] is None else 1
+    return 0
 
 
 def cmd_bench(args: argparse.Namespace) -> int:

@@ -1,0 +1,93 @@
+"""The five-link experiments against the true walker (hybrid plant), with the default
+controller (Gauss-Newton RTI, generated C). Each checks what the study could not do."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fivelink import experiments as ex
+from fivelink.errors import FiveLinkError, GaitLibraryError
+
+BOUND_TOL = 1e-6  # the issue's bound on state and input bound violations
+
+
+def _check_step(m: dict, touchdown_tol: float) -> None:
+    assert m["failure"] is None, m["failure"]
+    assert m["touchdown"] and m["touchdown_error_m"] <= touchdown_tol
+    assert m["max_bound_violation"] <= BOUND_TOL
+    assert m["failed_solves"] == 0
+    assert m["min_normal_force_N"] > 0 and m["max_friction_ratio"] <= 0.6
+
+
+@pytest.mark.parametrize("height", ex.HEIGHTS)
+@pytest.mark.parametrize("direction", ["up", "down"])
+def test_table2_row(height, direction):
+    """Table II: touchdown on the stair within 2 mm (the study missed by up to 18 mm),
+    no bound left by more than 1e-6, no failed solve."""
+    m = ex.track(ex.TrackConfig(height=height, direction=direction)).metrics
+    _check_step(m, 2e-3)
+    assert m["pos_err_rms"] < 0.0125  # the study's smallest figure
+
+
+@pytest.mark.parametrize("old, new", ex.TABLE4_PAIRS)
+def test_table4_pair_lands_on_the_correct_stair(old, new):
+    """Table IV: reference switched at t_d = 0.055 s with the preview of eq 17 and the
+    swing-foot cost: touchdown within 5 mm of the correct stair (the study: 3-95 mm)."""
+    cfg = ex.table4_configs()[ex.TABLE4_PAIRS.index((old, new))]
+    m = ex.track(cfg).metrics
+    _check_step(m, 5e-3)
+
+
+def test_regulator_reaches_and_holds_a_pose():
+    res = ex.regulate()
+    m = res.metrics
+    assert m["failure"] is None and m["failed_solves"] == 0
+    assert m["final_error"] < 0.1 * m["initial_error"]
+    assert m["hold_error_max"] < 0.2 * m["initial_error"]  # held over the last 0.5 s
+    assert m["max_bound_violation"] <= BOUND_TOL
+
+
+@pytest.mark.parametrize("case", range(6))
+def test_perturbed_starts_and_mismatch_finish_the_step(case):
+    label, cfg = ex.robustness_configs()[case]
+    result = ex.track(cfg)
+    m = result.metrics
+    assert m["failure"] is None, (label, m["failure"])
+    assert m["touchdown"] and m["touchdown_error_m"] < 1e-6
+
+
+def test_bad_input_is_refused_clearly():
+    with pytest.raises(GaitLibraryError, match=r"0\.07.*available"):
+        ex.track(ex.TrackConfig(height=0.07))
+    with pytest.raises(FiveLinkError, match="N must be an integer >= 1, got 0"):
+        ex.track(ex.TrackConfig(N=0))
+    with pytest.raises(FiveLinkError, match="torque noise sigma must be >= 0"):
+        ex.track(ex.TrackConfig(torque_noise=-0.1))
+    with pytest.raises(FiveLinkError, match="direction 'sideways'"):
+        ex.track(ex.TrackConfig(direction="sideways"))
+
+
+def test_infeasible_torque_limit_is_reported(tmp_path):
+    """A torque limit below what the gait needs: the result says so, no traceback."""
+    result = ex.track(ex.TrackConfig(torque_limit=0.2, slack=True))
+    m = result.metrics
+    assert m["reference_exceeds_torque_limit"] > 0
+    assert np.max(np.abs(result.sim.u)) <= 0.2 + 1e-12
+
+
+def test_track_command_writes_the_json_format(tmp_path):
+    from fivelink.cli import main
+
+    out = tmp_path / "track.json"
+    code = main(["track", "--height", "0.05", "--direction", "down", "--quiet",
+                 "--json", str(out), "--plot", str(tmp_path / "track.png")])
+    doc = json.loads(out.read_text())
+    assert code == 0 and doc["command"] == "track"
+    assert doc["params"]["height"] == 0.05 and doc["params"]["direction"] == "down"
+    for key in ("touchdown_error_m", "max_bound_violation", "failed_solves", "pos_err_rms",
+                "vel_err_rms", "solve_ms_median", "min_normal_force_N", "max_friction_ratio"):
+        assert key in doc["metrics"]
+    assert (tmp_path / "track.png").stat().st_size > 10_000
