@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from codegen.fastcall import FastCall
+
 from .errors import ConfigurationError
 from .ocp import OCP
 
@@ -207,13 +209,13 @@ class _GaussNewtonRTI(_Backend):
         qp = ca.conic("qp", qp_solver, {"h": H_sparsity, "a": J_sparsity}, qp_opts)
         self.qp = qp
         self.step_fun = self._step_function(qp)
-        self._call = self.step_fun
+        self._call = FastCall(self.step_fun)
         if codegen:
             compiled = _compile(self.step_fun, codegen_options)
             if compiled is not None:
                 self.generated = True
                 self.compile_info = [compiled]
-                self._call = compiled.function
+                self._call = FastCall(compiled.function)
 
     def _step_function(self, qp: ca.Function) -> ca.Function:
         """One Gauss-Newton step: linearize at w0, solve the QP, return w0 + dw.
@@ -254,19 +256,19 @@ class _GaussNewtonRTI(_Backend):
         while done < self.iterations:
             done += 1
             w_next, lam_g, lam_x, viol, step, nlp_viol = self._call(w, p, lbx, ubx)
-            w = np.array(w_next).reshape(-1)
-            viol, step = float(viol), float(step)
+            w = np.asarray(w_next, float).reshape(-1)
+            viol, step = float(np.ravel(viol)[0]), float(np.ravel(step)[0])
             ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
             if not ok or step <= self.step_tol * max(1.0, float(np.max(np.abs(w)))):
                 break
         return RawSolution(
             w=w,
-            lam_g=np.array(lam_g).reshape(-1),
-            lam_x=np.array(lam_x).reshape(-1),
+            lam_g=np.asarray(lam_g, float).reshape(-1),
+            lam_x=np.asarray(lam_x, float).reshape(-1),
             status="rti" if ok else f"qp failed (violation {viol:.2e})",
             success=ok,
             iterations=done,
-            violation=float(nlp_viol),
+            violation=float(np.ravel(nlp_viol)[0]),
         )
 
 
