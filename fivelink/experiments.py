@@ -28,6 +28,7 @@ from .errors import FiveLinkError
 from .hybrid import HybridPlant, Staircase
 from .library import GaitLibrary
 from .model import Walker
+from .stance import StanceTrackingNMPC
 
 __all__ = [
     "X_MAX",
@@ -105,6 +106,7 @@ class TrackConfig:
     contact_constraints: bool = True  # predicted stance force in a friction cone (not in the study)
     terminal_cost: str | None = None  # None: Q_term = I (the study); "tvlqr": cost-to-go
     solver_options: dict | None = None  # passed to the back end (see nmpc.solvers)
+    coordinates: str = "stance"  # the controller's state: "stance" (10) or "full" (14)
     position_weight: float = 1.0  # Q = diag(position_weight I_7, velocity_weight I_7)
     velocity_weight: float = 1.0
 
@@ -120,6 +122,8 @@ class TrackConfig:
         for name in ("mass_scale", "input_scale"):
             if not getattr(self, name) > 0:
                 raise FiveLinkError(f"{name} must be > 0, got {getattr(self, name)}")
+        if self.coordinates not in ("stance", "full"):
+            raise FiveLinkError(f"coordinates {self.coordinates!r}: valid are 'stance', 'full'")
         if self.swing_foot_weight < 0:
             raise FiveLinkError(f"swing-foot weight must be >= 0, got {self.swing_foot_weight}")
 
@@ -208,8 +212,9 @@ def reference(config: TrackConfig, library: GaitLibrary | None = None):
 
 def _controller(config: TrackConfig, walker: Walker, x_ref, u_ref) -> nmpc.TrackingNMPC:
     u_max = U_MAX if config.torque_limit is None else config.torque_limit
-    kwargs = dict(
-        Q_term=np.eye(14),
+    Q = np.diag([config.position_weight] * 7 + [config.velocity_weight] * 7)
+    common = dict(
+        Q_term=Q,
         x_min=-X_MAX,
         x_max=X_MAX,
         u_min=-u_max,
@@ -220,17 +225,29 @@ def _controller(config: TrackConfig, walker: Walker, x_ref, u_ref) -> nmpc.Track
         solver_options=config.solver_options,
         backend=config.backend or nmpc.DEFAULT_BACKEND,
     )
+    if config.coordinates == "stance":
+        contact = (MU_CONTROL, NORMAL_FORCE_MIN) if config.contact_constraints else None
+        return StanceTrackingNMPC(
+            walker,
+            config.dt,
+            config.N,
+            Q,
+            np.eye(4),
+            x_ref,
+            u_ref,
+            contact=contact,
+            swing_foot_weight=config.swing_foot_weight,
+            **common,
+        )
     if config.swing_foot_weight > 0:
-        kwargs.update(
+        common.update(
             output=swing_toe_output(walker), output_weight=config.swing_foot_weight * np.eye(2)
         )
     if config.contact_constraints:
         path, lo, hi = contact_path(walker)
-        kwargs.update(path=path, path_min=lo, path_max=hi)
-    Q = np.diag([config.position_weight] * 7 + [config.velocity_weight] * 7)
-    kwargs["Q_term"] = Q
+        common.update(path=path, path_min=lo, path_max=hi)
     return nmpc.TrackingNMPC(
-        walker.f, 14, 4, config.dt, config.N, Q, np.eye(4), x_ref, u_ref, **kwargs
+        walker.f, 14, 4, config.dt, config.N, Q, np.eye(4), x_ref, u_ref, **common
     )
 
 

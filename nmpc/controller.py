@@ -11,9 +11,10 @@ sample k with R = T - k reference intervals left and R < N, the stages 0..R-1 ca
 the running cost, the stage R carries the terminal cost (and terminal constraint, if
 any), and the stages past R are weighted by ``dead_weight`` (1e-6) on the reference end
 point, which keeps them well posed and decouples them from the live stages to that
-relative order. This is the shrunk problem with no solver to rebuild; the last live
-predicted state is the final reference state. Past the end (k >= T) the controller
-holds the final reference state with the full horizon.
+relative order; their path constraints and state bounds are released (they only
+continue the prediction past the reference end). This is the shrunk problem with no
+solver to rebuild; the last live predicted state is the final reference state. Past
+the end (k >= T) one live stage keeps aiming at the final reference state.
 
 Failures: a solve that fails (status, exception, non-finite point) never raises from
 ``step``: the result says so, ``u0`` is the next input of the last successful plan
@@ -95,7 +96,7 @@ class _RecedingHorizon(abc.ABC):
         slack_weight: float = 1e3,
         terminal_cost=None,
         terminal_constraint=None,
-        dead_weight: float = 1e-6,
+        dead_weight: float = 1e-3,
         output: ca.Function | None = None,
         output_weight=None,
         path: ca.Function | None = None,
@@ -135,6 +136,7 @@ class _RecedingHorizon(abc.ABC):
         self._terminal_cost = self._check_terminal_cost(terminal_cost)
         self._terminal_constraint = self._check_terminal_constraint(terminal_constraint)
         self._P_cache: dict[int, np.ndarray] = {}
+        self._bounds_cache: dict = {}
         self.reset()
 
     # ------------------------------------------------------------------ setup
@@ -212,19 +214,34 @@ class _RecedingHorizon(abc.ABC):
         if self._terminal_constraint is not None:
             lo, hi = self._terminal_constraint
             box = (x_ref[:, live] + lo, x_ref[:, live] + hi)
-        lbx, ubx = ocp.variable_bounds(live, box)
+        lbx, ubx = self._bounds(live, box)
+        lbg, ubg = self._rows(live)
         w0, lam_g0, lam_x0, warm = self._initial_guess(x, x_ref, u_ref)
-        return w0, p, lbx, ubx, lam_g0, lam_x0, warm, live, u_ref[:, 0]
+        return w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm, live, u_ref[:, 0]
+
+    def _bounds(self, live: int, box):
+        if box is not None:
+            return self.ocp.variable_bounds(live, box, live)
+        if live not in self._bounds_cache:
+            self._bounds_cache[live] = self.ocp.variable_bounds(live, None, live)
+        return self._bounds_cache[live]
+
+    def _rows(self, live: int):
+        if ("rows", live) not in self._bounds_cache:
+            self._bounds_cache[("rows", live)] = self.ocp.row_bounds(live)
+        return self._bounds_cache[("rows", live)]
 
     def step(self, x, k: int = 0, w_preview=None) -> SolveResult:
         """Solve at state x (nx,), sample k; ``w_preview`` (nx, N) overrides the preview
         right-hand sides of this window (see TrackingNMPC.set_preview)."""
         x = _check_x(x, self.nx)
         ocp = self.ocp
-        w0, p, lbx, ubx, lam_g0, lam_x0, warm, live, u_ref0 = self.problem_data(x, k, w_preview)
+        w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm, live, u_ref0 = self.problem_data(
+            x, k, w_preview
+        )
         t0 = time.perf_counter()
         try:
-            raw = self.backend.solve(w0, p, lbx, ubx, lam_g0, lam_x0, warm)
+            raw = self.backend.solve(w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm)
             error = None
         except RuntimeError as err:  # CasADi raises RuntimeError on evaluation errors
             raw, error = None, str(err).strip().splitlines()[-1]
@@ -237,7 +254,7 @@ class _RecedingHorizon(abc.ABC):
             viol = (
                 raw.violation
                 if raw.violation is not None
-                else ocp.constraint_violation(raw.w, p, lbx, ubx)
+                else ocp.constraint_violation(raw.w, p, lbx, ubx, lbg, ubg)
             )
             max_slack = max((float(np.max(s)) for s in S.values()), default=0.0)
             return SolveResult(
@@ -263,7 +280,7 @@ class _RecedingHorizon(abc.ABC):
             else (np.full((self.nx, self.N + 1), np.nan), np.full((self.nu, self.N), np.nan))
         )
         viol = (
-            ocp.constraint_violation(raw.w, p, lbx, ubx)
+            ocp.constraint_violation(raw.w, p, lbx, ubx, lbg, ubg)
             if raw is not None and np.all(np.isfinite(raw.w))
             else float("inf")
         )
@@ -365,7 +382,10 @@ class TrackingNMPC(_RecedingHorizon):
         if k < 0:
             raise ConfigurationError(f"sample index k must be >= 0, got {k}")
         remaining = T - k
-        live = N if (not self.shrinking or remaining >= N or remaining < 1) else remaining
+        if not self.shrinking or remaining >= N:
+            live = N
+        else:  # past the end one live stage keeps aiming at the final reference state
+            live = max(remaining, 1)
         idx_x = np.minimum(k + np.arange(N + 1), T)
         idx_u = np.minimum(k + np.arange(N), T - 1)
         x_ref = self.x_ref[:, idx_x]

@@ -281,6 +281,8 @@ class OCP:
         x_init, x_ref, u_ref, w_dist, c_run, t_term, P, y_ref = self.split_parameters(p)
 
         g_parts, lbg, ubg, ng = [], [], [], []
+        self.path_rows: dict[int, np.ndarray] = {}  # stage k -> its path rows
+        self.slack_rows: dict[int, np.ndarray] = {}  # state j -> its slack rows
         Q, R = ca.DM(self.Q), ca.DM(self.R)
         cost = 0
         for k in range(N + 1):
@@ -307,11 +309,15 @@ class OCP:
                 ubg.append(np.zeros(nx))
                 rows += nx
             if self.nh:
+                start = sum(len(b) for b in lbg)
+                self.path_rows[k] = np.arange(start, start + self.nh)
                 g_parts.append(F_ph[nx:, k])
                 lbg.append(self.path_min)
                 ubg.append(self.path_max)
                 rows += self.nh
             for j in self._slacks_of_stage(k):
+                start = sum(len(b) for b in lbg)
+                self.slack_rows[j] = np.arange(start, start + 2 * nx)
                 x_j = X[j] if j == k else x_pred  # x_N's rows use the prediction
                 g_parts += [x_j - S[j], x_j + S[j]]
                 lbg += [np.full(nx, -np.inf), self.x_min]
@@ -434,14 +440,33 @@ class OCP:
         parts = [x_init, x_ref, u_ref, w, c, t, P, y_ref.reshape(self.ny, N + 1)]
         return np.concatenate([np.asarray(a).reshape(-1, order="F") for a in parts])
 
-    def variable_bounds(self, terminal_stage: int | None = None, terminal_box=None):
+    def row_bounds(self, live: int | None = None):
+        """(lbg, ubg) of the rows; with ``live`` < N the path and slack rows of the
+        stages past the live horizon are released (those stages only continue the
+        prediction past the reference end: a walker that has touched down need not keep
+        its contact force there)."""
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if live is not None and live < self.N:
+            for k, rows in self.path_rows.items():
+                if k >= live:
+                    lbg[rows], ubg[rows] = -np.inf, np.inf
+            for j, rows in self.slack_rows.items():
+                if j > live:
+                    lbg[rows], ubg[rows] = -np.inf, np.inf
+        return lbg, ubg
+
+    def variable_bounds(
+        self, terminal_stage: int | None = None, terminal_box=None, live: int | None = None
+    ):
         """(lbx, ubx) of w. Input bounds always; state bounds on x_1..x_N unless soft
         (x_0 is fixed by its equality rows, so a measured state outside the bounds stays
-        feasible); slacks >= 0. ``terminal_box`` = (lo, hi) (nx,) bounds x at
-        ``terminal_stage`` (a terminal set; lo = hi gives a terminal equality)."""
+        feasible), and with ``live`` only up to the live horizon; slacks >= 0.
+        ``terminal_box`` = (lo, hi) (nx,) bounds x at ``terminal_stage`` (a terminal
+        set; lo = hi gives a terminal equality)."""
         lbx = np.full(self.n_w, -np.inf)
         ubx = np.full(self.n_w, np.inf)
-        for k in range(1, self.N + 1):
+        last = self.N if live is None else live
+        for k in range(1, last + 1):
             if not self.soft_bounds:
                 lbx[self.x_index[k]] = self.x_min
                 ubx[self.x_index[k]] = self.x_max
@@ -603,12 +628,14 @@ class OCP:
             "stage_ng": self.dims.ng,
         }
 
-    def constraint_violation(self, w, p, lbx=None, ubx=None) -> float:
+    def constraint_violation(self, w, p, lbx=None, ubx=None, lbg=None, ubg=None) -> float:
         """Largest violation of the rows and of the variable bounds at w."""
         if not hasattr(self, "_g_fun"):
             self._g_fun = ca.Function("g", [self.w, self.p], [self.g])
         g = np.array(self._g_fun(w, p)).reshape(-1)
-        viol = np.maximum(self.lbg - g, g - self.ubg)
+        lbg = self.lbg if lbg is None else lbg
+        ubg = self.ubg if ubg is None else ubg
+        viol = np.maximum(lbg - g, g - ubg)
         out = float(np.max(viol, initial=0.0))
         if lbx is not None:
             w = np.asarray(w, float).reshape(-1)

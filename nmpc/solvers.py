@@ -75,9 +75,10 @@ class _Backend(abc.ABC):
         self.compile_info: list = []
 
     @abc.abstractmethod
-    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm: bool) -> RawSolution:
-        """One solve from the initial guess (w0, multipliers); ``warm`` when w0 is the
-        shifted previous solution."""
+    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm: bool) -> RawSolution:
+        """One solve from the initial guess (w0, multipliers) with variable bounds
+        (lbx, ubx) and row bounds (lbg, ubg); ``warm`` when w0 is the shifted previous
+        solution."""
 
 
 class _NlpsolBackend(_Backend):
@@ -123,11 +124,11 @@ class _NlpsolBackend(_Backend):
                 if self.warm is not None:
                     self._warm_call = compiled[1].function
 
-    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
+    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm):
         use_warm = warm and self.warm is not None
         call = self._warm_call if use_warm else self._cold_call
         solver = self.warm if use_warm else self.cold
-        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=self.ocp.lbg, ubg=self.ocp.ubg)
+        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
         if lam_g0 is not None:
             args.update(lam_g0=lam_g0, lam_x0=lam_x0)
         sol = call(**args)
@@ -141,7 +142,7 @@ class _NlpsolBackend(_Backend):
             iterations=-1,
         )
         if self.generated:
-            viol = self.ocp.constraint_violation(w, p, lbx, ubx)
+            viol = self.ocp.constraint_violation(w, p, lbx, ubx, lbg, ubg)
             out.violation = viol
             out.success = bool(np.all(np.isfinite(w)) and viol <= FEAS_TOL)
             out.status = "solved (checked)" if out.success else f"infeasible point ({viol:.2e})"
@@ -160,8 +161,8 @@ class _SqpBackend(_NlpsolBackend):
             ocp, "sqpmethod", options, None, codegen, codegen_options, "sqp-rti" if rti else "sqp"
         )
 
-    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
-        out = super().solve(w0, p, lbx, ubx, lam_g0, lam_x0, warm)
+    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm):
+        out = super().solve(w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm)
         if self.rti and np.all(np.isfinite(out.w)):
             # one iteration by design: "maximum iterations" is the normal outcome
             if self.generated or out.status in ("Maximum_Iterations_Exceeded", "Solve_Succeeded"):
@@ -228,7 +229,8 @@ class _GaussNewtonRTI(_Backend):
         p = ca.MX.sym("p", ocp.n_p)
         lbx = ca.MX.sym("lbx", ocp.n_w)
         ubx = ca.MX.sym("ubx", ocp.n_w)
-        lbg, ubg = ca.DM(ocp.lbg), ca.DM(ocp.ubg)
+        lbg = ca.MX.sym("lbg", ocp.n_g)
+        ubg = ca.MX.sym("ubg", ocp.n_g)
         H, grad, J, g = ocp.gauss_newton_qp(w, p, self.regularization)
         lba, uba = lbg - g, ubg - g
         sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
@@ -244,18 +246,18 @@ class _GaussNewtonRTI(_Backend):
         nlp_viol = ca.mmax(ca.vertcat(lbg - g_new, g_new - ubg, lbx - w_new, w_new - ubx, ca.MX(0)))
         return ca.Function(
             f"rti_N{ocp.N}",
-            [w, p, lbx, ubx],
+            [w, p, lbx, ubx, lbg, ubg],
             [w_new, sol["lam_a"], sol["lam_x"], viol, ca.norm_inf(dw), nlp_viol],
-            ["w0", "p", "lbx", "ubx"],
+            ["w0", "p", "lbx", "ubx", "lbg", "ubg"],
             ["w", "lam_g", "lam_x", "qp_violation", "step_inf", "violation"],
         )
 
-    def solve(self, w0, p, lbx, ubx, lam_g0, lam_x0, warm):
+    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm):
         w = np.asarray(w0, float)
         done, ok = 0, True
         while done < self.iterations:
             done += 1
-            w_next, lam_g, lam_x, viol, step, nlp_viol = self._call(w, p, lbx, ubx)
+            w_next, lam_g, lam_x, viol, step, nlp_viol = self._call(w, p, lbx, ubx, lbg, ubg)
             w = np.asarray(w_next, float).reshape(-1)
             viol, step = float(np.ravel(viol)[0]), float(np.ravel(step)[0])
             ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
