@@ -21,7 +21,9 @@ class FastCall:
     def __init__(self, fun: ca.Function):
         for i in range(fun.n_in()):
             if not fun.sparsity_in(i).is_dense():
-                raise ValueError(f"FastCall needs dense inputs; input {i} of {fun.name()} is sparse")
+                raise ValueError(
+                    f"FastCall needs dense inputs; input {i} of {fun.name()} is sparse"
+                )
         self.fun = fun
         self._buffer, self._trigger = fun.buffer()
         self._inputs = [np.zeros(fun.nnz_in(i)) for i in range(fun.n_in())]
