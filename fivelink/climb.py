@@ -26,17 +26,17 @@ from __future__ import annotations
 import time
 from dataclasses import asdict, dataclass, field
 
-import casadi as ca
 import numpy as np
 
 import nmpc
 
 from .errors import FiveLinkError
-from .experiments import DT, U_MAX, X_MAX, contact_path
+from .experiments import DT, MU_CONTROL, NORMAL_FORCE_MIN, U_MAX, X_MAX
 from .gait import Gait
 from .hybrid import HybridPlant, Staircase, physical_q, rebase_reference
 from .library import GaitLibrary
 from .model import Walker
+from .stance import StanceTrackingNMPC
 
 __all__ = ["ClimbConfig", "ClimbResult", "climb", "DEFAULT_RISES", "gait_for_rise"]
 
@@ -321,33 +321,28 @@ def _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k) -> _Step
 
 
 def _controller(config: ClimbConfig, walker: Walker, gait: Gait) -> nmpc.TrackingNMPC:
+    """TT-NMPC in the stance coordinates (base x, the one unbounded coordinate on a
+    staircase, is not among them)."""
     x_ref, u_ref = gait.sample(config.dt)
-    path, lo, hi = contact_path(walker)
-    xs = ca.SX.sym("x", 14)
-    kwargs = dict(
-        Q_term=np.eye(14),
+    Q = np.diag([config.position_weight] * 7 + [config.velocity_weight] * 7)
+    return StanceTrackingNMPC(
+        walker,
+        config.dt,
+        config.N,
+        Q,
+        np.eye(4),
+        x_ref,
+        u_ref,
         x_min=-X_MAX,
         x_max=X_MAX,
         u_min=-U_MAX,
         u_max=U_MAX,
+        Q_term=Q,
+        contact=(MU_CONTROL, NORMAL_FORCE_MIN),
+        swing_foot_weight=config.swing_foot_weight,
         backend=config.backend or nmpc.DEFAULT_BACKEND,
         codegen=config.codegen,
-        path=path,
-        path_min=lo,
-        path_max=hi,
-    )
-    if config.swing_foot_weight > 0:
-        kwargs.update(
-            output=ca.Function("swing_toe", [xs], [walker.p_swing(xs[:7])]),
-            output_weight=config.swing_foot_weight * np.eye(2),
-        )
-    # base x is unbounded on a staircase: eq 14's 10 m would end the walk
-    kwargs["x_min"] = np.where(np.arange(14) == 0, -np.inf, -X_MAX)
-    kwargs["x_max"] = np.where(np.arange(14) == 0, np.inf, X_MAX)
-    Q = np.diag([config.position_weight] * 7 + [config.velocity_weight] * 7)
-    kwargs.update(Q_term=Q, terminal_cost=config.terminal_cost)
-    return nmpc.TrackingNMPC(
-        walker.f, 14, 4, config.dt, config.N, Q, np.eye(4), x_ref, u_ref, **kwargs
+        terminal_cost=config.terminal_cost,
     )
 
 
