@@ -1,0 +1,74 @@
+"""One step of TT-NMPC on a stair (Section V, like Fig 8 of the study).
+
+The controller tracks the library gait of a 0.05 m step up with the study's settings
+(dt = 5 ms, N = 10, Q = Q_term = I, R = I, the bounds of eq 14) against the true
+walker, until the swing toe touches the tread. The PNG shows the joint angles against
+the reference, the swing toe's path over the stair, the motor torques, the error
+norms and the hip height.
+
+    python examples/03_track_step.py [--out DIR] [--height M] [--direction up|down] [--N N]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from fivelink import Walker
+from fivelink import experiments as ex
+from fivelink.plots import plot_track
+
+OUT = Path(__file__).resolve().parent / "out"
+KEYS = (
+    "touchdown_error_m",
+    "touchdown_x_m",
+    "swing_z_at_T_m",
+    "pos_err_rms",
+    "vel_err_rms",
+    "max_bound_violation",
+    "min_normal_force_N",
+    "solve_ms_median",
+    "failed_solves",
+    "failure",
+)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser.add_argument("--height", type=float, default=0.05, help="stair rise [m]")
+    parser.add_argument("--direction", choices=("up", "down"), default="up")
+    parser.add_argument("--N", type=int, default=10, help="horizon (study: 10)")
+    args = parser.parse_args(argv)
+
+    walker = Walker()
+    cfg = ex.TrackConfig(height=args.height, direction=args.direction, N=args.N)
+    result = ex.track(cfg, walker=walker)
+    print(f"TT-NMPC, {args.height:g} m {args.direction}, N = {args.N}")
+    for key in KEYS:
+        value = result.metrics[key]
+        print(f"  {key:<20} {f'{value:.4g}' if isinstance(value, float) else value}")
+
+    n = result.pre_impact  # samples up to the touchdown
+    pad = max(0, n - result.x_ref.shape[1])  # the run may go on past the reference end
+    x_ref = np.hstack([result.x_ref, np.repeat(result.x_ref[:, -1:], pad, axis=1)])
+    path = args.out / f"03_track_step_{args.height:g}_{args.direction}.png"
+    plot_track(
+        path,
+        result.sim.t[:n],
+        result.sim.x[:, :n],
+        result.sim.u[:, : n - 1],
+        x_ref,
+        result.u_ref,
+        walker,
+        result.plant.staircase.boxes(),
+        title=f"TT-NMPC, one step {args.height:g} m {args.direction}, N = {args.N}",
+    )
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,69 @@
+"""Perturbed initial condition (Section VI-A, Figs 10-11 of the study).
+
+TT-NMPC tracks the 0.05 m up gait starting from the first state of the 0.04 m and of
+the 0.06 m up gaits (and, for comparison, from the gait's own first state). Prints
+the initial and touchdown-state errors; the PNG shows the position and velocity error
+norms against time for every start.
+
+    python examples/05_perturbed_start.py [--out DIR] [--N N]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from fivelink import experiments as ex
+from fivelink.plots import new_figure, save_figure
+
+OUT = Path(__file__).resolve().parent / "out"
+
+
+def error_norms(result: ex.TrackResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """t (n,), |q - q_ref| (n,), |dq - dq_ref| (n,) up to the touchdown."""
+    n = result.pre_impact
+    pad = max(0, n - result.x_ref.shape[1])
+    ref = np.hstack([result.x_ref, np.repeat(result.x_ref[:, -1:], pad, axis=1)])[:, :n]
+    err = result.sim.x[:, :n] - ref
+    return result.sim.t[:n], np.linalg.norm(err[:7], axis=0), np.linalg.norm(err[7:], axis=0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser.add_argument("--N", type=int, default=10, help="horizon (study: 10)")
+    args = parser.parse_args(argv)
+
+    base = ex.TrackConfig(N=args.N)
+    cases = [("nominal start", base)] + [
+        (label, cfg) for label, cfg in ex.robustness_configs(base) if label.startswith("start")
+    ]
+    fig, axes = new_figure(1, 2, size=(12.0, 4.5))
+    print("| start | initial err | touchdown-state err | ratio | touchdown err [mm] | failure |")
+    print("|---|---|---|---|---|---|")
+    for label, cfg in cases:
+        result = ex.track(cfg)
+        c, m = ex.convergence(result), result.metrics
+        print(
+            f"| {label} | {c['initial_error']:.4f} | {c['touchdown_state_error']:.4f} | "
+            f"{c['error_ratio']:.3f} | {1e3 * m['touchdown_error_m']:.2f} | {m['failure'] or '-'} |"
+        )
+        t, e_q, e_v = error_norms(result)
+        name = label if cfg.start_from is None else f"from the {cfg.start_from:g} m gait's start"
+        axes[0, 0].semilogy(t[1:], e_q[1:], label=name)  # the nominal start's error is 0 at t = 0
+        axes[0, 1].semilogy(t[1:], e_v[1:], label=name)
+    axes[0, 0].set_ylabel("|q - q_ref| [m, rad]")
+    axes[0, 1].set_ylabel("|dq - dq_ref| [m/s, rad/s]")
+    for ax in axes[0]:
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"TT-NMPC of the 0.05 m up gait from perturbed starts (N = {args.N})")
+    print(f"wrote {save_figure(fig, args.out / '05_perturbed_start.png')}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
