@@ -43,6 +43,22 @@ __all__ = [
     "track_metrics",
     "swing_toe_output",
     "config_params",
+    "DT",
+    "EXTRA_SAMPLES",
+    "HEIGHTS",
+    "TABLE4_PAIRS",
+    "table2_configs",
+    "table3_configs",
+    "table4_configs",
+    "run_rows",
+    "format_rows",
+    "regulate",
+    "equilibrium_pose",
+    "robustness_configs",
+    "convergence",
+    "noise_study",
+    "compare_io",
+    "padded_reference",
 ]
 
 # eq 14 of the study
@@ -352,6 +368,12 @@ def track_metrics(result: TrackResult, walker: Walker) -> dict:
     if cfg.torque_limit is not None and out["u_ref_max"] > cfg.torque_limit:
         out["reference_exceeds_torque_limit"] = out["u_ref_max"] - cfg.torque_limit
     return out
+
+
+def padded_reference(x_ref: np.ndarray, n: int) -> np.ndarray:
+    """x_ref (nx, T+1) extended to n columns by repeating its last state."""
+    extra = max(0, n - x_ref.shape[1])
+    return np.hstack([x_ref, np.repeat(x_ref[:, -1:], extra, axis=1)])
 
 
 def config_params(config: TrackConfig) -> dict:

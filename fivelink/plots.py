@@ -136,9 +136,14 @@ def plot_track(path, t, x, u, x_ref, u_ref, walker, stair_boxes=(), title: str =
     ax.set_ylim(min(toe[1].min(), toe_ref[1].min()) - 0.05, max(toe[1].max(), 0.0) + 0.05)
     ax.grid(alpha=0.3)
     ax = axes.ravel()[6]
+    torque_names = ["hip stance", "knee stance", "hip swing", "knee swing"]
     for j in range(u.shape[0]):
-        ax.step(t[: u.shape[1]], u[j], where="post", lw=1.0, label=f"u{j + 1}")
-    ax.set_ylabel("torque [N m]")
+        line = ax.step(t[: u.shape[1]], u[j], where="post", lw=1.0, label=torque_names[j])
+        n_ref = min(u_ref.shape[1], u.shape[1])
+        ax.step(
+            t[:n_ref], u_ref[j, :n_ref], where="post", lw=0.8, ls="--", color=line[0].get_color()
+        )
+    ax.set_ylabel("motor torque [N m] (dashed: reference)")
     ax.set_xlabel("t [s]")
     ax.legend(fontsize=7, ncol=2)
     ax.grid(alpha=0.3)
@@ -147,6 +152,7 @@ def plot_track(path, t, x, u, x_ref, u_ref, walker, stair_boxes=(), title: str =
     err_v = np.linalg.norm(x[7:] - x_ref[7:, :n], axis=0)
     ax.semilogy(t, np.maximum(err_q, 1e-9), color=CLOSED_LOOP, label="|q - q_ref|")
     ax.semilogy(t, np.maximum(err_v, 1e-9), color="tab:orange", label="|dq - dq_ref|")
+    ax.set_ylabel("error norm [rad, m; rad/s, m/s]")
     ax.set_xlabel("t [s]")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
@@ -161,8 +167,9 @@ def plot_track(path, t, x, u, x_ref, u_ref, walker, stair_boxes=(), title: str =
     return save_figure(fig, path)
 
 
-def plot_table(path, rows, table: str) -> Path:
-    """Bar charts of a table's touchdown errors and tracking errors, ours per row."""
+def plot_table(path, rows, table: str, title: str | None = None) -> Path:
+    """Bar charts of a table's swing-toe height error at the reference end (the
+    study's column; the touchdown itself is located exactly) and tracking errors."""
     fig, axes = new_figure(1, 2, size=(12.0, 4.0))
     labels = []
     for r in rows:
@@ -173,15 +180,23 @@ def plot_table(path, rows, table: str) -> Path:
             label = f"{r['old_height']:g}→{r['height']:g}"
         labels.append(label)
     idx = np.arange(len(rows))
-    axes[0, 0].bar(idx, [1e3 * r["touchdown_error_m"] for r in rows], color=CLOSED_LOOP)
-    axes[0, 0].set_ylabel("touchdown error [mm]")
-    axes[0, 1].bar(idx - 0.2, [r["pos_err_rms"] for r in rows], 0.4, label="pos rms")
-    axes[0, 1].bar(idx + 0.2, [r["vel_err_rms"] for r in rows], 0.4, label="vel rms")
+    axes[0, 0].bar(idx, [1e3 * r["step_end_error_m"] for r in rows], color=CLOSED_LOOP)
+    axes[0, 0].set_ylabel("swing toe height error at t = T [mm]")
+    axes[0, 1].bar(idx - 0.2, [r["pos_err_rms"] for r in rows], 0.4, label="pos rms [rad, m]")
+    axes[0, 1].bar(idx + 0.2, [r["vel_err_rms"] for r in rows], 0.4, label="vel rms [rad/s, m/s]")
+    axes[0, 1].set_ylabel("tracking error (RMS of the per-sample 2-norm)")
     axes[0, 1].legend(fontsize=8)
     for ax in axes[0]:
         ax.set_xticks(idx, labels, rotation=45, fontsize=8)
         ax.grid(alpha=0.3, axis="y")
-    fig.suptitle(table)
+    fig.suptitle(
+        title
+        or {
+            "table2": "Table II: every stair",
+            "table3": "Table III: horizon",
+            "table4": "Table IV: disturbance preview",
+        }.get(table, table)
+    )
     return save_figure(fig, path)
 
 
@@ -194,6 +209,7 @@ def plot_climb(path, result, walker) -> Path:
         ax.plot(t, q[i], lw=1.1, label=name)
     ax.plot(t, q[2], lw=1.1, color="k", label="pitch")
     ax.set_ylabel("angle [rad]")
+    ax.set_xlabel("t [s]")
     ax.legend(fontsize=8, ncol=5)
     ax.grid(alpha=0.3)
     ax = axes[1, 0]
@@ -214,11 +230,13 @@ def plot_climb(path, result, walker) -> Path:
     for row in result.rows:
         ax.axhline(row["touchdown_z_m"], color="0.75", lw=0.8, ls=":")
     ax.set_ylabel("toe height [m]")
+    ax.set_xlabel("t [s]")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     ax = axes[2, 0]
+    floor = min(top for _, _, top in result.staircase.boxes()) - 0.1
     for x0, x1, top in result.staircase.boxes():
-        ax.fill_between([x0, x1], [top - 0.5, top - 0.5], [top, top], color="0.82", lw=0)
+        ax.fill_between([x0, x1], [floor, floor], [top, top], color="0.82", lw=0)
     ax.plot(right[0], right[1], color="tab:blue", lw=1.0, label="right toe")
     ax.plot(left[0], left[1], color="tab:orange", lw=1.0, label="left toe")
     ax.plot(q[0], q[1], color="k", lw=1.0, label="hip")
