@@ -116,6 +116,7 @@ __all__ = [
 NQ = 7
 NX = 14
 NU = 4
+RESET_ROWS = [2, 3, 4, 5, 6, 9, 10, 11, 12, 13]  # pitch, joints and their rates
 ACTUATED = slice(3, 7)
 GRAVITY = 9.81  # [m/s^2], only to scale the force rows
 # Variable scaling (IPOPT works on w / scale): contact forces in body weights,
@@ -284,6 +285,11 @@ class GaitOptions:
     """how far the stair bound carries each stair's top past its edge [m]"""
     edge_ramp: float = 0.02
     """width of the ramp that then takes the bound down to the lower stair [m]"""
+    riser_clearance: float = 0.01
+    """height the swing toe keeps above the higher stair's top over each riser, from
+    edge_margin before it to edge_margin after it [m]. The closed loop tracks the swing
+    toe within a few millimetres (4 mm measured at the riser on a 0.10 m rise); without
+    this margin the optimal gaits skim the stair's corner at zero height"""
     stair_checks_per_interval: int = 6
     """swing-toe stair checks per interval: the node and n - 1 points of the Hermite
     cubic (n even, so that the midpoint is one of them)"""
@@ -393,28 +399,48 @@ def _ramp(xi, width: float):
     return r**3 * (10 - 15 * r + 6 * r**2)
 
 
-def stair_profile(x, height: float, step_length: float = 0.75, nose_setback: float = 0.15):
+def stair_profile(
+    x,
+    height: float,
+    step_length: float = 0.75,
+    nose_setback: float = 0.15,
+    from_height: float | None = None,
+):
     """Top of the stair boxes [m] under swing-toe positions x [m] (stance toe at the
-    origin): -height before the current riser, 0 on the stance stair, height past the
-    next riser."""
+    origin): -from_height before the current riser (the rise of the step that ended on
+    the stance stair; None: height, as on a uniform staircase), 0 on the stance stair,
+    height past the next riser."""
     x = np.asarray(x, dtype=float)
+    behind = height if from_height is None else from_height
     return np.where(
-        x < -nose_setback, -height, np.where(x < step_length - nose_setback, 0.0, height)
+        x < -nose_setback, -behind, np.where(x < step_length - nose_setback, 0.0, height)
     )
 
 
-def _stair_bound(x, height, step_length: float, options: GaitOptions):
-    """C2 upper bound of :func:`stair_profile` (symbolic in x and the height): each
-    stair's top reaches edge_margin past its edge, then a ramp of width edge_ramp joins
-    the lower stair; the ramps sit before a rising riser (h > 0), after a falling one."""
-    ramp, margin = options.edge_ramp, options.edge_margin
-    shift = ca.if_else(height > 0, margin + ramp, -margin)
+def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions):
+    """C2 lower bound of the swing toe's height (symbolic in x and the two rises: behind
+    the stance stair, its top at -behind, and ahead, the next stair's top): each stair's
+    top reaches edge_margin past its edge, then a ramp of width edge_ramp joins the
+    lower stair; the ramps sit before a rising riser (rise > 0), after a falling one.
+    Over each riser (rise != 0) a bump of riser_clearance rises on a ramp that ends
+    edge_margin before the riser and falls on one that starts edge_margin after it."""
+    ramp, margin, lift = options.edge_ramp, options.edge_margin, options.riser_clearance
+
+    def shift(rise):
+        return ca.if_else(rise > 0, margin + ramp, -margin)
+
+    def bump(rise, riser):
+        height = ca.if_else(ca.fabs(rise) > 0, lift, 0.0)
+        return height * (_ramp(x - riser + margin + ramp, ramp) - _ramp(x - riser - margin, ramp))
+
     riser_now = -options.nose_setback
     riser_next = step_length - options.nose_setback
     return (
-        -height
-        + height * _ramp(x - riser_now + shift, ramp)
-        + height * _ramp(x - riser_next + shift, ramp)
+        -behind
+        + behind * _ramp(x - riser_now + shift(behind), ramp)
+        + ahead * _ramp(x - riser_next + shift(ahead), ramp)
+        + bump(behind, riser_now)
+        + bump(ahead, riser_next)
     )
 
 
@@ -500,14 +526,18 @@ class _Rows:
         return ca.vertcat(*self.exprs), np.concatenate(self.lower), np.concatenate(self.upper)
 
 
-class GaitProblem:
-    """The gait NLP for one walker and one set of options, built once; :meth:`solve`
-    takes the stair height as a parameter.
+class _StepNLP:
+    """One step in single stance on the right toe by Hermite–Simpson collocation, for
+    one walker and one set of options: the decision vector, the rows every step has
+    (dynamics, virtual constraints, contact, swing toe and stairs, impact), the bounds,
+    the solve. The subclasses choose the NLP parameters and the boundary conditions.
 
     Decision vector, by blocks: node states x (14, K+1) and torques u (4, K+1),
     midpoint states and torques, accelerations and stance forces at nodes and
     midpoints, Bezier coefficients (4, M+1).
     """
+
+    _name = "step"
 
     def __init__(self, walker, options: GaitOptions | None = None):
         self.walker = walker
@@ -572,14 +602,14 @@ class GaitProblem:
         self._toe_stance_q = ca.Function("toe_stance_q", [qs], [walker.p_stance(qs)])
 
         w = ca.SX.sym("w", self.n_variables)
-        height = ca.SX.sym("h")
         v = self._unpack(w)
+        params, behind, ahead, target = self._parameters(v)
         rows = _Rows()
         self._dynamics_rows(v, rows)
         self._virtual_constraint_rows(v, rows)
         self._contact_rows(v, rows)
-        self._swing_rows(v, height, rows)
-        self._impact_rows(v, rows)
+        self._swing_rows(v, behind, ahead, rows)
+        self._impact_rows(v, target, rows)
         cost = self._cost(v)
         g, self._lbg, self._ubg = rows.stacked()
         self.n_constraints = g.numel()
@@ -596,11 +626,20 @@ class GaitProblem:
             "linear_solver": "mumps",
             **MUMPS_OPTIONS,
         }
-        nlp = {"x": w, "p": height, "f": cost, "g": g}
+        nlp = {"x": w, "p": params, "f": cost, "g": g}
         self.solver = ca.nlpsol(
-            "gait", "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "expand": True}
+            self._name, "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "expand": True}
         )
         self._cost_fun = ca.Function("cost", [w], [cost])
+
+    def _parameters(self, v: dict) -> tuple:
+        """(NLP parameter vector, rise behind the stance stair, rise ahead, the state
+        (14,) the reset map must send the touchdown state to)."""
+        raise NotImplementedError
+
+    def _start_rows(self, X, rows: _Rows) -> None:
+        """Rows of the initial node X[:, 0] (the stance toe pinned there)."""
+        raise NotImplementedError
 
     def _dynamics_rows(self, v: dict, rows: _Rows) -> None:
         """Implicit stance dynamics at nodes and midpoints, Hermite–Simpson defects."""
@@ -617,9 +656,7 @@ class GaitProblem:
             rows.equal(Xm[:, k] - mid)
             rows.equal(X[:, k + 1] - X[:, k] - dt / 6 * (F[:, k] + 4 * Fm[:, k] + F[:, k + 1]))
         # the stance toe: pinned at the start, its collocation drift bounded elsewhere
-        q0, dq0 = X[:NQ, 0], X[NQ:, 0]
-        rows.equal(self.walker.p_stance(q0))
-        rows.equal(ca.mtimes(self.walker.J(q0), dq0))
+        self._start_rows(X, rows)
         toe = self._toe_stance_q.map(K)
         drift = ca.horzcat(toe(X[:NQ, 1:]), toe(Xm[:NQ, :]))
         rows.add(drift, -opt.max_toe_drift, opt.max_toe_drift)
@@ -646,15 +683,16 @@ class GaitProblem:
         rows.add(lam[0, :] - opt.mu_design * lam[1, :], -ca.inf, 0.0)
         rows.add(-lam[0, :] - opt.mu_design * lam[1, :], -ca.inf, 0.0)
 
-    def _swing_rows(self, v: dict, height, rows: _Rows) -> None:
-        """Touchdown at (L, h) moving down, mid-step clearance, stair boxes."""
+    def _swing_rows(self, v: dict, behind, ahead, rows: _Rows) -> None:
+        """Touchdown at (L, ahead) moving down, mid-step clearance, stair boxes (the
+        stance stair's top at 0, the one behind at -behind, the next at ahead)."""
         opt = self.options
         K = opt.nodes - 1
         dt = opt.duration / K
         X, Xm = v["x"], v["x_mid"]
         L = opt.step_length
         p_T, v_T = self._toe_swing(X[:, K])
-        rows.equal(p_T - ca.vertcat(L, height))
+        rows.equal(p_T - ca.vertcat(L, ahead))
         rows.add(v_T[1], -ca.inf, opt.touchdown_vz_max)
         x_half = X[:, K // 2] if K % 2 == 0 else Xm[:, K // 2]
         rows.add(self._toe_swing(x_half)[0][1], opt.clearance, ca.inf)
@@ -667,17 +705,16 @@ class GaitProblem:
             q_sub = Xm[:NQ, :] if 2 * j == n_sub else _hermite_positions(X, j / n_sub, dt)
             points.append(toe(q_sub))
         p = ca.horzcat(*points)
-        rows.add(p[1, :] - _stair_bound(p[0, :], height, L, opt), 0.0, ca.inf)
+        rows.add(p[1, :] - _stair_bound(p[0, :], behind, ahead, L, opt), 0.0, ca.inf)
 
-    def _impact_rows(self, v: dict, rows: _Rows) -> None:
-        """Reset map sends x_T to x_0; physical impulse; trailing toe lifts off."""
+    def _impact_rows(self, v: dict, target, rows: _Rows) -> None:
+        """Reset map sends x_T to the target; physical impulse; trailing toe lifts off."""
         opt = self.options
-        X = v["x"]
-        x_reset, impulse, v_trailing = reset_map(self.walker, X[:, -1])
-        # pitch, joints and their rates; base x, z and their rates follow from the
-        # pinned toe at t = 0 (imposing them too would repeat those rows)
-        periodic = [2, 3, 4, 5, 6, 9, 10, 11, 12, 13]
-        rows.equal(x_reset[periodic] - X[periodic, 0])
+        x_reset, impulse, v_trailing = reset_map(self.walker, v["x"][:, -1])
+        # pitch, joints and their rates; base x, z and their rates follow from the new
+        # stance toe at the origin and at rest, as in the target (imposing them too
+        # would repeat those rows)
+        rows.equal(x_reset[RESET_ROWS] - target[RESET_ROWS])
         mu = opt.mu_design
         rows.add(impulse[1], opt.impulse_min, ca.inf)
         rows.add(impulse[0] - mu * impulse[1], -ca.inf, 0.0)
@@ -749,18 +786,14 @@ class GaitProblem:
         blocks.update(ddq=dx[NQ:], ddq_mid=dx_mid[NQ:], lam=lam, lam_mid=lam_mid)
         return self._pack(blocks)
 
-    def solve(self, height: float, initial: Gait | None = None) -> Gait:
-        """Optimal gait for stair rise `height` [m] from the initial guess `initial`
-        (None: :func:`cold_start_guess`). Raises GaitError when IPOPT fails."""
-        height = float(height)
-        if not math.isfinite(height):
-            raise ValueError(f"stair height must be finite, got {height}")
-        if initial is None:
-            initial = cold_start_guess(self.walker, height, self.options)
-        w0 = np.clip(self.initial_vector(initial), self._lbw, self._ubw)
+    def _run(self, w0: np.ndarray, params, bounds: tuple, what: str) -> tuple[np.ndarray, dict]:
+        """Solve from w0 with parameters params and variable bounds (lbw, ubw); returns
+        the solution and its meta (status, iterations, solve_s, cost). Raises GaitError
+        when IPOPT fails, its message starting with `what`."""
+        lbw, ubw = bounds
         t0 = time.perf_counter()
         sol = self.solver(
-            x0=w0, p=height, lbx=self._lbw, ubx=self._ubw, lbg=self._lbg, ubg=self._ubg
+            x0=np.clip(w0, lbw, ubw), p=params, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._ubg
         )
         solve_s = time.perf_counter() - t0
         stats = self.solver.stats()
@@ -768,17 +801,16 @@ class GaitProblem:
         iterations = int(stats["iter_count"])
         if not stats["success"]:
             raise GaitError(
-                f"gait optimization for stair height {height:+.3f} m failed: IPOPT status "
-                f"{status!r} after {iterations} iterations",
+                f"{what} failed: IPOPT status {status!r} after {iterations} iterations",
                 status=status,
                 iterations=iterations,
             )
         w = np.array(sol["x"]).ravel()
         meta = {"status": status, "iterations": iterations, "solve_s": solve_s}
         meta["cost"] = float(self._cost_fun(w))
-        return self._gait(height, w, meta)
+        return w, meta
 
-    def _gait(self, height: float, w: np.ndarray, meta: dict) -> Gait:
+    def _gait(self, height: float, w: np.ndarray, meta: dict, target=None) -> Gait:
         opt = self.options
         K = opt.nodes - 1
         v = self._unpack(w)
@@ -797,21 +829,114 @@ class GaitProblem:
             bezier=v["bezier"],
         )
         lam_mid = np.array(self._stance.map(K)(v["x_mid"], v["u_mid"])[1])
-        meta.update(gait_metrics(self.walker, gait, lam_mid=lam_mid))
+        meta.update(gait_metrics(self.walker, gait, lam_mid=lam_mid, target=target))
         meta["options"] = asdict(opt)
         object.__setattr__(gait, "meta", meta)
         return gait
 
 
-def gait_metrics(walker, gait: Gait, lam_mid: np.ndarray | None = None) -> dict:
+class GaitProblem(_StepNLP):
+    """The periodic gait NLP for one walker and one set of options, built once;
+    :meth:`solve` takes the stair height as a parameter (the rise behind the stance
+    stair and the rise ahead are both the height, and the reset map must send the
+    touchdown state to the step's own start state)."""
+
+    _name = "gait"
+
+    def _parameters(self, v: dict) -> tuple:
+        height = ca.SX.sym("h")
+        return height, height, height, v["x"][:, 0]
+
+    def _start_rows(self, X, rows: _Rows) -> None:
+        q0, dq0 = X[:NQ, 0], X[NQ:, 0]
+        rows.equal(self.walker.p_stance(q0))
+        rows.equal(ca.mtimes(self.walker.J(q0), dq0))
+
+    def solve(self, height: float, initial: Gait | None = None) -> Gait:
+        """Optimal gait for stair rise `height` [m] from the initial guess `initial`
+        (None: :func:`cold_start_guess`). Raises GaitError when IPOPT fails."""
+        height = float(height)
+        if not math.isfinite(height):
+            raise ValueError(f"stair height must be finite, got {height}")
+        if initial is None:
+            initial = cold_start_guess(self.walker, height, self.options)
+        w, meta = self._run(
+            self.initial_vector(initial),
+            height,
+            (self._lbw, self._ubw),
+            f"gait optimization for stair height {height:+.3f} m",
+        )
+        return self._gait(height, w, meta)
+
+
+class TransitionProblem(_StepNLP):
+    """The NLP of a transition step T(a -> b) for one walker and one set of options,
+    built once; :meth:`solve` takes the periodic gaits of the rises a and b.
+
+    The step starts at x_0(a), the start state of the periodic gait of rise a: the
+    first node is fixed by its variable bounds (IPOPT takes fixed variables out of the
+    problem, so it starts there exactly; the stance toe is then pinned by x_0(a)
+    itself). The swing toe starts at (-L, -a), the stair behind the stance stair has
+    its top at -a, the next stair at b, and the swing toe lands on it at (L, b). The
+    touchdown state, through the impact, the relabel and the re-basing, must equal
+    x_0(b), the start state of the periodic gait of rise b. Every other row is the
+    periodic gait's. NLP parameters: [a, b, x_0(b) (14)]; for a = b the periodic gait of
+    a is feasible and optimal (the periodic NLP with its start fixed at its optimum).
+    """
+
+    _name = "transition"
+
+    def _parameters(self, v: dict) -> tuple:
+        params = ca.SX.sym("p", 2 + NX)
+        return params, params[0], params[1], params[2:]
+
+    def _start_rows(self, X, rows: _Rows) -> None:
+        """None: the bounds fix the whole initial node."""
+
+    def solve(self, before: Gait, after: Gait, initial: Gait | None = None) -> Gait:
+        """The transition from the periodic gait `before` (rise a; this step starts at
+        its start state) to the periodic gait `after` (rise b; this step's impact leads
+        to its start state), from the initial guess `initial` (None:
+        :func:`transition_guess`). The result has height b and meta["from_height"] = a,
+        meta["to_height"] = b. Raises GaitError when IPOPT fails."""
+        for name, gait in (("before", before), ("after", after)):
+            if "from_height" in gait.meta:
+                raise ValueError(
+                    f"{name} must be a periodic gait; got the transition "
+                    f"{gait.meta['from_height']:+.3f} -> {gait.meta['to_height']:+.3f} m"
+                )
+        a, b = before.height, after.height
+        x_start, x_target = before.x[:, 0], after.x[:, 0]
+        if initial is None:
+            initial = transition_guess(before, after)
+        lbw, ubw = self._lbw.copy(), self._ubw.copy()
+        first = self._blocks["x"][0]
+        lbw[first : first + NX] = ubw[first : first + NX] = x_start
+        w, meta = self._run(
+            self.initial_vector(initial),
+            np.r_[a, b, x_target],
+            (lbw, ubw),
+            f"transition gait from stair height {a:+.3f} m to {b:+.3f} m",
+        )
+        meta.update(from_height=a, to_height=b)
+        gait = self._gait(b, w, meta, target=x_target)
+        gait.meta["start_error"] = float(np.abs(gait.x[:, 0] - x_start).max())
+        return gait
+
+
+def gait_metrics(
+    walker, gait: Gait, lam_mid: np.ndarray | None = None, target: np.ndarray | None = None
+) -> dict:
     """Figures of a gait computed from its arrays: torque size and cost, step length,
-    touchdown height, stance-toe drift, impact-reset error, contact-force and impulse
-    margins, posture (pitch and knee ranges, hip height) at the nodes and midpoints,
-    agreement of the joints with the Bezier polynomials and their derivatives."""
+    touchdown height, stance-toe drift, impact-reset error (max |reset(x_T) - target|,
+    target None: the gait's own start x_0), contact-force and impulse margins, posture
+    (pitch and knee ranges, hip height) at the nodes and midpoints, agreement of the
+    joints with the Bezier polynomials and their derivatives."""
     K, T = gait.nodes - 1, gait.duration
     q_all = np.hstack([gait.x[:NQ], gait.x_mid[:NQ]])
     drift = np.abs(np.array(walker.p_stance.map(q_all.shape[1])(q_all))).max()
     x_reset, impulse, v_trailing = reset_map(walker, gait.x[:, K])
+    target = gait.x[:, 0] if target is None else np.asarray(target, dtype=float)
     lam = gait.lam if lam_mid is None else np.hstack([gait.lam, lam_mid])
     toe_T = np.array(walker.p_swing(gait.x[:NQ, K])).ravel()
     s_nodes, s_mid = gait.t / T, (gait.t[:-1] + gait.t[1:]) / (2 * T)
@@ -832,7 +957,7 @@ def gait_metrics(walker, gait: Gait, lam_mid: np.ndarray | None = None) -> dict:
         "torque_cost": float(np.sum(dt / 6 * (u2[:-1] + 4 * um2 + u2[1:]))),
         "max_abs_u": float(max(np.abs(gait.u).max(), np.abs(gait.u_mid).max())),
         "max_toe_drift_m": float(drift),
-        "reset_error": float(np.abs(x_reset - gait.x[:, 0]).max()),
+        "reset_error": float(np.abs(x_reset - target).max()),
         "impulse_Ns": impulse.tolist(),
         "v_trailing_mps": v_trailing.tolist(),
         "min_normal_force_N": float(lam[1].min()),
@@ -850,15 +975,25 @@ def gait_metrics(walker, gait: Gait, lam_mid: np.ndarray | None = None) -> dict:
 _PROBLEMS: dict = {}
 
 
+def _problem(cls, walker, options: GaitOptions | None):
+    options = options or GaitOptions()
+    key = (cls, id(walker), options)
+    problem = _PROBLEMS.get(key)
+    if problem is None or problem.walker is not walker:
+        problem = _PROBLEMS[key] = cls(walker, options)
+    return problem
+
+
 def gait_problem(walker, options: GaitOptions | None = None) -> GaitProblem:
     """The :class:`GaitProblem` of this walker and these options, built on first use
     and kept for the life of the process."""
-    options = options or GaitOptions()
-    key = (id(walker), options)
-    problem = _PROBLEMS.get(key)
-    if problem is None or problem.walker is not walker:
-        problem = _PROBLEMS[key] = GaitProblem(walker, options)
-    return problem
+    return _problem(GaitProblem, walker, options)
+
+
+def transition_problem(walker, options: GaitOptions | None = None) -> TransitionProblem:
+    """The :class:`TransitionProblem` of this walker and these options, built on first
+    use and kept for the life of the process."""
+    return _problem(TransitionProblem, walker, options)
 
 
 def optimize_gait(
@@ -880,3 +1015,64 @@ def optimize_gait(
     """
     opts = GaitOptions(nodes=nodes, duration=duration, bezier_degree=bezier_degree, **options)
     return gait_problem(walker, opts).solve(height, initial)
+
+
+def optimize_transition(
+    walker,
+    before: Gait,
+    after: Gait,
+    *,
+    initial: Gait | None = None,
+    options: GaitOptions | None = None,
+) -> Gait:
+    """Optimal transition step T(a -> b) from the periodic gait `before` (rise a) to the
+    periodic gait `after` (rise b): starts at before's start state, lands on the stair
+    of rise b, and its impact leads to after's start state (see
+    :class:`TransitionProblem`). `initial`: the initial guess, None for
+    :func:`transition_guess`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's
+    status when the optimization fails."""
+    return transition_problem(walker, options).solve(before, after, initial)
+
+
+def blend_gaits(first: Gait, second: Gait, weight) -> Gait:
+    """The gait (1 - w(s)) first + w(s) second in the phase s = t / T of two gaits on
+    the same grid: states, torques, slopes and forces blended node by node and
+    midpoint by midpoint, the Bezier coefficients fitted to the blended joints (exact
+    for a constant w). `weight`: a number in [0, 1] or a function of s (numpy arrays)
+    to [0, 1]. An initial guess, not a solution: it meets the dynamics only where w is
+    constant."""
+    if first.nodes != second.nodes or not np.isclose(first.duration, second.duration):
+        raise ValueError(
+            f"blend_gaits needs two gaits on the same grid; got {first.nodes} nodes over "
+            f"{first.duration:g} s and {second.nodes} nodes over {second.duration:g} s"
+        )
+    weigh = weight if callable(weight) else (lambda s: np.full_like(s, float(weight)))
+    s = second.t / second.duration
+    s_mid = (s[:-1] + s[1:]) / 2
+
+    def mix(name: str, phase: np.ndarray) -> np.ndarray:
+        w = weigh(phase)
+        return (1 - w) * getattr(first, name) + w * getattr(second, name)
+
+    M = second.bezier.shape[1] - 1
+    s_fit = np.linspace(0.0, 1.0, 8 * M + 1)
+    w_fit = weigh(s_fit)
+    joints = (1 - w_fit) * bezier(first.bezier, s_fit) + w_fit * bezier(second.bezier, s_fit)
+    return Gait(
+        height=second.height,
+        t=second.t,
+        x=mix("x", s),
+        u=mix("u", s),
+        x_mid=mix("x_mid", s_mid),
+        u_mid=mix("u_mid", s_mid),
+        dx=mix("dx", s),
+        lam=mix("lam", s),
+        bezier=_fit_bezier(joints, s_fit, M),
+        meta={"status": "blend"},
+    )
+
+
+def transition_guess(before: Gait, after: Gait) -> Gait:
+    """The initial guess of a transition T(a -> b): the gait of rise a at its start,
+    moving linearly in the phase onto the gait of rise b at touchdown."""
+    return blend_gaits(before, after, lambda s: s)
