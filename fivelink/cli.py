@@ -162,9 +162,12 @@ def cmd_cartpole(args: argparse.Namespace) -> int:
 
 
 def cmd_gaits_build(args: argparse.Namespace) -> int:
-    from .library import build_library
+    from .library import GaitLibrary, build_library, build_transitions, shipped_gait_dir
 
     build_library(heights=args.heights, out_dir=args.out, progress=True)
+    if not args.no_transitions:
+        folder = shipped_gait_dir() if args.out is None else args.out
+        build_transitions(GaitLibrary.load(folder), progress=True)
     return 0
 
 
@@ -531,6 +534,7 @@ def cmd_climb(args: argparse.Namespace) -> int:
         torque_noise=args.torque_noise,
         seed=args.seed,
         mass_scale=args.mass_scale,
+        transition_gaits=not args.no_transition_gaits,
     )
     walker = cl.Walker()
     print(
@@ -724,6 +728,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-codegen", action="store_true")
     p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")
     p.add_argument("--mass-scale", type=float, default=1.0, help="plant D scaled")
+    p.add_argument(
+        "--no-transition-gaits",
+        action="store_true",
+        help="at a change of rise, blend the two periodic gaits instead of tracking the "
+        "optimized transition step",
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--html", default="climb.html", help="animation file ('' for none)")
     p.add_argument("--png", default="climb.png", help="plot file ('' for none)")
@@ -745,6 +755,11 @@ def build_parser() -> argparse.ArgumentParser:
     g = gsub.add_parser("build", help="optimize the gaits (direct collocation, IPOPT)")
     g.add_argument("--heights", type=float, nargs="+", help="rises [m] (default: the study's)")
     g.add_argument("--out", help="output folder (default: the package's gait folder)")
+    g.add_argument(
+        "--no-transitions",
+        action="store_true",
+        help="skip the transition steps between every pair of gaits (210, a few minutes)",
+    )
     g.set_defaults(func=cmd_gaits_build)
     g = gsub.add_parser("list", help="print the gaits of a library")
     g.add_argument("--dir", help="library folder (default: the shipped one)")

@@ -3,16 +3,21 @@
 For each step the controller tracks the library gait of that step's rise, re-based to
 the current stance toe (world frame). At touchdown the plant applies the impact map
 and the relabel map (:class:`~fivelink.hybrid.HybridPlant`); the controller then
-switches to the next step's gait and absorbs the mismatch between the post-impact
-state and the gait's start (a change of stair height included) by feedback: the
-previous solution is not a warm start for a new reference, so each step starts cold.
+switches to the next step's reference; the previous solution is not a warm start for
+a new reference, so each step starts cold.
 
-Rises between the library's (e.g. 0.083 m) use a gait blended linearly between the
-two library gaits that bracket it (flat ground and 0.04 m below 0.04 m): states,
-torques and forces are interpolated sample by sample. A blend is not an exact
-solution of the dynamics; the feedback corrects it, and the swing-foot cost (whose
-reference is the blend's swing-toe path, moved at touchdown onto the true tread) lands
-the toe on the stair.
+A change of rise (a -> b) is taken with the transition step T(a -> b) of the library
+(:meth:`~fivelink.library.GaitLibrary.transition`): it starts at the start state of
+the gait of a, where the walker is after tracking that gait, and its impact leads to
+the start state of the gait of b, so the walker goes on with that gait with nothing
+to absorb. Without transition steps (``transition_gaits=False``) the reference blends
+smoothly from the gait of a into the gait of b over the step, and feedback absorbs
+the difference; on the default staircase that walker lands on the wrong tread after
+the landing.
+
+Rises between the library's (e.g. 0.083 m) get their own periodic gait, optimized
+from the nearest library gait on first use and cached
+(:meth:`~fivelink.library.GaitLibrary.gait_at`), and their transitions likewise.
 
 Perception preview: the rise of the step being taken becomes known ``preview_s``
 before that step's planned touchdown (the gait's duration). Until then the controller
@@ -65,7 +70,8 @@ class ClimbConfig:
     mass_scale: float = 1.0
     input_scale: float = 1.0
     phase_indexing: bool = True  # reference sample from the hip's progress, not the clock
-    transition: str = "blend"  # how a known change of rise enters: "blend" or "switch" (eq 17)
+    transition_gaits: bool = True  # a change of rise: track the transition step T(a -> b)
+    transition: str = "blend"  # how a previewed rise enters: "blend" or "switch" (eq 17)
     failures_in_row: int = 20  # this many failed solves in a row end the run
     extra_samples: int = 40  # samples past a gait's end allowed before "no touchdown"
 
@@ -97,27 +103,10 @@ class ClimbResult:
     metrics: dict = field(default_factory=dict)
 
 
-def _blend(a: Gait, b: Gait, weight: float, height: float) -> Gait:
-    """Gait (1 - weight) a + weight b, sample by sample (same nodes and duration)."""
-    arrays = {}
-    for name in ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier"):
-        arrays[name] = (1 - weight) * getattr(a, name) + weight * getattr(b, name)
-    meta = {"blend_of": [a.height, b.height], "blend_weight": weight}
-    return Gait(height=height, meta=meta, **arrays)
-
-
 def gait_for_rise(library: GaitLibrary, rise: float) -> Gait:
-    """The library gait of this signed rise, or a blend of the two that bracket it."""
-    levels = sorted({0.0, *library.heights, *(-h for h in library.heights)})
-    for h in levels:
-        if abs(h - rise) <= 1e-9:
-            return library.get(h)
-    if not levels[0] <= rise <= levels[-1]:
-        raise FiveLinkError(f"rise {rise} m is outside the library [{levels[0]}, {levels[-1]}] m")
-    hi = next(h for h in levels if h > rise)
-    lo = max(h for h in levels if h < rise)
-    weight = (rise - lo) / (hi - lo)
-    return _blend(library.get(lo), library.get(hi), weight, rise)
+    """The periodic gait of this signed rise: the library's, or optimized for it
+    (:meth:`~fivelink.library.GaitLibrary.gait_at`)."""
+    return library.gait_at(rise)
 
 
 class _StepReference:
@@ -280,19 +269,33 @@ def _gait_reference(lib, rise: float, dt: float, toe: np.ndarray):
     return rebase_reference(x_ref, toe), u_ref
 
 
+def _target_reference(lib, config, previous: float, rise: float, toe: np.ndarray):
+    """The reference of a step of rise `rise` taken after a step of rise `previous`:
+    the transition step T(previous -> rise) when ``transition_gaits`` is on, else the
+    periodic gait of `rise`. Returns (x_ref, u_ref, whether it is a transition step)."""
+    if config.transition_gaits and abs(previous - rise) > 1e-12:
+        x_ref, u_ref = lib.transition(previous, rise).sample(config.dt)
+        return rebase_reference(x_ref, toe), u_ref, True
+    return (*_gait_reference(lib, rise, config.dt, toe), False)
+
+
 def _begin_step(ctl, walker, lib, config, plant, step, known: bool) -> _StepReference:
-    """Reference of step ``step``. With its rise known: its gait, entered by a smooth
-    transition from the previous step's gait when the rise changes (the walker starts
-    the step from the previous gait's touchdown). Unknown yet: the previous step's gait
-    (a staircase of constant height is assumed until the preview arrives)."""
+    """Reference of step ``step``. With its rise known: its gait, or when the rise
+    changes, the transition step from the previous rise's gait (the walker starts the
+    step from the previous gait's touchdown) or, with ``transition_gaits`` off, a
+    smooth blend from the previous gait into the new one. Unknown yet: the previous
+    step's gait (a staircase of constant height is assumed until the preview arrives)."""
     rise = config.rises[step]
     previous = config.rises[step - 1] if step > 0 else rise
     known = known or step == 0 or abs(previous - rise) < 1e-12
     toe = _reference_toe(plant, step)
     x_prev, u_prev = _gait_reference(lib, previous, config.dt, toe)
     if known and abs(previous - rise) > 1e-12:
-        x_new, u_new = _gait_reference(lib, rise, config.dt, toe)
-        x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, config.dt, 0)
+        x_new, u_new, exact = _target_reference(lib, config, previous, rise, toe)
+        if exact:
+            x_ref, u_ref = x_new, u_new
+        else:
+            x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, config.dt, 0)
     else:
         x_ref, u_ref = x_prev, u_prev
     ref = _StepReference(x_ref, u_ref, toe[1] + (rise if known else previous), known, toe)
@@ -306,8 +309,9 @@ def _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k) -> _Step
     assumed gait onto the true one over the rest of the step ("blend"), or jumps to it
     at k with the jump as the preview right-hand side of eq 17 ("switch")."""
     rise = config.rises[step]
+    previous = config.rises[step - 1] if step > 0 else rise
     toe = _reference_toe(plant, step)
-    x_new, u_new = _gait_reference(lib, rise, config.dt, toe)
+    x_new, u_new, _ = _target_reference(lib, config, previous, rise, toe)
     if config.transition == "blend":
         x_mix, u_mix = blend_references(ref.x_ref, ref.u_ref, x_new, u_new, config.dt, k)
         ctl.set_reference(x_mix, u_mix)

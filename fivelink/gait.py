@@ -63,7 +63,8 @@ Formulation (:class:`GaitProblem`):
   (top 0) ends at the next riser x = L - ``nose_setback``, the next stair has top h.
   The swing toe stays above a C2 upper bound of that profile, in which each stair's
   top reaches ``edge_margin`` past its edge and then falls by a quintic ramp of width
-  ``edge_ramp``, at every node, midpoint and ``stair_checks_per_interval - 2`` further
+  ``edge_ramp``, and over each riser it keeps ``riser_clearance`` above the higher
+  top, at every node, midpoint and ``stair_checks_per_interval - 2`` further
   points of the Hermite cubic of each interval, except the two contact points (start
   and touchdown). The margin and the extra points keep the path from cutting a
   stair's corner between two checks (the toe moves up to 2.8 m/s, 7 cm per
@@ -85,13 +86,20 @@ The stair height is a parameter of the NLP: a :class:`GaitProblem` is built once
 (about 1 s) and solved for any height; :func:`optimize_gait` caches the problems it
 builds. IPOPT runs with the monotone barrier strategy and tight tolerances, so a
 rebuild from the same initial guess reproduces a gait.
+
+**Transition steps.** Between two stairs of different rise a walker that tracked the
+periodic gait of rise a starts its next step at that gait's start state x_0(a) and
+must end it at x_0(b) (after the impact) to go on with the gait of rise b.
+:class:`TransitionProblem` is the same NLP with the first node fixed at x_0(a), the
+stair behind at -a, the stair ahead at b, and the reset target x_0(b)
+(:func:`optimize_transition`); with a = b it is solved by the periodic gait.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from math import comb
 
 import casadi as ca
@@ -105,6 +113,12 @@ __all__ = [
     "GaitProblem",
     "optimize_gait",
     "gait_problem",
+    "TransitionProblem",
+    "optimize_transition",
+    "transition_problem",
+    "transition_options",
+    "transition_guess",
+    "blend_gaits",
     "gait_metrics",
     "cold_start_guess",
     "bezier",
@@ -1017,6 +1031,23 @@ def optimize_gait(
     return gait_problem(walker, opts).solve(height, initial)
 
 
+TRANSITION_EXTRA_DEGREE = 2
+"""Bezier degree a transition step adds to its periodic gaits'. A periodic step chooses
+its start; a transition's start is fixed (positions and rates), which takes two of
+each joint polynomial's coefficients, and its end is fixed by the next gait's start
+through the impact, which takes two more: with degree 5 the up-to-landing transitions
+(0.10 -> 0 m, 0.10 -> -0.05 m) are infeasible, with degree 7 every pair tried solves."""
+
+
+def transition_options(gait: Gait) -> GaitOptions:
+    """The options of a transition step between gaits built like `gait`: its own
+    options with :data:`TRANSITION_EXTRA_DEGREE` more Bezier degree."""
+    known = {f for f in GaitOptions.__dataclass_fields__}
+    stored = {k: v for k, v in gait.meta.get("options", {}).items() if k in known}
+    base = GaitOptions(**stored)
+    return replace(base, bezier_degree=base.bezier_degree + TRANSITION_EXTRA_DEGREE)
+
+
 def optimize_transition(
     walker,
     before: Gait,
@@ -1029,8 +1060,10 @@ def optimize_transition(
     periodic gait `after` (rise b): starts at before's start state, lands on the stair
     of rise b, and its impact leads to after's start state (see
     :class:`TransitionProblem`). `initial`: the initial guess, None for
-    :func:`transition_guess`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's
-    status when the optimization fails."""
+    :func:`transition_guess`; `options`: None for :func:`transition_options` of
+    `after`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's status when the
+    optimization fails."""
+    options = options or transition_options(after)
     return transition_problem(walker, options).solve(before, after, initial)
 
 

@@ -14,6 +14,7 @@ rebuild reproduces a shipped gait. The chain is stored in each gait's metadata.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -21,13 +22,14 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import asdict
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
-from .errors import GaitLibraryError
-from .gait import Gait, GaitOptions, gait_problem
+from .errors import GaitError, GaitLibraryError
+from .gait import Gait, GaitOptions, gait_problem, optimize_transition, transition_options
 
 __all__ = [
     "HEIGHTS",
@@ -40,6 +42,10 @@ __all__ = [
     "save_gait",
     "load_gait",
     "shipped_gait_dir",
+    "build_transitions",
+    "transition_file_name",
+    "transition_key",
+    "gait_key",
 ]
 
 HEIGHTS = (0.04, 0.05, 0.06, 0.075, 0.10, 0.15, 0.20)
@@ -48,6 +54,8 @@ MATCH_TOL = 1e-9  # [m] two heights closer than this are the same stair
 INDEX_NAME = "index.json"
 _ARRAYS = ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier")
 _GAIT_FILE = re.compile(r"^(flat|(up|down)_\d+\.\d{3})\.npz$")
+TRANSITION_DIR = "transitions"  # subfolder of a library with its transition steps
+CACHE_ENV = "FIVELINK_CACHE"
 DIRECTIONS = ("up", "down", "flat")
 
 # FROST reference gaits beside this checkout (not part of the package; optional).
@@ -70,6 +78,61 @@ def gait_file_name(height: float) -> str:
     if abs(height) < MATCH_TOL:
         return "flat.npz"
     return f"{'up' if height > 0 else 'down'}_{abs(height):.3f}.npz"
+
+
+def transition_file_name(before: float, after: float) -> str:
+    """File name of the transition from rise `before` to rise `after` [m]:
+    up_0.100_to_flat.npz, ..."""
+    return f"{gait_file_name(before)[:-4]}_to_{gait_file_name(after)}"
+
+
+def transition_key(before: Gait, after: Gait) -> str:
+    """SHA-256 of what a transition step depends on: the two gaits' arrays and the
+    transition options. A stored transition whose key differs from its gaits' is stale."""
+    digest = hashlib.sha256()
+    for gait in (before, after):
+        for name in _ARRAYS:
+            digest.update(np.ascontiguousarray(getattr(gait, name), dtype=float).tobytes())
+    options = json.dumps(asdict(transition_options(after)), sort_keys=True)
+    digest.update(options.encode())
+    return digest.hexdigest()
+
+
+def gait_key(start: Gait, height: float) -> str:
+    """SHA-256 of what a gait computed on demand depends on: the library gait it is
+    solved from (arrays and options) and its rise."""
+    digest = hashlib.sha256()
+    for name in _ARRAYS:
+        digest.update(np.ascontiguousarray(getattr(start, name), dtype=float).tobytes())
+    digest.update(json.dumps(start.meta.get("options", {}), sort_keys=True).encode())
+    digest.update(repr(float(height)).encode())
+    return digest.hexdigest()
+
+
+def _user_cache_dir(kind: str = TRANSITION_DIR) -> Path:
+    """Where gaits and transitions computed on demand are kept: $FIVELINK_CACHE, else
+    $XDG_CACHE_HOME/fivelink, else ~/.cache/fivelink; subfolder `kind`."""
+    root = os.environ.get(CACHE_ENV)
+    if not root:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        root = Path(xdg) / "fivelink" if xdg else Path.home() / ".cache" / "fivelink"
+    return Path(root) / kind
+
+
+def _cached(path: Path, key: str) -> Gait | None:
+    """The gait stored at path when its key matches, else None."""
+    if path.is_file():
+        stored = load_gait(path)
+        if stored.meta.get("key") == key:
+            return stored
+    return None
+
+
+def _store(gait: Gait, path: Path) -> None:
+    try:
+        save_gait(gait, path)
+    except OSError as exc:  # a read-only home: keep it in memory only
+        sys.stderr.write(f"gait not cached at '{path}' ({exc})\n")
 
 
 # ------------------------------------------------------------------ files
@@ -182,6 +245,7 @@ class GaitLibrary:
         self.path = path
         """folder the gaits were loaded from (None if built in memory)"""
         self._gaits: list[Gait] = sorted(gaits, key=_gait_order)
+        self._computed: dict[str, Gait] = {}  # gaits and transitions by their key
 
     @classmethod
     def load(cls, path: str | Path | None = None) -> GaitLibrary:
@@ -227,6 +291,71 @@ class GaitLibrary:
             f"{listing} m (all heights: {', '.join(f'{h:g}' for h in self.heights)} m, "
             f"directions: {', '.join(self._directions())})"
         )
+
+    def gait_at(self, height: float, walker=None) -> Gait:
+        """The periodic gait of any signed rise `height` [m] within the library's
+        range: the library's own when it holds it, else optimized (about 1 s) from the
+        nearest library gait as initial guess, with that gait's options, and cached
+        under ``~/.cache/fivelink/gaits`` by :func:`gait_key`. Raises
+        GaitLibraryError for a rise outside the range or when the optimization fails."""
+        signed = self._signed_height(height, None)
+        for gait in self._gaits:
+            if abs(gait.height - signed) <= MATCH_TOL:
+                return gait
+        levels = [g.height for g in self._gaits]
+        if not min(levels) - MATCH_TOL <= signed <= max(levels) + MATCH_TOL:
+            raise GaitLibraryError(
+                f"stair height {signed:+g} m is outside the gait library's range "
+                f"[{min(levels):+g}, {max(levels):+g}] m"
+            )
+        start = min(self._gaits, key=lambda g: abs(g.height - signed))
+        key = gait_key(start, signed)
+        if key in self._computed:
+            return self._computed[key]
+        path = _user_cache_dir("gaits") / f"{gait_file_name(signed)[:-4]}_{key[:16]}.npz"
+        gait = _cached(path, key)
+        if gait is None:
+            options = GaitOptions(**start.meta.get("options", {}))
+            problem = gait_problem(walker or _default_walker(), options)
+            try:
+                gait = problem.solve(signed, start)
+            except GaitError as exc:
+                raise GaitLibraryError(str(exc)) from exc
+            gait.meta.update(key=key, solved_from=start.height)
+            _store(gait, path)
+        self._computed[key] = gait
+        return gait
+
+    def transition(self, before: float, after: float, walker=None) -> Gait:
+        """The transition step from the gait of signed rise `before` to that of `after`
+        [m] (:func:`~fivelink.gait.optimize_transition`): starts where the gait of
+        `before` starts, lands on the stair of rise `after`, and its impact leads to
+        the start of the gait of `after`. The periodic gait when the two are the same.
+        Rises the library does not hold get their gait from :meth:`gait_at`.
+
+        Looked up in this library's transitions folder, then in the user cache
+        (``~/.cache/fivelink/transitions``; files keyed by :func:`transition_key`, so a
+        rebuilt gait never meets a stale transition); computed (about 1 s) and cached
+        when neither holds it. Raises GaitLibraryError for a rise outside the library's
+        range or when the optimization fails."""
+        a, b = self.gait_at(before, walker), self.gait_at(after, walker)
+        if a is b:
+            return b
+        key = transition_key(a, b)
+        if key in self._computed:
+            return self._computed[key]
+        name = transition_file_name(a.height, b.height)
+        candidates = [self.path / TRANSITION_DIR / name] if self.path else []
+        candidates.append(_user_cache_dir() / f"{name[:-4]}_{key[:16]}.npz")
+        for path in candidates:
+            gait = _cached(path, key)
+            if gait is not None:
+                break
+        else:
+            gait = _solve_transition(walker or _default_walker(), a, b, key)
+            _store(gait, candidates[-1])
+        self._computed[key] = gait
+        return gait
 
     def _directions(self) -> list[str]:
         present = {g.direction for g in self._gaits}
@@ -358,6 +487,78 @@ def build_library(
         sys.stderr.write(f"\n{total} gaits in {time.perf_counter() - t_start:.1f} s\n")
         print(format_table(gaits))
     return gaits
+
+
+def _solve_transition(walker, before: Gait, after: Gait, key: str) -> Gait:
+    try:
+        gait = optimize_transition(walker, before, after)
+    except GaitError as exc:
+        raise GaitLibraryError(str(exc)) from exc
+    gait.meta["key"] = key
+    return gait
+
+
+def build_transitions(
+    library: GaitLibrary,
+    out_dir: str | Path | None = None,
+    progress: bool = True,
+    *,
+    walker=None,
+) -> dict[tuple[float, float], Gait]:
+    """The transition step between every ordered pair of different gaits of `library`,
+    written to out_dir (None: the library's own transitions folder) with an index.json
+    of their figures. A pair whose optimization fails is listed in the index with its
+    IPOPT status and left out. Returns {(before, after): gait}."""
+    walker = walker if walker is not None else _default_walker()
+    folder = Path(out_dir) if out_dir is not None else Path(library.path) / TRANSITION_DIR
+    gaits = list(library)
+    pairs = [(a, b) for a in gaits for b in gaits if a is not b]
+    done: dict[tuple[float, float], Gait] = {}
+    rows, t_start = [], time.perf_counter()
+    for i, (a, b) in enumerate(pairs, 1):
+        row = {
+            "from_m": a.height,
+            "to_m": b.height,
+            "file": transition_file_name(a.height, b.height),
+        }
+        try:
+            gait = _solve_transition(walker, a, b, transition_key(a, b))
+        except GaitLibraryError as exc:
+            row.update(status=str(exc), file=None)
+        else:
+            save_gait(gait, folder / row["file"])
+            done[(a.height, b.height)] = gait
+            m = gait.meta
+            row.update(
+                status=m["status"],
+                iterations=m["iterations"],
+                solve_s=round(m["solve_s"], 3),
+                cost=m["cost"],
+                max_abs_u=m["max_abs_u"],
+                reset_error=m["reset_error"],
+            )
+        rows.append(row)
+        if progress:
+            sys.stderr.write(
+                f"\r{i:3d}/{len(pairs)} transitions  {a.height:+.3f} -> {b.height:+.3f} m  "
+                f"{row['status'][:40]:<40}"
+            )
+            sys.stderr.flush()
+    index = {
+        "description": "transition steps T(a -> b) between the library's gaits",
+        "transitions": rows,
+    }
+
+    def write(tmp: Path) -> None:
+        tmp.write_text(json.dumps(index, indent=1, default=_json_default) + "\n")
+
+    _atomic_write(folder / INDEX_NAME, write)
+    if progress:
+        failed = sum(r["file"] is None for r in rows)
+        sys.stderr.write(
+            f"\n{len(done)} transitions in {time.perf_counter() - t_start:.1f} s, {failed} failed\n"
+        )
+    return done
 
 
 def _progress_bar(done: int, total: int, gait: Gait) -> None:

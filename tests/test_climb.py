@@ -1,0 +1,83 @@
+"""Staircase climbs through impacts (fivelink.climb): what must hold on every step of a
+completed climb, and the errors of a bad staircase.
+
+A step counts when the swing toe came down on the tread it was meant for (the plant
+ends the run on any other tread, on a riser, or on a slip). On every step the stance
+toe's force must stay inside the cone the controller enforces (normal force >= 20 N,
+|lam_x| <= 0.6 lam_z: MU_CONTROL and NORMAL_FORCE_MIN of the experiments); the plant
+integrates with event location, so the touchdown height error is the root finder's
+(1e-9 m) and the bounds of eq 14 hold to the solver's 1e-6.
+"""
+
+import numpy as np
+import pytest
+
+from fivelink.climb import DEFAULT_RISES, ClimbConfig, blend_references, climb
+from fivelink.errors import FiveLinkError
+from fivelink.experiments import MU_CONTROL, NORMAL_FORCE_MIN
+
+BOUND_TOL = 1e-6  # solver feasibility tolerance on eq 14's bounds
+TOUCHDOWN_TOL = 1e-9  # [m] event location on the tread height
+
+
+def _check_climb(result):
+    m = result.metrics
+    assert m["failure"] is None, m["failure"]
+    assert m["steps_completed"] == len(result.config.rises)
+    assert m["touchdown_error_m_max"] <= TOUCHDOWN_TOL
+    assert m["min_normal_force_N"] >= NORMAL_FORCE_MIN - 1e-6
+    assert m["max_friction_ratio"] <= MU_CONTROL + 1e-6
+    assert m["max_bound_violation"] <= BOUND_TOL
+    heights = np.cumsum(result.config.rises)
+    landed = np.array([row["touchdown_z_m"] for row in result.rows])
+    np.testing.assert_allclose(landed, heights, atol=TOUCHDOWN_TOL)
+    # each step lands past the riser it crossed: its offset from the planned landing
+    # point (0.15 m past the riser) is far smaller than that setback
+    offsets = np.array([row["landing_offset_m"] for row in result.rows])
+    assert np.all(np.abs(offsets) < 0.1)
+
+
+def test_default_staircase_up_landing_down():
+    """The README's main job: 6 x 0.10 m up, a landing, 4 x 0.05 m down, with the
+    transition steps 0.10 -> 0 and 0 -> -0.05 m between the periodic gaits."""
+    result = climb(ClimbConfig())
+    assert result.config.rises == DEFAULT_RISES
+    _check_climb(result)
+
+
+@pytest.mark.parametrize("rise", [0.10, -0.05])
+def test_ten_steps_of_one_rise(rise):
+    _check_climb(climb(ClimbConfig(rises=(rise,) * 10)))
+
+
+def test_blend_reference_is_consistent():
+    """The blend's rates are its positions' time derivatives (central differences of
+    a smooth blend, O(dt^2)), and it starts on a and ends on b."""
+    dt, T = 0.005, 200
+    t = dt * np.arange(T + 1)
+    x_a = np.vstack([np.sin(t + i) for i in range(7)] + [np.cos(t + i) for i in range(7)])
+    x_b = np.vstack(
+        [np.sin(2 * t + i) for i in range(7)] + [2 * np.cos(2 * t + i) for i in range(7)]
+    )
+    u_a, u_b = np.zeros((4, T)), np.ones((4, T))
+    x, u = blend_references(x_a, u_a, x_b, u_b, dt, k_start=50)
+    np.testing.assert_allclose(x[:, :51], x_a[:, :51])
+    np.testing.assert_allclose(x[:, -1], x_b[:, -1])
+    rate = (x[:7, 2:] - x[:7, :-2]) / (2 * dt)
+    assert np.abs(rate - x[7:, 1:-1]).max() < 5e-3
+    assert u[0, 0] == 0.0 and u[0, -1] > 0.99
+
+
+@pytest.mark.parametrize(
+    "config, words",
+    [
+        (ClimbConfig(rises=()), "at least one step"),
+        (ClimbConfig(rises=(0.1, 0.33)), "0.33"),
+        (ClimbConfig(rises=(0.1, float("nan"))), "nan"),
+        (ClimbConfig(preview_s=-0.1), "preview"),
+        (ClimbConfig(transition="jump"), "'blend', 'switch'"),
+    ],
+)
+def test_bad_staircase_is_refused(config, words):
+    with pytest.raises(FiveLinkError, match=words):
+        climb(config)
