@@ -351,15 +351,30 @@ def chromium_screenshot(page: str, png: Path, profile: Path) -> subprocess.Popen
     return subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def wait_all(procs: list[subprocess.Popen], timeout: float = 90.0) -> None:
+def wait_all(procs: list[subprocess.Popen], pngs: list[Path], timeout: float = 90.0) -> None:
+    """Wait until each Chromium has exited or has written its screenshot. On a page
+    with an open WebSocket (the live meshcat view) headless Chromium can write the PNG
+    and then never exit, its virtual-time budget waiting for a quiet network that a
+    live socket never gives: once the file has kept its size for 1 s it is complete,
+    and that Chromium is stopped."""
     deadline = time.monotonic() + timeout
-    for proc in procs:
-        try:
-            proc.wait(timeout=max(1.0, deadline - time.monotonic()))
-        except subprocess.TimeoutExpired:
+    for proc, png in zip(procs, pngs, strict=True):
+        size, since = -1, time.monotonic()
+        while proc.poll() is None:
+            now = time.monotonic()
+            current = png.stat().st_size if png.exists() else -1
+            if current != size:
+                size, since = current, now
+            elif size > 0 and now - since >= 1.0:
+                break
+            if now > deadline:
+                proc.kill()
+                proc.wait()
+                raise subprocess.TimeoutExpired(proc.args, timeout)
+            time.sleep(0.1)
+        if proc.poll() is None:
             proc.kill()
-            proc.wait()
-            raise
+        proc.wait()
 
 
 def colour_counts(png: Path) -> dict[str, int]:
@@ -390,7 +405,7 @@ def test_headless_chromium_shows_robot_and_stairs(walker, tmp_path):
         chromium_screenshot(str(page), tmp_path / f"{name}.png", tmp_path / f"profile_{name}")
         for name, page in pages.items()
     ]
-    wait_all(procs)
+    wait_all(procs, [tmp_path / f"{name}.png" for name in pages])
     counts = {name: colour_counts(tmp_path / f"{name}.png") for name in pages}
 
     full = counts["full"]
@@ -508,7 +523,7 @@ def test_headless_chromium_shows_the_live_view(walker, tmp_path):
     vis = viz.serve(walker, t, q, STAIRS, realtime=False)
     try:
         proc = chromium_screenshot(vis.url(), tmp_path / "live.png", tmp_path / "profile")
-        wait_all([proc])
+        wait_all([proc], [tmp_path / "live.png"])
     finally:
         vis.close()
     counts = colour_counts(tmp_path / "live.png")
