@@ -81,10 +81,10 @@ def _harness_us(ctl, x, k: int) -> float | None:
     """One call of the generated solver at (x, k), timed from C."""
     if not ctl.generated:
         return None
-    w0, p, lbx, ubx, lam_g0, lam_x0, _, _, _ = ctl.problem_data(x, k)
+    w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, _, _, _ = ctl.problem_data(x, k)
     compiled = ctl.backend.compile_info[0]
     if ctl.backend_name == "rti":
-        args = [w0, p, lbx, ubx]
+        args = [w0, p, lbx, ubx, lbg, ubg]
     else:  # a whole nlpsol: x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0
         zeros_x, zeros_g = np.zeros(ctl.ocp.n_w), np.zeros(ctl.ocp.n_g)
         args = [
@@ -92,8 +92,8 @@ def _harness_us(ctl, x, k: int) -> float | None:
             p,
             lbx,
             ubx,
-            ctl.ocp.lbg,
-            ctl.ocp.ubg,
+            lbg,
+            ubg,
             zeros_x if lam_x0 is None else lam_x0,
             zeros_g if lam_g0 is None else lam_g0,
         ]
