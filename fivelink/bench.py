@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 
 import casadi as ca
 import numpy as np
@@ -98,7 +99,12 @@ def _harness_us(ctl, x, k: int) -> float | None:
             zeros_g if lam_g0 is None else lam_g0,
         ]
         args = [np.where(np.isinf(a), np.sign(a) * 1e20, a) for a in args]
-    return time_in_c(compiled, args, warmup=5, repeats=50)["us_median"]
+    timing = time_in_c(compiled, args, warmup=5, repeats=50)
+    if timing["flag"] != 0:  # the generated code reported an error: no figure
+        flag = timing["flag"]
+        warnings.warn(f"the generated {ctl.backend_name} solver returned flag {flag}", stacklevel=2)
+        return None
+    return timing["us_median"]
 
 
 def _walker_row(N: int, name: str, generated: bool, default: bool = False) -> dict:

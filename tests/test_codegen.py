@@ -166,3 +166,17 @@ def test_no_compiler_warns_and_solves_in_process(private_cache, monkeypatch, tmp
     a, b = ctl.step([1.0, 0.0]), ref.step([1.0, 0.0])
     assert a.success
     np.testing.assert_allclose(a.U, b.U, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["rti", "sqp"])
+def test_c_harness_runs_the_generated_solver(backend, private_cache):
+    """The benchmark's C harness calls the generated solver with the inputs the
+    controller hands its back end (flag 0, a finite positive time per call). Its
+    timing is reported by the benchmark, never asserted here."""
+    from fivelink.bench import _harness_us
+
+    gen = _controller(backend, True)
+    x = np.array([1.0, 0.0])
+    gen.step(x, 0)
+    us = _harness_us(gen, x, 0)
+    assert us is not None and np.isfinite(us) and us > 0
