@@ -723,7 +723,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="[s] a step's rise becomes known this long before its touchdown",
     )
-    p.add_argument("--N", type=_positive_int, default=10)
+    p.add_argument("--N", type=_positive_int, default=20, help="horizon (20 samples, 0.1 s)")
     p.add_argument("--solver", choices=BACKENDS, default=None)
     p.add_argument("--no-codegen", action="store_true")
     p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")

@@ -56,7 +56,7 @@ class ClimbConfig:
 
     rises: tuple[float, ...] = DEFAULT_RISES  # [m] one per step (> 0 up, < 0 down)
     tread: float = TREAD  # [m]
-    N: int = 10
+    N: int = 20
     dt: float = DT
     backend: str | None = None
     codegen: bool | None = None
@@ -73,7 +73,7 @@ class ClimbConfig:
     transition_gaits: bool = True  # a change of rise: track the transition step T(a -> b)
     transition: str = "blend"  # how a previewed rise enters: "blend" or "switch" (eq 17)
     failures_in_row: int = 20  # this many failed solves in a row end the run
-    extra_samples: int = 40  # samples past a gait's end allowed before "no touchdown"
+    extra_samples: int = 100  # samples past a gait's end (0.5 s) before "no touchdown"
 
     def check(self) -> None:
         if not self.rises:

@@ -3,8 +3,8 @@ completed climb, and the errors of a bad staircase.
 
 A step counts when the swing toe came down on the tread it was meant for (the plant
 ends the run on any other tread, on a riser, or on a slip). On every step the stance
-toe's force must stay inside the cone the controller enforces (normal force >= 20 N,
-|lam_x| <= 0.6 lam_z: MU_CONTROL and NORMAL_FORCE_MIN of the experiments); the plant
+toe's force must stay inside the cone the controller plans with (normal force >=
+NORMAL_FORCE_MIN = 10 N, |lam_x| <= MU_CONTROL lam_z = 0.5 lam_z); the plant
 integrates with event location, so the touchdown height error is the root finder's
 (1e-9 m) and the bounds of eq 14 hold to the solver's 1e-6.
 """
@@ -48,6 +48,15 @@ def test_default_staircase_up_landing_down():
 @pytest.mark.parametrize("rise", [0.10, -0.05])
 def test_ten_steps_of_one_rise(rise):
     _check_climb(climb(ClimbConfig(rises=(rise,) * 10)))
+
+
+def test_mixed_staircase_with_gaits_between_the_library_rises(tmp_path, monkeypatch):
+    """Eight seeded random rises in [-0.15, 0.15] m (the CLI's --random 8 --seed 0):
+    none is a library rise, so each gets its own gait and transitions, optimized on
+    first use into a private cache."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    rises = (0.041, -0.069, -0.138, -0.145, 0.094, 0.124, 0.032, 0.069)
+    _check_climb(climb(ClimbConfig(rises=rises)))
 
 
 def test_blend_reference_is_consistent():
