@@ -544,7 +544,7 @@ def cmd_climb(args: argparse.Namespace) -> int:
     )
     result = cl.climb(config, walker=walker, progress=not args.quiet)
     print(
-        "| step | rise [m] | touchdown err [mm] | landing offset [mm] | max track err | "
+        "| step | rise [m] | touchdown err [mm] | landing offset [mm] | max track err [m, rad] | "
         "min λz [N] | max |λx|/λz | solve ms |"
     )
     print("|---|---|---|---|---|---|---|---|")

@@ -73,6 +73,7 @@ class ClimbConfig:
     transition_gaits: bool = True  # a change of rise: track the transition step T(a -> b)
     transition: str = "blend"  # how a previewed rise enters: "blend" or "switch" (eq 17)
     failures_in_row: int = 20  # this many failed solves in a row end the run
+    start_from: float | None = None  # [m] start from the first state of this rise's gait
     extra_samples: int = 100  # samples past a gait's end (0.5 s) before "no touchdown"
 
     def check(self) -> None:
@@ -146,7 +147,8 @@ def climb(
     )
     first = gait_for_rise(lib, config.rises[0])
     ctl = _controller(config, walker, first)
-    x = first.x[:, 0].copy()
+    start = first if config.start_from is None else gait_for_rise(lib, config.start_from)
+    x = start.x[:, 0].copy()
     t_start = time.perf_counter()
     xs, us, rows = [x.copy()], [], []
     step, k, fails_in_row, failure = 0, 0, 0, None
@@ -154,6 +156,7 @@ def climb(
     ref = _begin_step(ctl, walker, lib, config, plant, step, known=_known_at_start(config))
     k_known = _known_sample(config, ref)
     k_ref = 0
+    k_refs: list[int] = []  # reference sample tracked at each sample of the step
     while failure is None:
         if k_known is not None and k == k_known:  # the true rise becomes known now
             ref = _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k)
@@ -161,6 +164,7 @@ def climb(
         k_ref = _phase_index(ref, x, k_ref, plant.stance_toe) if config.phase_indexing else k
         res = ctl.step(x, k_ref)
         solve_ms.append(1e3 * res.solve_time)
+        k_refs.append(k_ref)
         fails_in_row = 0 if res.success else fails_in_row + 1
         applied = plant.applied_input(res.u0)
         x = plant.step(x, applied)
@@ -173,7 +177,7 @@ def climb(
             failure = f"{fails_in_row} solver failures in a row"
             break
         if plant.last_event is not None:
-            rows.append(_step_row(step, plant, ref, xs, solve_ms, config))
+            rows.append(_step_row(step, plant, ref, xs, solve_ms, k_refs, config))
             if progress:
                 print(
                     f"  step {step + 1}/{len(config.rises)}: touchdown error "
@@ -181,7 +185,7 @@ def climb(
                     flush=True,
                 )
             step += 1
-            solve_ms = []
+            solve_ms, k_refs = [], []
             if step >= len(config.rises):
                 break
             ref = _begin_step(ctl, walker, lib, config, plant, step, known=_known_at_start(config))
@@ -350,16 +354,17 @@ def _controller(config: ClimbConfig, walker: Walker, gait: Gait) -> nmpc.Trackin
     )
 
 
-def _step_row(step, plant, ref, xs, solve_ms, config) -> dict:
+def _step_row(step, plant, ref, xs, solve_ms, k_refs, config) -> dict:
+    """The figures of a completed step. Tracking errors are against the reference
+    sample the controller tracked (the phase-indexed one), 7 positions, 2-norm."""
     event = plant.last_event
-    n_ref = ref.x_ref.shape[1]
     T_step = len(solve_ms)
     seg = np.stack(xs[-T_step - 1 : -1], axis=1)  # this step's pre-impact states
-    k = np.minimum(np.arange(seg.shape[1]), n_ref - 1)
-    err = np.linalg.norm(seg[:7] - ref.x_ref[:7, k], axis=0)
+    err = np.linalg.norm(seg[:7] - ref.x_ref[:7, np.asarray(k_refs)], axis=0)
     return {
         "step": step,
         "rise_m": config.rises[step],
+        "start_state_error": float(np.linalg.norm(seg[:, 0] - ref.x_ref[:, 0])),
         "time_s": float(event.time),
         "touchdown_x_m": float(event.toe[0]),
         "touchdown_z_m": float(event.toe[1]),
