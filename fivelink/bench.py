@@ -2,11 +2,13 @@
 
 - Solve rows: the five-link TT-NMPC tracking the 0.05 m up gait (ΔT = 5 ms, the study's
   formulation: Q = Q_term = I, R = I, eq 14 bounds, no contact constraints) over one
-  whole step against the true walker, for every back end, in process and as generated
-  C, N = 10, 30, 50, 100; the default controller of the commands (Gauss-Newton RTI,
+  whole step against the true walker, for every back end in process, N = 10, 30, 50,
+  100; generated as C: the RTI at every N, the whole-NLP solvers (ipopt, fatrop, sqp)
+  at N = 10 only (beyond, their C takes too long to compile; ``--quick``: the RTI
+  only, N = 10 only); the default controller of the commands (Gauss-Newton RTI,
   generated, with the friction-cone constraints); the cart-pole R-NMPC of Table I
-  (N = 200). Per-step solve time (median, p95, max, from Python), iterations, the
-  closed loop's tracking error (a faster but worse controller shows as such), C size
+  (N = 200; generated: the RTI). Per-step solve time (median, p95, max, from Python),
+  iterations, the closed loop's tracking error (a faster but worse controller shows as such), C size
   and compile time, and the time of one call of the generated solver measured by the
   C harness (no Python overhead).
 - Eval rows: one evaluation of f(x, u) (stance-constrained dynamics) and of its
@@ -33,6 +35,8 @@ from . import cartpole_study as cps
 from . import experiments as ex
 
 __all__ = ["run", "BACKEND_CASES"]
+
+NLPSOL_CODEGEN_N_MAX = 10  # largest horizon whose whole-NLP solvers the full run generates
 
 # name in the rows -> (back end, solver options)
 BACKEND_CASES = {
@@ -280,8 +284,11 @@ def run(quick: bool = False) -> tuple[list[dict], dict]:
     for N in horizons:
         for name in BACKEND_CASES:
             for generated in (False, True):
-                if quick and generated and name != "rti":
-                    continue  # exact-Hessian solvers compile for minutes; the full run has them
+                if generated and name != "rti" and (quick or N > NLPSOL_CODEGEN_N_MAX):
+                    # a whole generated nlpsol compiles for minutes at N = 10 and does
+                    # not finish in reasonable time beyond (N = 30 sqp-rti: > 3 min and
+                    # 3 GB of compiler memory at -O1); only the RTI is generated there
+                    continue
                 _log(f"five-link N = {N}: {name}{' (generated C)' if generated else ''}")
                 rows.append(_walker_row(N, name, generated))
     _log("five-link N = 10: the default controller")
@@ -289,8 +296,8 @@ def run(quick: bool = False) -> tuple[list[dict], dict]:
     steps = 400 if quick else 2000
     for name in BACKEND_CASES:
         for generated in (False, True):
-            if quick and generated and name != "rti":
-                continue
+            if generated and name != "rti":
+                continue  # N = 200: see NLPSOL_CODEGEN_N_MAX
             _log(f"cart-pole N = 200: {name}{' (generated C)' if generated else ''}")
             rows.append(_cartpole_row(name, generated, steps))
     _log("evaluations of f and its Jacobian")
