@@ -14,6 +14,7 @@ rebuild reproduces a shipped gait. The chain is stored in each gait's metadata.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -571,7 +572,10 @@ def _progress_bar(done: int, total: int, gait: Gait) -> None:
     sys.stderr.flush()
 
 
+@functools.cache
 def _default_walker():
+    """One shipped walker per process, so that the NLPs built for it (gait_problem and
+    transition_problem keep them per walker) are built once."""
     from .model import Walker
 
     return Walker()
