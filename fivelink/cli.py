@@ -535,6 +535,7 @@ def cmd_climb(args: argparse.Namespace) -> int:
         seed=args.seed,
         mass_scale=args.mass_scale,
         transition_gaits=not args.no_transition_gaits,
+        swing_foot_weight=args.swing_foot_weight,
     )
     walker = cl.Walker()
     print(
@@ -728,6 +729,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-codegen", action="store_true")
     p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")
     p.add_argument("--mass-scale", type=float, default=1.0, help="plant D scaled")
+    p.add_argument(
+        "--swing-foot-weight",
+        type=float,
+        default=30.0,
+        help="weight of the swing toe's position against its reference path",
+    )
     p.add_argument(
         "--no-transition-gaits",
         action="store_true",

@@ -12,7 +12,7 @@ the gait of a, where the walker is after tracking that gait, and its impact lead
 the start state of the gait of b, so the walker goes on with that gait with nothing
 to absorb. Without transition steps (``transition_gaits=False``) the reference blends
 smoothly from the gait of a into the gait of b over the step, and feedback absorbs
-the difference: on the default staircase its landing points drift up to 38 mm from
+the difference: on the default staircase its landing points drift up to 22 mm from
 the planned ones (3 mm with the transition steps), and with a 10-sample horizon it
 lands on the wrong tread on step 10.
 
@@ -62,7 +62,7 @@ class ClimbConfig:
     backend: str | None = None
     codegen: bool | None = None
     preview_s: float | None = None  # [s] rise known this long before touchdown; None: always
-    swing_foot_weight: float = 0.0
+    swing_foot_weight: float = 30.0  # the swing toe against its reference path (stance frame)
     position_weight: float = 100.0  # Q = diag(position_weight I_7, velocity_weight I_7)
     velocity_weight: float = 1.0
     terminal_cost: str | None = None
