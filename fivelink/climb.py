@@ -30,13 +30,14 @@ carries the jump of the reference as its right-hand side (eq 17), as in Table IV
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 import nmpc
 
-from .errors import FiveLinkError
+from .errors import FiveLinkError, GaitLibraryError
 from .experiments import DT, MU_CONTROL, NORMAL_FORCE_MIN, U_MAX, X_MAX
 from .gait import Gait
 from .hybrid import HybridPlant, Staircase, physical_q, rebase_reference
@@ -279,8 +280,17 @@ def _target_reference(lib, config, previous: float, rise: float, toe: np.ndarray
     the transition step T(previous -> rise) when ``transition_gaits`` is on, else the
     periodic gait of `rise`. Returns (x_ref, u_ref, whether it is a transition step)."""
     if config.transition_gaits and abs(previous - rise) > 1e-12:
-        x_ref, u_ref = lib.transition(previous, rise).sample(config.dt)
-        return rebase_reference(x_ref, toe), u_ref, True
+        try:
+            step = lib.transition(previous, rise)
+        except GaitLibraryError as exc:  # IPOPT failed on this pair: blend instead
+            warnings.warn(
+                f"no transition step {previous:+.3f} -> {rise:+.3f} m ({exc}); "
+                f"blending the two periodic gaits instead",
+                stacklevel=2,
+            )
+        else:
+            x_ref, u_ref = step.sample(config.dt)
+            return rebase_reference(x_ref, toe), u_ref, True
     return (*_gait_reference(lib, rise, config.dt, toe), False)
 
 

@@ -66,6 +66,21 @@ def test_mixed_staircase_with_gaits_between_the_library_rises(tmp_path, monkeypa
     _check_climb(climb(ClimbConfig(rises=rises)))
 
 
+def test_failed_transition_falls_back_to_the_blend(monkeypatch):
+    """When a transition step cannot be optimized (IPOPT fails on that pair), the climb
+    warns, names the pair, blends the two periodic gaits and walks on."""
+    from fivelink.errors import GaitLibraryError
+    from fivelink.library import GaitLibrary
+
+    def fail(self, before, after, walker=None):
+        raise GaitLibraryError(f"IPOPT status 'Restoration_Failed' for {before} -> {after}")
+
+    monkeypatch.setattr(GaitLibrary, "transition", fail)
+    with pytest.warns(UserWarning, match=r"\+0\.050 -> -0\.050 m.*Restoration_Failed"):
+        result = climb(ClimbConfig(rises=(0.05, 0.05, -0.05, -0.05)))
+    _check_climb(result)
+
+
 def test_blend_reference_is_consistent():
     """The blend's rates are its positions' time derivatives (central differences of
     a smooth blend, O(dt^2)), and it starts on a and ends on b."""
