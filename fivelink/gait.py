@@ -299,11 +299,14 @@ class GaitOptions:
     """how far the stair bound carries each stair's top past its edge [m]"""
     edge_ramp: float = 0.02
     """width of the ramp that then takes the bound down to the lower stair [m]"""
-    riser_clearance: float = 0.01
+    riser_clearance: float = 0.03
     """height the swing toe keeps above the higher stair's top over each riser, from
-    edge_margin before it to edge_margin after it [m]. The closed loop tracks the swing
-    toe within a few millimetres (4 mm measured at the riser on a 0.10 m rise); without
-    this margin the optimal gaits skim the stair's corner at zero height"""
+    edge_margin before it to edge_margin after it [m]. Without it the optimal gaits
+    skim the stair's corner at zero height, and the closed loop, which tracks the swing
+    toe within a few millimetres, clipped it (0.4 mm below on a 0.10 m rise). 1 cm was
+    enough for the nominal walker; with the plant 10 % heavier than the model (D x 1.1)
+    its swing toe sags more, and 3 cm took random staircases of seeds 0 and 1 from 6/8
+    and 4/8 steps to 8/8"""
     stair_checks_per_interval: int = 6
     """swing-toe stair checks per interval: the node and n - 1 points of the Hermite
     cubic (n even, so that the midpoint is one of them)"""
