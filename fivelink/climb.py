@@ -12,9 +12,9 @@ the gait of a, where the walker is after tracking that gait, and its impact lead
 the start state of the gait of b, so the walker goes on with that gait with nothing
 to absorb. Without transition steps (``transition_gaits=False``) the reference blends
 smoothly from the gait of a into the gait of b over the step, and feedback absorbs
-the difference: on the default staircase its landing points drift up to 22 mm from
-the planned ones (3 mm with the transition steps), and with a 10-sample horizon it
-lands on the wrong tread on step 10.
+the difference: on the default staircase its landing points drift up to 19 mm from
+the planned ones (2 mm with the transition steps), and with a 10-sample horizon it
+lands on the wrong tread on step 11.
 
 Rises between the library's (e.g. 0.083 m) get their own periodic gait, optimized
 from the nearest library gait on first use and cached

@@ -53,7 +53,7 @@ def test_ten_steps_of_one_rise(rise):
 def test_model_error_and_torque_noise_on_a_uniform_staircase():
     """Six steps of 0.10 m with the plant's D scaled 1.1 (the controller's model is
     10 % light) and torque noise sigma = 0.1 N m (seed 0): every step lands on its
-    tread. (Without the swing-foot cost this run hits the fourth riser.)"""
+    tread."""
     _check_climb(climb(ClimbConfig(rises=(0.10,) * 6, torque_noise=0.1, mass_scale=1.1)))
 
 
