@@ -108,8 +108,29 @@ class ClimbResult:
 
 def gait_for_rise(library: GaitLibrary, rise: float) -> Gait:
     """The periodic gait of this signed rise: the library's, or optimized for it
-    (:meth:`~fivelink.library.GaitLibrary.gait_at`)."""
-    return library.gait_at(rise)
+    (:meth:`~fivelink.library.GaitLibrary.gait_at`). When that optimization fails, a
+    warning and the linear blend of the two library gaits that bracket the rise (not
+    a solution of the dynamics; the feedback corrects it)."""
+    try:
+        return library.gait_at(rise)
+    except GaitLibraryError as exc:
+        levels = sorted(g.height for g in library)
+        if not levels[0] <= rise <= levels[-1]:
+            raise
+        warnings.warn(f"{exc}; blending the library gaits around it instead", stacklevel=2)
+        hi = next(h for h in levels if h > rise)
+        lo = max(h for h in levels if h < rise)
+        return _blend(library.get(lo), library.get(hi), (rise - lo) / (hi - lo), rise)
+
+
+def _blend(a: Gait, b: Gait, weight: float, height: float) -> Gait:
+    """Gait (1 - weight) a + weight b, sample by sample (two gaits on the same grid with
+    the same Bezier degree, as the library's periodic gaits are)."""
+    arrays = {}
+    for name in ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier"):
+        arrays[name] = (1 - weight) * getattr(a, name) + weight * getattr(b, name)
+    meta = {"blend_of": [a.height, b.height], "blend_weight": weight}
+    return Gait(height=height, meta=meta, **arrays)
 
 
 class _StepReference:

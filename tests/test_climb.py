@@ -81,6 +81,25 @@ def test_failed_transition_falls_back_to_the_blend(monkeypatch):
     _check_climb(result)
 
 
+def test_failed_gait_optimization_falls_back_to_the_bracketing_blend(monkeypatch):
+    """A rise whose own gait cannot be optimized is walked on the blend of the two
+    library gaits around it, with a warning that names the failure."""
+    from fivelink.errors import GaitLibraryError
+    from fivelink.library import GaitLibrary
+
+    real = GaitLibrary.gait_at
+
+    def fail_off_library(self, height, walker=None):
+        if min(abs(height - g.height) for g in self) > 1e-9:
+            raise GaitLibraryError(f"gait optimization for stair height {height:+.3f} m failed")
+        return real(self, height, walker)
+
+    monkeypatch.setattr(GaitLibrary, "gait_at", fail_off_library)
+    with pytest.warns(UserWarning, match=r"\+0\.055 m failed; blending"):
+        result = climb(ClimbConfig(rises=(0.055,) * 3, transition_gaits=False))
+    _check_climb(result)
+
+
 def test_blend_reference_is_consistent():
     """The blend's rates are its positions' time derivatives (central differences of
     a smooth blend, O(dt^2)), and it starts on a and ends on b."""
