@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
@@ -39,7 +39,7 @@ import nmpc
 
 from .errors import FiveLinkError, GaitLibraryError
 from .experiments import DT, MU_CONTROL, NORMAL_FORCE_MIN, U_MAX, X_MAX
-from .gait import Gait
+from .gait import Gait, blend_gaits
 from .hybrid import HybridPlant, Staircase, physical_q, rebase_reference
 from .library import GaitLibrary
 from .model import Walker
@@ -120,17 +120,8 @@ def gait_for_rise(library: GaitLibrary, rise: float) -> Gait:
         warnings.warn(f"{exc}; blending the library gaits around it instead", stacklevel=2)
         hi = next(h for h in levels if h > rise)
         lo = max(h for h in levels if h < rise)
-        return _blend(library.get(lo), library.get(hi), (rise - lo) / (hi - lo), rise)
-
-
-def _blend(a: Gait, b: Gait, weight: float, height: float) -> Gait:
-    """Gait (1 - weight) a + weight b, sample by sample (two gaits on the same grid with
-    the same Bezier degree, as the library's periodic gaits are)."""
-    arrays = {}
-    for name in ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier"):
-        arrays[name] = (1 - weight) * getattr(a, name) + weight * getattr(b, name)
-    meta = {"blend_of": [a.height, b.height], "blend_weight": weight}
-    return Gait(height=height, meta=meta, **arrays)
+        blend = blend_gaits(library.get(lo), library.get(hi), (rise - lo) / (hi - lo))
+        return replace(blend, height=rise, meta={"blend_of": [lo, hi]})
 
 
 class _StepReference:
@@ -296,6 +287,11 @@ def _gait_reference(lib, rise: float, dt: float, toe: np.ndarray):
     return rebase_reference(x_ref, toe), u_ref
 
 
+def _previous_rise(config: ClimbConfig, step: int) -> float:
+    """The rise of the step before ``step`` (the first step: its own)."""
+    return config.rises[step - 1] if step > 0 else config.rises[step]
+
+
 def _target_reference(lib, config, previous: float, rise: float, toe: np.ndarray):
     """The reference of a step of rise `rise` taken after a step of rise `previous`:
     the transition step T(previous -> rise) when ``transition_gaits`` is on, else the
@@ -322,7 +318,7 @@ def _begin_step(ctl, walker, lib, config, plant, step, known: bool) -> _StepRefe
     smooth blend from the previous gait into the new one. Unknown yet: the previous
     step's gait (a staircase of constant height is assumed until the preview arrives)."""
     rise = config.rises[step]
-    previous = config.rises[step - 1] if step > 0 else rise
+    previous = _previous_rise(config, step)
     known = known or step == 0 or abs(previous - rise) < 1e-12
     toe = _reference_toe(plant, step)
     x_prev, u_prev = _gait_reference(lib, previous, config.dt, toe)
@@ -345,7 +341,7 @@ def _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k) -> _Step
     assumed gait onto the true one over the rest of the step ("blend"), or jumps to it
     at k with the jump as the preview right-hand side of eq 17 ("switch")."""
     rise = config.rises[step]
-    previous = config.rises[step - 1] if step > 0 else rise
+    previous = _previous_rise(config, step)
     toe = _reference_toe(plant, step)
     x_new, u_new, _ = _target_reference(lib, config, previous, rise, toe)
     if config.transition == "blend":

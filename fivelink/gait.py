@@ -99,6 +99,7 @@ from __future__ import annotations
 
 import math
 import time
+from abc import ABC, abstractmethod
 from dataclasses import asdict, dataclass, field, replace
 from math import comb
 
@@ -543,7 +544,7 @@ class _Rows:
         return ca.vertcat(*self.exprs), np.concatenate(self.lower), np.concatenate(self.upper)
 
 
-class _StepNLP:
+class _StepNLP(ABC):
     """One step in single stance on the right toe by Hermite–Simpson collocation, for
     one walker and one set of options: the decision vector, the rows every step has
     (dynamics, virtual constraints, contact, swing toe and stairs, impact), the bounds,
@@ -649,14 +650,14 @@ class _StepNLP:
         )
         self._cost_fun = ca.Function("cost", [w], [cost])
 
+    @abstractmethod
     def _parameters(self, v: dict) -> tuple:
         """(NLP parameter vector, rise behind the stance stair, rise ahead, the state
         (14,) the reset map must send the touchdown state to)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def _start_rows(self, X, rows: _Rows) -> None:
         """Rows of the initial node X[:, 0] (the stance toe pinned there)."""
-        raise NotImplementedError
 
     def _dynamics_rows(self, v: dict, rows: _Rows) -> None:
         """Implicit stance dynamics at nodes and midpoints, Hermite–Simpson defects."""

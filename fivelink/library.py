@@ -56,7 +56,6 @@ INDEX_NAME = "index.json"
 _ARRAYS = ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier")
 _GAIT_FILE = re.compile(r"^(flat|(up|down)_\d+\.\d{3})\.npz$")
 TRANSITION_DIR = "transitions"  # subfolder of a library with its transition steps
-CACHE_ENV = "FIVELINK_CACHE"
 DIRECTIONS = ("up", "down", "flat")
 
 # FROST reference gaits beside this checkout (not part of the package; optional).
@@ -87,15 +86,18 @@ def transition_file_name(before: float, after: float) -> str:
     return f"{gait_file_name(before)[:-4]}_to_{gait_file_name(after)}"
 
 
+def _digest_gait(digest, gait: Gait) -> None:
+    for name in _ARRAYS:
+        digest.update(np.ascontiguousarray(getattr(gait, name), dtype=float).tobytes())
+
+
 def transition_key(before: Gait, after: Gait) -> str:
     """SHA-256 of what a transition step depends on: the two gaits' arrays and the
     transition options. A stored transition whose key differs from its gaits' is stale."""
     digest = hashlib.sha256()
-    for gait in (before, after):
-        for name in _ARRAYS:
-            digest.update(np.ascontiguousarray(getattr(gait, name), dtype=float).tobytes())
-    options = json.dumps(asdict(transition_options(after)), sort_keys=True)
-    digest.update(options.encode())
+    _digest_gait(digest, before)
+    _digest_gait(digest, after)
+    digest.update(json.dumps(asdict(transition_options(after)), sort_keys=True).encode())
     return digest.hexdigest()
 
 
@@ -103,21 +105,19 @@ def gait_key(start: Gait, height: float) -> str:
     """SHA-256 of what a gait computed on demand depends on: the library gait it is
     solved from (arrays and options) and its rise."""
     digest = hashlib.sha256()
-    for name in _ARRAYS:
-        digest.update(np.ascontiguousarray(getattr(start, name), dtype=float).tobytes())
+    _digest_gait(digest, start)
     digest.update(json.dumps(start.meta.get("options", {}), sort_keys=True).encode())
     digest.update(repr(float(height)).encode())
     return digest.hexdigest()
 
 
 def _user_cache_dir(kind: str = TRANSITION_DIR) -> Path:
-    """Where gaits and transitions computed on demand are kept: $FIVELINK_CACHE, else
-    $XDG_CACHE_HOME/fivelink, else ~/.cache/fivelink; subfolder `kind`."""
-    root = os.environ.get(CACHE_ENV)
-    if not root:
-        xdg = os.environ.get("XDG_CACHE_HOME")
-        root = Path(xdg) / "fivelink" if xdg else Path.home() / ".cache" / "fivelink"
-    return Path(root) / kind
+    """Where gaits and transitions computed on demand are kept: subfolder `kind` of the
+    package's private cache folder (:func:`codegen.cache_dir`: $FIVELINK_CACHE, else
+    $XDG_CACHE_HOME/fivelink, else ~/.cache/fivelink)."""
+    from codegen import cache_dir
+
+    return cache_dir() / kind
 
 
 def _cached(path: Path, key: str) -> Gait | None:
