@@ -328,9 +328,11 @@ def test_filmstrip_png(walker, tmp_path):
 
 
 # ------------------------------------------------------------------------ headless browser
-def chromium_screenshot(page: str, png: Path, profile: Path) -> subprocess.Popen:
-    """Start headless Chromium on a page (file path or URL); it writes png and exits."""
-    profile.mkdir()
+def _start_chromium(page: str, png: Path, profile: Path) -> subprocess.Popen:
+    """Headless Chromium on a page (file path or URL), writing png after 3 s of virtual
+    time (however slow the machine, the page's scripts, and for the live view the
+    scene arriving over its WebSocket, get that long; a real-time --timeout let a
+    loaded machine shoot the live view before the robot arrived)."""
     url = page if page.startswith("http") else Path(page).resolve().as_uri()
     command = [
         CHROMIUM,
@@ -351,30 +353,29 @@ def chromium_screenshot(page: str, png: Path, profile: Path) -> subprocess.Popen
     return subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def wait_all(procs: list[subprocess.Popen], pngs: list[Path], timeout: float = 90.0) -> None:
-    """Wait until each Chromium has exited or has written its screenshot. On a page
-    with an open WebSocket (the live meshcat view) headless Chromium can write the PNG
-    and then never exit, its virtual-time budget waiting for a quiet network that a
-    live socket never gives: once the file has kept its size for 1 s it is complete,
-    and that Chromium is stopped."""
-    deadline = time.monotonic() + timeout
-    for proc, png in zip(procs, pngs, strict=True):
-        size, since = -1, time.monotonic()
-        while proc.poll() is None:
-            now = time.monotonic()
+def screenshot(page: str, png: Path, workdir: Path, attempts: int = 3, timeout: float = 40.0):
+    """Render page to png with headless Chromium. Chromium is done when it exits or
+    when its PNG has kept its size for 1 s (with a live WebSocket it can write the
+    PNG and never exit). Headless Chromium now and then hangs before it draws anything
+    (seen here under load, and reported for --virtual-time-budget): a run that has not
+    finished in `timeout` s is killed and started again with a fresh profile."""
+    for attempt in range(attempts):
+        png.unlink(missing_ok=True)
+        proc = _start_chromium(page, png, workdir / f"profile_{png.stem}_{attempt}")
+        deadline, size, since = time.monotonic() + timeout, -1, time.monotonic()
+        while proc.poll() is None and time.monotonic() < deadline:
             current = png.stat().st_size if png.exists() else -1
             if current != size:
-                size, since = current, now
-            elif size > 0 and now - since >= 1.0:
+                size, since = current, time.monotonic()
+            elif size > 0 and time.monotonic() - since >= 1.0:
                 break
-            if now > deadline:
-                proc.kill()
-                proc.wait()
-                raise subprocess.TimeoutExpired(proc.args, timeout)
             time.sleep(0.1)
         if proc.poll() is None:
             proc.kill()
         proc.wait()
+        if png.exists() and png.stat().st_size > 0:
+            return
+    raise AssertionError(f"headless Chromium drew nothing for {page} in {attempts} runs")
 
 
 def colour_counts(png: Path) -> dict[str, int]:
@@ -401,11 +402,8 @@ def test_headless_chromium_shows_robot_and_stairs(walker, tmp_path):
     no_robot = viz.export_html(vis, tmp_path / "no_robot.html")
 
     pages = {"full": full, "no_stairs": no_stairs, "no_robot": no_robot}
-    procs = [
-        chromium_screenshot(str(page), tmp_path / f"{name}.png", tmp_path / f"profile_{name}")
-        for name, page in pages.items()
-    ]
-    wait_all(procs, [tmp_path / f"{name}.png" for name in pages])
+    for name, page in pages.items():
+        screenshot(str(page), tmp_path / f"{name}.png", tmp_path)
     counts = {name: colour_counts(tmp_path / f"{name}.png") for name in pages}
 
     full = counts["full"]
@@ -522,8 +520,7 @@ def test_headless_chromium_shows_the_live_view(walker, tmp_path):
     t, q = swing_run()
     vis = viz.serve(walker, t, q, STAIRS, realtime=False)
     try:
-        proc = chromium_screenshot(vis.url(), tmp_path / "live.png", tmp_path / "profile")
-        wait_all([proc], [tmp_path / "live.png"])
+        screenshot(vis.url(), tmp_path / "live.png", tmp_path)
     finally:
         vis.close()
     counts = colour_counts(tmp_path / "live.png")
