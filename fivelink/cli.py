@@ -536,6 +536,8 @@ def cmd_climb(args: argparse.Namespace) -> int:
         mass_scale=args.mass_scale,
         transition_gaits=not args.no_transition_gaits,
         swing_foot_weight=args.swing_foot_weight,
+        replan=args.replan,
+        model_error_gain=args.model_error_gain,
     )
     walker = cl.Walker()
     print(
@@ -740,6 +742,20 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="at a change of rise, blend the two periodic gaits instead of tracking the "
         "optimized transition step",
+    )
+    p.add_argument(
+        "--replan",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="plan each step (IPOPT, about 1 s) from the walker's own state after the "
+        "impact, landing on the planned point (default: with --preview)",
+    )
+    p.add_argument(
+        "--model-error-gain",
+        type=float,
+        default=0.0,
+        help="per-sample gain of the controller's model-error estimate (offset-free "
+        "NMPC; 0: off)",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--html", default="climb.html", help="animation file ('' for none)")

@@ -40,10 +40,10 @@ import nmpc
 from .errors import FiveLinkError, GaitLibraryError
 from .experiments import DT, MU_CONTROL, NORMAL_FORCE_MIN, U_MAX, X_MAX
 from .gait import Gait, blend_gaits
-from .hybrid import HybridPlant, Staircase, physical_q, rebase_reference
+from .hybrid import HybridPlant, Staircase, physical_q, rebase_reference, stance_frame
 from .library import GaitLibrary
 from .model import Walker
-from .stance import StanceTrackingNMPC
+from .stance import REDUCED, StanceTrackingNMPC
 
 __all__ = ["ClimbConfig", "ClimbResult", "climb", "DEFAULT_RISES", "gait_for_rise"]
 
@@ -77,6 +77,8 @@ class ClimbConfig:
     failures_in_row: int = 20  # this many failed solves in a row end the run
     start_from: float | None = None  # [m] start from the first state of this rise's gait
     extra_samples: int = 100  # samples past a gait's end (0.5 s) before "no touchdown"
+    replan: bool | None = None  # plan each step from the walker's own state; None: with a preview
+    model_error_gain: float = 0.0  # per-sample gain of the model-error estimate; 0: off
 
     def check(self) -> None:
         if not self.rises:
@@ -86,6 +88,8 @@ class ClimbConfig:
             raise FiveLinkError(f"rises {bad} are outside the gait library's range [-0.20, 0.20] m")
         if self.preview_s is not None and not self.preview_s > 0:
             raise FiveLinkError(f"preview must be > 0 s, got {self.preview_s}")
+        if not 0 <= self.model_error_gain <= 1:
+            raise FiveLinkError(f"model error gain must be in [0, 1], got {self.model_error_gain}")
         if self.torque_noise < 0:
             raise FiveLinkError(f"torque noise sigma must be >= 0, got {self.torque_noise}")
         if self.transition not in ("blend", "switch"):
@@ -124,17 +128,59 @@ def gait_for_rise(library: GaitLibrary, rise: float) -> Gait:
         return replace(blend, height=rise, meta={"blend_of": [lo, hi]})
 
 
+class _ModelError:
+    """Offset-free NMPC: the controller model's one-step prediction error in the stance
+    coordinates, e_k = x_{k+1} - F(x_k, u_k) with the input applied, low-pass filtered
+    (w <- w + gain (e_k - w)), is the right-hand side of every dynamics row of the
+    horizon, so that a persistent model error (a plant heavier than the model) is
+    predicted instead of being left to the feedback. Cleared at every impact (the
+    state jump is the impact's, and the legs swap roles)."""
+
+    def __init__(self, ctl, gain: float):
+        self.ctl, self.gain = ctl, gain
+        self.w = np.zeros(REDUCED.size)
+
+    def update(self, x_prev: np.ndarray, u: np.ndarray, x_next: np.ndarray) -> None:
+        if self.gain <= 0:
+            return
+        predicted = np.array(self.ctl.ocp.F(x_prev[REDUCED], u)).ravel()
+        self.w = self.w + self.gain * (x_next[REDUCED] - predicted - self.w)
+        self.ctl.set_disturbance(self.w)
+
+    def clear(self) -> None:
+        self.w = np.zeros(REDUCED.size)
+        self.ctl.set_disturbance(None)
+
+
 class _StepReference:
     """The reference of one step in world coordinates."""
 
     def __init__(
-        self, x_ref: np.ndarray, u_ref: np.ndarray, target_z: float, known: bool, toe: np.ndarray
+        self,
+        x_ref: np.ndarray,
+        u_ref: np.ndarray,
+        target_z: float,
+        known: bool,
+        toe: np.ndarray,
+        gait: Gait | None = None,
     ):
         self.toe = toe  # (2,) [m] where the reference puts the stance toe
         self.x_ref = x_ref  # (14, T+1)
         self.u_ref = u_ref  # (4, T)
         self.target_z = target_z  # [m] world height of the tread this step lands on
         self.known = known  # False while the controller assumes the previous rise
+        self.gait = gait  # the planned step it samples (None: a blend of two)
+        self.phase_start = 0  # the sample the phase index (re)starts from
+        self.plan_start_s = 0.0  # [s] wall time to plan the step at its start
+        self.plan_reveal_s: float | None = None  # [s] and at the reveal
+
+    def next_start(self) -> np.ndarray | None:
+        """Where this step's planned impact leads (stance frame) when that is not the
+        start of its rise's gait (a late-reveal step's), else None."""
+        meta = self.gait.meta if self.gait is not None else {}
+        if "reset_state" in meta and meta.get("reset_error", 0.0) > 1e-6:
+            return np.asarray(meta["reset_state"], dtype=float)
+        return None
 
 
 def climb(
@@ -160,6 +206,7 @@ def climb(
         input_scale=config.input_scale,
     )
     first = gait_for_rise(lib, config.rises[0])
+    known_at_start = _known_at_start(config, first.duration)
     ctl = _controller(config, walker, first)
     start = first if config.start_from is None else gait_for_rise(lib, config.start_from)
     x = start.x[:, 0].copy()
@@ -167,13 +214,17 @@ def climb(
     xs, us, rows = [x.copy()], [], []
     step, k, fails_in_row, failure = 0, 0, 0, None
     solve_ms: list[float] = []
-    ref = _begin_step(ctl, walker, lib, config, plant, step, known=_known_at_start(config))
+    replan = config.preview_s is not None if config.replan is None else config.replan
+    model_error = _ModelError(ctl, config.model_error_gain)
+    ref = _begin_step(ctl, lib, config, plant, step, known_at_start, None)
     k_known = _known_sample(config, ref)
     k_ref = 0
     k_refs: list[int] = []  # reference sample tracked at each sample of the step
     while failure is None:
         if k_known is not None and k == k_known:  # the true rise becomes known now
-            ref = _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k)
+            measured = stance_frame(x, plant.stance_toe) if replan else None
+            ref = _switch_to_true_rise(ctl, lib, config, plant, step, ref, k, measured)
+            k_ref = ref.phase_start if measured is not None else k_ref
             k_known = None
         k_ref = _phase_index(ref, x, k_ref, plant.stance_toe) if config.phase_indexing else k
         res = ctl.step(x, k_ref)
@@ -181,7 +232,11 @@ def climb(
         k_refs.append(k_ref)
         fails_in_row = 0 if res.success else fails_in_row + 1
         applied = plant.applied_input(res.u0)
-        x = plant.step(x, applied)
+        x_prev, x = x, plant.step(x, applied)
+        if plant.last_event is None:
+            model_error.update(x_prev, applied, x)
+        else:
+            model_error.clear()
         us.append(applied)
         xs.append(x.copy())
         if plant.failure is not None:
@@ -202,7 +257,8 @@ def climb(
             solve_ms, k_refs = [], []
             if step >= len(config.rises):
                 break
-            ref = _begin_step(ctl, walker, lib, config, plant, step, known=_known_at_start(config))
+            start = _measured_start(plant, x) if replan else ref.next_start()
+            ref = _begin_step(ctl, lib, config, plant, step, known_at_start, start)
             k_known = _known_sample(config, ref)
             k, k_ref = 0, 0
             continue
@@ -242,8 +298,10 @@ def _phase_index(ref: _StepReference, x: np.ndarray, k_prev: int, toe: np.ndarra
     return int(min(max(k, k_prev), T - 1))
 
 
-def _known_at_start(config: ClimbConfig) -> bool:
-    return config.preview_s is None
+def _known_at_start(config: ClimbConfig, duration: float) -> bool:
+    """Whether a step's rise is known when it starts (a preview at least as long as
+    the step, `duration` [s])."""
+    return config.preview_s is None or config.preview_s >= duration - 1e-9
 
 
 def _known_sample(config: ClimbConfig, ref: _StepReference) -> int | None:
@@ -282,68 +340,115 @@ def _reference_toe(plant: HybridPlant, step: int) -> np.ndarray:
     return plant.stance_toe.copy()
 
 
-def _gait_reference(lib, rise: float, dt: float, toe: np.ndarray):
-    x_ref, u_ref = gait_for_rise(lib, rise).sample(dt)
-    return rebase_reference(x_ref, toe), u_ref
-
-
 def _previous_rise(config: ClimbConfig, step: int) -> float:
     """The rise of the step before ``step`` (the first step: its own)."""
     return config.rises[step - 1] if step > 0 else config.rises[step]
 
 
-def _target_reference(lib, config, previous: float, rise: float, toe: np.ndarray):
-    """The reference of a step of rise `rise` taken after a step of rise `previous`:
-    the transition step T(previous -> rise) when ``transition_gaits`` is on, else the
-    periodic gait of `rise`. Returns (x_ref, u_ref, whether it is a transition step)."""
-    if config.transition_gaits and abs(previous - rise) > 1e-12:
+def _measured_start(plant: HybridPlant, x: np.ndarray) -> tuple[np.ndarray, float]:
+    """The walker's state after the impact in the stance frame, and how far [m] its
+    stance toe stands past the point it was meant to land on."""
+    planned = plant.staircase.landing_point(plant.step_index - 1)[0]
+    return stance_frame(x, plant.stance_toe), float(plant.stance_toe[0] - planned)
+
+
+def _planned(lib, config, previous: float, rise: float, start):
+    """The planned step of rise `rise` after a step of rise `previous`: from `start`
+    (a state, or (state, shift): the walker's own, or where a late-reveal step's impact
+    leads) the transition from that state; else, with transition gaits and a change of
+    rise, the transition step T(previous -> rise); else the periodic gait of `rise`.
+    None, with a warning, when a transition cannot be had (IPOPT failed)."""
+    if config.transition_gaits and (start is not None or abs(previous - rise) > 1e-12):
         try:
-            step = lib.transition(previous, rise)
-        except GaitLibraryError as exc:  # IPOPT failed on this pair: blend instead
+            if start is not None:
+                state, shift = start if isinstance(start, tuple) else (start, 0.0)
+                return lib.transition_from(state, previous, rise, shift)
+            return lib.transition(previous, rise)
+        except GaitLibraryError as exc:
             warnings.warn(
                 f"no transition step {previous:+.3f} -> {rise:+.3f} m ({exc}); "
                 f"blending the two periodic gaits instead",
-                stacklevel=2,
+                stacklevel=3,
             )
-        else:
-            x_ref, u_ref = step.sample(config.dt)
-            return rebase_reference(x_ref, toe), u_ref, True
-    return (*_gait_reference(lib, rise, config.dt, toe), False)
+            return None
+    return gait_for_rise(lib, rise)
 
 
-def _begin_step(ctl, walker, lib, config, plant, step, known: bool) -> _StepReference:
-    """Reference of step ``step``. With its rise known: its gait, or when the rise
-    changes, the transition step from the previous rise's gait (the walker starts the
-    step from the previous gait's touchdown) or, with ``transition_gaits`` off, a
-    smooth blend from the previous gait into the new one. Unknown yet: the previous
-    step's gait (a staircase of constant height is assumed until the preview arrives)."""
+def _sampled(gait: Gait, dt: float, toe: np.ndarray):
+    x_ref, u_ref = gait.sample(dt)
+    return rebase_reference(x_ref, toe), u_ref
+
+
+def _begin_step(ctl, lib, config, plant, step, known: bool, start) -> _StepReference:
+    """Reference of step ``step``, whose plan starts at `start` (a state; None: the
+    start of the previous rise's gait). Its rise known (or the same as the previous
+    step's): :func:`_planned` for it, or where that fails, a smooth blend from the
+    previous gait into the new one. Unknown yet: the planned step for the previous
+    step's rise (a staircase of constant height is assumed until the preview arrives)."""
     rise = config.rises[step]
     previous = _previous_rise(config, step)
     known = known or step == 0 or abs(previous - rise) < 1e-12
+    target = rise if known else previous
     toe = _reference_toe(plant, step)
-    x_prev, u_prev = _gait_reference(lib, previous, config.dt, toe)
-    if known and abs(previous - rise) > 1e-12:
-        x_new, u_new, exact = _target_reference(lib, config, previous, rise, toe)
-        if exact:
-            x_ref, u_ref = x_new, u_new
-        else:
-            x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, config.dt, 0)
+    t0 = time.perf_counter()
+    gait = _planned(lib, config, previous, target, start)
+    plan_s = time.perf_counter() - t0
+    if gait is not None:
+        x_ref, u_ref = _sampled(gait, config.dt, toe)
     else:
-        x_ref, u_ref = x_prev, u_prev
-    ref = _StepReference(x_ref, u_ref, toe[1] + (rise if known else previous), known, toe)
+        x_prev, u_prev = _sampled(gait_for_rise(lib, previous), config.dt, toe)
+        x_new, u_new = _sampled(gait_for_rise(lib, target), config.dt, toe)
+        x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, config.dt, 0)
+    ref = _StepReference(x_ref, u_ref, toe[1] + target, known, toe, gait)
+    ref.plan_start_s = plan_s
     ctl.set_reference(ref.x_ref, ref.u_ref)
     ctl.reset()  # a new reference: the shifted previous plan is no warm start
     return ref
 
 
-def _switch_to_true_rise(ctl, walker, lib, config, plant, step, ref, k) -> _StepReference:
-    """The step's true rise is known from sample k on: the reference moves from the
-    assumed gait onto the true one over the rest of the step ("blend"), or jumps to it
-    at k with the jump as the preview right-hand side of eq 17 ("switch")."""
+def _reveal(lib, config, ref: _StepReference, rise: float, measured) -> Gait | None:
+    """The late-reveal step from the step being walked onto the stair of `rise`
+    (:meth:`~fivelink.library.GaitLibrary.reveal`), from the walker's state `measured`
+    (stance frame) when given; None, with a warning, when it cannot be had."""
+    if not config.transition_gaits or ref.gait is None:
+        return None
+    try:
+        return lib.reveal(ref.gait, rise, config.preview_s, start=measured)
+    except GaitLibraryError as exc:
+        warnings.warn(
+            f"no late-reveal step {ref.gait.height:+.3f} -> {rise:+.3f} m ({exc}); "
+            f"moving onto the periodic gait instead",
+            stacklevel=3,
+        )
+        return None
+
+
+def _switch_to_true_rise(ctl, lib, config, plant, step, ref, k, measured) -> _StepReference:
+    """The step's true rise is known from sample k on. With transition gaits, the
+    reference becomes the late-reveal step, which is the walked step up to the reveal
+    and lands on the true stair: from the reference's state at the reveal (no jump), or
+    with `measured` (the walker's state, stance frame) from there, the phase index
+    then starting again at the reveal. Else, or when that step cannot be had,
+    the reference moves from the assumed gait onto the true one's over the rest of the
+    step ("blend"), or jumps to it at k with the jump as the preview right-hand side of
+    eq 17 ("switch")."""
     rise = config.rises[step]
-    previous = _previous_rise(config, step)
-    toe = _reference_toe(plant, step)
-    x_new, u_new, _ = _target_reference(lib, config, previous, rise, toe)
+    toe = ref.toe
+    t0 = time.perf_counter()
+    gait = _reveal(lib, config, ref, rise, measured)
+    plan_s = time.perf_counter() - t0
+    if gait is not None:
+        x_new, u_new = _sampled(gait, config.dt, toe)
+        # the walked past, then the new step (its own length: its duration is free)
+        k_r = int(round(gait.meta["reveal_s"] / config.dt))
+        x_mix = np.hstack([ref.x_ref[:, :k_r], x_new[:, k_r:]])
+        u_mix = np.hstack([ref.u_ref[:, :k_r], u_new[:, k_r:]])
+        ctl.set_reference(x_mix, u_mix)
+        new = _StepReference(x_mix, u_mix, toe[1] + rise, True, toe, gait)
+        new.phase_start = k_r
+        new.plan_start_s, new.plan_reveal_s = ref.plan_start_s, plan_s
+        return new
+    x_new, u_new = _sampled(gait_for_rise(lib, rise), config.dt, toe)
     if config.transition == "blend":
         x_mix, u_mix = blend_references(ref.x_ref, ref.u_ref, x_new, u_new, config.dt, k)
         ctl.set_reference(x_mix, u_mix)
@@ -402,6 +507,9 @@ def _step_row(step, plant, ref, xs, solve_ms, k_refs, config) -> dict:
         "pos_err_rms": float(np.sqrt(np.mean(err**2))),
         "min_normal_force_N": float(event.min_normal_force_N),
         "max_friction_ratio": float(event.max_friction_ratio),
+        "plan_start_s": ref.plan_start_s,
+        "plan_reveal_s": ref.plan_reveal_s,
+        "plan_ipopt_s": ref.gait.meta.get("solve_s") if ref.gait is not None else None,
         "solve_ms_median": float(np.median(solve_ms)),
         "solve_ms_p95": float(np.percentile(solve_ms, 95)),
     }

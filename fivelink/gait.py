@@ -93,6 +93,15 @@ must end it at x_0(b) (after the impact) to go on with the gait of rise b.
 :class:`TransitionProblem` is the same NLP with the first node fixed at x_0(a), the
 stair behind at -a, the stair ahead at b, and the reset target x_0(b)
 (:func:`optimize_transition`); with a = b it is solved by the periodic gait.
+
+**Late-reveal steps.** A walker that learns the rise of the stair it steps onto only
+part-way through the step (perception preview) has by then walked the gait it assumed.
+:class:`RevealProblem` is the transition NLP with everything up to the reveal node
+fixed to the assumed gait (the walker's past) and only the rest of the step free:
+from the reveal on, the joints follow their own Bezier polynomials in the phase of the
+rest of the step, and the step lands on the revealed stair with the impact leading to
+the start of that stair's gait (:func:`optimize_reveal`). With the reveal at node 0 it
+is the transition step.
 """
 
 from __future__ import annotations
@@ -119,6 +128,12 @@ __all__ = [
     "transition_problem",
     "transition_options",
     "transition_guess",
+    "RevealProblem",
+    "optimize_reveal",
+    "reveal_problem",
+    "reveal_node",
+    "REVEAL_RESET_WEIGHT",
+    "REVEAL_TAIL_SCALE",
     "blend_gaits",
     "gait_metrics",
     "cold_start_guess",
@@ -165,7 +180,7 @@ class Gait:
     lam: np.ndarray
     """(2, K+1) ground force [lam_x, lam_z] on the stance toe at the nodes [N]"""
     bezier: np.ndarray
-    """(4, M+1) Bezier coefficients of q[3:7] in s = t / T [rad]"""
+    """(4, M+1) Bezier coefficients of q[3:7] in the phase s (:meth:`phase`) [rad]"""
     meta: dict = field(default_factory=dict)
     """status, iterations, solve_s, cost, max_abs_u, step_length_m, duration_s, ..."""
 
@@ -254,9 +269,22 @@ class Gait:
         times = np.arange(n + 1) * dt
         return self.state_at(times), self.input_at(times[:-1])
 
+    @property
+    def bezier_start(self) -> float:
+        """Time [s] from which the joints follow the Bezier polynomials: 0, or for a
+        late-reveal step the reveal (before it, they follow the assumed gait's)."""
+        return float(self.meta.get("bezier_start_s", 0.0))
+
+    def phase(self, t):
+        """Phase s = (t - t0) / (T - t0) of the virtual constraints at times t [s]
+        (t0 = :attr:`bezier_start`; s = t / T for a gait or transition step). Not
+        clipped, and works on CasADi expressions too."""
+        t0 = self.bezier_start
+        return (t - t0) / (self.duration - t0)
+
     def bezier_at(self, t) -> np.ndarray:
         """The virtual constraints q[3:7] at times t [s]: (4,) or (4, n)."""
-        s = np.clip(np.asarray(t, dtype=float) / self.duration, 0.0, 1.0)
+        s = np.clip(self.phase(np.asarray(t, dtype=float)), 0.0, 1.0)
         return bezier(self.bezier, s)
 
 
@@ -556,6 +584,15 @@ class _StepNLP(ABC):
     """
 
     _name = "step"
+    _reset_weight: float | None = None
+    """None: the impact must reach the target exactly; a weight: its squared error in the
+    cost instead"""
+    _free = 0
+    """first free node: the nodes before it, the intervals before it and its state are
+    fixed by the variable bounds, and no row is built on them alone"""
+    _tail_range: tuple[float, float] | None = None
+    """None: the step's duration is the options'; (lo, hi): the duration of the free
+    part is a decision variable ("tail", [s]) in these bounds"""
 
     def __init__(self, walker, options: GaitOptions | None = None):
         self.walker = walker
@@ -580,6 +617,8 @@ class _StepNLP(ABC):
             "lam_mid": (2, K),
             "bezier": (NU, self.options.bezier_degree + 1),
         }
+        if self._tail_range is not None:
+            sizes["tail"] = (1, 1)
         self._blocks, n = {}, 0
         for name, (rows, cols) in sizes.items():
             self._blocks[name] = (n, rows, cols)
@@ -621,12 +660,12 @@ class _StepNLP(ABC):
 
         w = ca.SX.sym("w", self.n_variables)
         v = self._unpack(w)
-        params, behind, ahead, target = self._parameters(v)
+        params, behind, ahead, target, shift = self._parameters(v)
         rows = _Rows()
         self._dynamics_rows(v, rows)
         self._virtual_constraint_rows(v, rows)
         self._contact_rows(v, rows)
-        self._swing_rows(v, behind, ahead, rows)
+        self._swing_rows(v, behind, ahead, shift, rows)
         self._impact_rows(v, target, rows)
         cost = self._cost(v)
         g, self._lbg, self._ubg = rows.stacked()
@@ -648,12 +687,27 @@ class _StepNLP(ABC):
         self.solver = ca.nlpsol(
             self._name, "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "expand": True}
         )
-        self._cost_fun = ca.Function("cost", [w], [cost])
+        self._cost_fun = ca.Function("cost", [w, params], [cost])
+
+    def _tail(self, v: dict):
+        """Duration of the free part [s]: T - t0, or the decision variable."""
+        if self._tail_range is not None:
+            return v["tail"][0, 0]
+        opt = self.options
+        return opt.duration * (opt.nodes - 1 - self._free) / (opt.nodes - 1)
+
+    def _interval_lengths(self, v: dict) -> list:
+        """Length [s] of each of the K intervals: T / K in the fixed part, the free
+        part's duration over its intervals after it."""
+        opt = self.options
+        K, f = opt.nodes - 1, self._free
+        return [opt.duration / K] * f + [self._tail(v) / (K - f)] * (K - f)
 
     @abstractmethod
     def _parameters(self, v: dict) -> tuple:
         """(NLP parameter vector, rise behind the stance stair, rise ahead, the state
-        (14,) the reset map must send the touchdown state to)."""
+        (14,) the reset map must send the touchdown state to, how far [m] the stance
+        toe stands past its planned landing point)."""
 
     @abstractmethod
     def _start_rows(self, X, rows: _Rows) -> None:
@@ -663,76 +717,91 @@ class _StepNLP(ABC):
         """Implicit stance dynamics at nodes and midpoints, Hermite–Simpson defects."""
         opt = self.options
         K = opt.nodes - 1
-        dt = opt.duration / K
+        h = self._interval_lengths(v)
+        f = self._free
         X, Xm = v["x"], v["x_mid"]
-        rows.equal(self.walker.residual.map(K + 1)(X, v["u"], v["ddq"], v["lam"]))
-        rows.equal(self.walker.residual.map(K)(Xm, v["u_mid"], v["ddq_mid"], v["lam_mid"]))
+        nodes = [X[:, f:], v["u"][:, f:], v["ddq"][:, f:], v["lam"][:, f:]]
+        mids = [Xm[:, f:], v["u_mid"][:, f:], v["ddq_mid"][:, f:], v["lam_mid"][:, f:]]
+        rows.equal(self.walker.residual.map(K + 1 - f)(*nodes))
+        rows.equal(self.walker.residual.map(K - f)(*mids))
         F = ca.vertcat(X[NQ:, :], v["ddq"])
         Fm = ca.vertcat(Xm[NQ:, :], v["ddq_mid"])
-        for k in range(K):
-            mid = (X[:, k] + X[:, k + 1]) / 2 + dt / 8 * (F[:, k] - F[:, k + 1])
+        for k in range(f, K):
+            mid = (X[:, k] + X[:, k + 1]) / 2 + h[k] / 8 * (F[:, k] - F[:, k + 1])
             rows.equal(Xm[:, k] - mid)
-            rows.equal(X[:, k + 1] - X[:, k] - dt / 6 * (F[:, k] + 4 * Fm[:, k] + F[:, k + 1]))
+            rows.equal(X[:, k + 1] - X[:, k] - h[k] / 6 * (F[:, k] + 4 * Fm[:, k] + F[:, k + 1]))
         # the stance toe: pinned at the start, its collocation drift bounded elsewhere
         self._start_rows(X, rows)
-        toe = self._toe_stance_q.map(K)
-        drift = ca.horzcat(toe(X[:NQ, 1:]), toe(Xm[:NQ, :]))
+        toe = self._toe_stance_q.map(K - f)
+        drift = ca.horzcat(toe(X[:NQ, f + 1 :]), toe(Xm[:NQ, f:]))
         rows.add(drift, -opt.max_toe_drift, opt.max_toe_drift)
 
     def _virtual_constraint_rows(self, v: dict, rows: _Rows) -> None:
-        """q[3:7] = B(t / T) and dq[3:7] = B'(t / T) / T at every node;
-        ddq[3:7](0) = B''(0) / T^2."""
+        """q[3:7] = B(s) and dq[3:7] = B'(s) / T_vc at every free node, in the phase
+        s = (t - t0) / T_vc of the free part (t0 its start, T_vc = T - t0; s = t / T
+        when the whole step is free); at its first node ddq[3:7] = B''(0) / T_vc^2."""
         opt = self.options
-        K, T = opt.nodes - 1, opt.duration
+        K, f = opt.nodes - 1, self._free
+        T_vc = self._tail(v)
         alpha = v["bezier"]
-        for k in range(K + 1):
-            rows.equal(v["x"][ACTUATED, k] - bezier(alpha, k / K))
-            rows.equal(v["x"][NQ + 3 : NX, k] - bezier_derivative(alpha, k / K) / T)
+        for k in range(f, K + 1):
+            s = (k - f) / (K - f)
+            rows.equal(v["x"][ACTUATED, k] - bezier(alpha, s))
+            rows.equal(v["x"][NQ + 3 : NX, k] - bezier_derivative(alpha, s) / T_vc)
         ddalpha = _derivative_coefficients(alpha)
-        rows.equal(v["ddq"][ACTUATED, 0] - bezier_derivative(ddalpha, 0.0) / T**2)
+        rows.equal(v["ddq"][ACTUATED, f] - bezier_derivative(ddalpha, 0.0) / T_vc**2)
 
     def _contact_rows(self, v: dict, rows: _Rows) -> None:
         """Normal force margin and design friction cone at every node and midpoint, in
         body weights so that the rows are O(1)."""
         opt = self.options
         weight = self.walker.total_mass * GRAVITY
-        lam = ca.horzcat(v["lam"], v["lam_mid"]) / weight
+        f = self._free
+        lam = ca.horzcat(v["lam"][:, f:], v["lam_mid"][:, f:]) / weight
         rows.add(lam[1, :], opt.normal_force_min / weight, ca.inf)
         rows.add(lam[0, :] - opt.mu_design * lam[1, :], -ca.inf, 0.0)
         rows.add(-lam[0, :] - opt.mu_design * lam[1, :], -ca.inf, 0.0)
 
-    def _swing_rows(self, v: dict, behind, ahead, rows: _Rows) -> None:
-        """Touchdown at (L, ahead) moving down, mid-step clearance, stair boxes (the
-        stance stair's top at 0, the one behind at -behind, the next at ahead)."""
+    def _swing_rows(self, v: dict, behind, ahead, shift, rows: _Rows) -> None:
+        """Touchdown at (L - shift, ahead) moving down, mid-step clearance, stair boxes
+        (the stance stair's top at 0, the one behind at -behind, the next at ahead;
+        the risers `shift` nearer than for a stance toe on its planned landing point),
+        so that a step from a toe that landed `shift` long lands where it was meant to."""
         opt = self.options
         K = opt.nodes - 1
-        dt = opt.duration / K
+        f = self._free
+        dt = self._interval_lengths(v)[f]  # every free interval's
         X, Xm = v["x"], v["x_mid"]
         L = opt.step_length
         p_T, v_T = self._toe_swing(X[:, K])
-        rows.equal(p_T - ca.vertcat(L, ahead))
+        rows.equal(p_T - ca.vertcat(L - shift, ahead))
         rows.add(v_T[1], -ca.inf, opt.touchdown_vz_max)
-        x_half = X[:, K // 2] if K % 2 == 0 else Xm[:, K // 2]
-        rows.add(self._toe_swing(x_half)[0][1], opt.clearance, ca.inf)
-        # stair checks at the inner nodes (the contact points are exempt) and inside
-        # each interval on the Hermite cubic of the positions (its midpoint is x_mid)
-        toe = self._toe_swing_q.map(K)
-        points = [toe(X[:NQ, 1:])[:, : K - 1]]
+        if (K % 2 == 0 and K // 2 > f) or (K % 2 == 1 and K // 2 >= f):  # else fixed
+            x_half = X[:, K // 2] if K % 2 == 0 else Xm[:, K // 2]
+            rows.add(self._toe_swing(x_half)[0][1], opt.clearance, ca.inf)
+        # stair checks at the free inner nodes (the contact points are exempt) and
+        # inside each free interval on the Hermite cubic of the positions (its midpoint
+        # is x_mid)
+        points = [self._toe_swing_q.map(K - 1 - f)(X[:NQ, f + 1 : K])]
+        toe = self._toe_swing_q.map(K - f)
         n_sub = opt.stair_checks_per_interval
         for j in range(1, n_sub):
             q_sub = Xm[:NQ, :] if 2 * j == n_sub else _hermite_positions(X, j / n_sub, dt)
-            points.append(toe(q_sub))
+            points.append(toe(q_sub[:, f:]))
         p = ca.horzcat(*points)
-        rows.add(p[1, :] - _stair_bound(p[0, :], behind, ahead, L, opt), 0.0, ca.inf)
+        rows.add(p[1, :] - _stair_bound(p[0, :] + shift, behind, ahead, L, opt), 0.0, ca.inf)
 
     def _impact_rows(self, v: dict, target, rows: _Rows) -> None:
-        """Reset map sends x_T to the target; physical impulse; trailing toe lifts off."""
+        """Reset map sends x_T to the target (or, with a reset weight, near it: see
+        :meth:`_cost`); physical impulse; trailing toe lifts off."""
         opt = self.options
         x_reset, impulse, v_trailing = reset_map(self.walker, v["x"][:, -1])
         # pitch, joints and their rates; base x, z and their rates follow from the new
         # stance toe at the origin and at rest, as in the target (imposing them too
         # would repeat those rows)
-        rows.equal(x_reset[RESET_ROWS] - target[RESET_ROWS])
+        self._reset_residual = x_reset[RESET_ROWS] - target[RESET_ROWS]
+        if self._reset_weight is None:
+            rows.equal(self._reset_residual)
         mu = opt.mu_design
         rows.add(impulse[1], opt.impulse_min, ca.inf)
         rows.add(impulse[0] - mu * impulse[1], -ca.inf, 0.0)
@@ -740,14 +809,17 @@ class _StepNLP(ABC):
         rows.add(v_trailing[1], 0.0, ca.inf)
 
     def _cost(self, v: dict):
-        """Simpson quadrature of ||u||^2 (+ regularization times that of ||dq||^2)."""
+        """Simpson quadrature of ||u||^2 (+ regularization times that of ||dq||^2,
+        + the reset weight times the squared reset error)."""
         opt = self.options
-        dt = opt.duration / (opt.nodes - 1)
+        h = ca.horzcat(*self._interval_lengths(v))
 
         def simpson(nodes, mids):
-            return dt / 6 * (ca.sum2(nodes[:, :-1]) + 4 * ca.sum2(mids) + ca.sum2(nodes[:, 1:]))
+            return ca.sum2(h / 6 * (nodes[:, :-1] + 4 * mids + nodes[:, 1:]))
 
         cost = simpson(ca.sum1(v["u"] ** 2), ca.sum1(v["u_mid"] ** 2))
+        if self._reset_weight is not None:
+            cost = cost + self._reset_weight * ca.sumsqr(self._reset_residual)
         if opt.regularization > 0:
             dq2 = ca.sum1(v["x"][NQ:, :] ** 2)
             dq2_mid = ca.sum1(v["x_mid"][NQ:, :] ** 2)
@@ -777,6 +849,8 @@ class _StepNLP(ABC):
             hi["lam" + suffix] = np.full((2, n), np.inf)
         lo["bezier"] = np.full((NU, opt.bezier_degree + 1), -alpha_max)
         hi["bezier"] = np.full((NU, opt.bezier_degree + 1), alpha_max)
+        if self._tail_range is not None:
+            lo["tail"], hi["tail"] = np.array([[self._tail_range[0]]]), np.array([[self._tail_range[1]]])
         return self._pack(lo), self._pack(hi)
 
     # -------------------------------------------------------------- solve
@@ -793,16 +867,42 @@ class _StepNLP(ABC):
             tm = (t[:-1] + t[1:]) / 2
             x, u = initial.state_at(t), initial.input_at(t)
             xm, um = initial.state_at(tm), initial.input_at(tm)
-        if initial.bezier.shape[1] == opt.bezier_degree + 1:
+        t0 = self._bezier_start()
+        if initial.bezier.shape[1] == opt.bezier_degree + 1 and initial.bezier_start == t0:
             alpha = initial.bezier
-        else:
+        else:  # fitted in this problem's phase to the guess's own polynomials
             s = np.linspace(0.0, 1.0, 2 * K + 1)
-            alpha = _fit_bezier(initial.bezier_at(s * initial.duration), s, opt.bezier_degree)
+            t_fit = (t0 + s * (opt.duration - t0)) * initial.duration / opt.duration
+            alpha = _fit_bezier(initial.bezier_at(t_fit), s, opt.bezier_degree)
         dx, lam = (np.array(a) for a in self._stance.map(K + 1)(x, u))
         dx_mid, lam_mid = (np.array(a) for a in self._stance.map(K)(xm, um))
         blocks = {"x": x, "u": u, "x_mid": xm, "u_mid": um, "bezier": alpha}
+        if self._tail_range is not None:
+            blocks["tail"] = np.array([[opt.duration - t0]])
         blocks.update(ddq=dx[NQ:], ddq_mid=dx_mid[NQ:], lam=lam, lam_mid=lam_mid)
         return self._pack(blocks)
+
+    def _bezier_start(self) -> float:
+        """Time [s] of the first free node, where the virtual constraints start."""
+        opt = self.options
+        return opt.duration * self._free / (opt.nodes - 1)
+
+    def _fixed_bounds(self, past: Gait) -> tuple[np.ndarray, np.ndarray]:
+        """Variable bounds with everything before the first free node, and its state,
+        fixed to the gait `past` (on this problem's grid)."""
+        if past.nodes != self.options.nodes or not np.isclose(past.duration, self.options.duration):
+            raise ValueError(
+                f"the fixed part must come from a gait on this problem's grid "
+                f"({self.options.nodes} nodes over {self.options.duration:g} s); got "
+                f"{past.nodes} nodes over {past.duration:g} s"
+            )
+        w_past = self.initial_vector(past)
+        lbw, ubw = self._lbw.copy(), self._ubw.copy()
+        for name, (start, rows, _) in self._blocks.items():
+            cols = {"x": self._free + 1, "bezier": 0, "tail": 0}.get(name, self._free)
+            fixed = slice(start, start + rows * cols)
+            lbw[fixed] = ubw[fixed] = w_past[fixed]
+        return lbw, ubw
 
     def _run(self, w0: np.ndarray, params, bounds: tuple, what: str) -> tuple[np.ndarray, dict]:
         """Solve from w0 with parameters params and variable bounds (lbw, ubw); returns
@@ -825,7 +925,7 @@ class _StepNLP(ABC):
             )
         w = np.array(sol["x"]).ravel()
         meta = {"status": status, "iterations": iterations, "solve_s": solve_s}
-        meta["cost"] = float(self._cost_fun(w))
+        meta["cost"] = float(self._cost_fun(w, params))
         return w, meta
 
     def _gait(self, height: float, w: np.ndarray, meta: dict, target=None) -> Gait:
@@ -835,9 +935,14 @@ class _StepNLP(ABC):
         # slopes and forces from the explicit model (they equal the solved ddq, lam to
         # the solver tolerance), so that the interpolant uses walker.f exactly
         dx, lam = (np.array(a) for a in self._stance.map(K + 1)(v["x"], v["u"]))
+        if self._free:
+            meta.update(bezier_start_s=self._bezier_start(), reveal_node=self._free)
+        t0, f = self._bezier_start(), self._free
+        tail = float(v["tail"][0, 0]) if self._tail_range is not None else opt.duration - t0
+        t = np.r_[np.linspace(0.0, t0, f + 1)[:-1], t0 + np.linspace(0.0, tail, K - f + 1)]
         gait = Gait(
             height=height,
-            t=np.linspace(0.0, opt.duration, K + 1),
+            t=t,
             x=v["x"],
             u=v["u"],
             x_mid=v["x_mid"],
@@ -845,11 +950,11 @@ class _StepNLP(ABC):
             dx=dx,
             lam=lam,
             bezier=v["bezier"],
+            meta=meta,
         )
         lam_mid = np.array(self._stance.map(K)(v["x_mid"], v["u_mid"])[1])
         meta.update(gait_metrics(self.walker, gait, lam_mid=lam_mid, target=target))
         meta["options"] = asdict(opt)
-        object.__setattr__(gait, "meta", meta)
         return gait
 
 
@@ -863,7 +968,7 @@ class GaitProblem(_StepNLP):
 
     def _parameters(self, v: dict) -> tuple:
         height = ca.SX.sym("h")
-        return height, height, height, v["x"][:, 0]
+        return height, height, height, v["x"][:, 0], 0.0
 
     def _start_rows(self, X, rows: _Rows) -> None:
         q0, dq0 = X[:NQ, 0], X[NQ:, 0]
@@ -903,42 +1008,150 @@ class TransitionProblem(_StepNLP):
     """
 
     _name = "transition"
+    _what = "transition gait"
+
+    def __init__(
+        self, walker, options: GaitOptions | None = None, reset_weight: float | None = None
+    ):
+        if reset_weight is not None and not reset_weight > 0:
+            raise ValueError(f"reset weight must be > 0 or None, got {reset_weight}")
+        self._reset_weight = reset_weight
+        super().__init__(walker, options)
+
+    def _guess(self, before: Gait, after: Gait) -> Gait:
+        return transition_guess(before, after)
 
     def _parameters(self, v: dict) -> tuple:
-        params = ca.SX.sym("p", 2 + NX)
-        return params, params[0], params[1], params[2:]
+        params = ca.SX.sym("p", 3 + NX)
+        return params, params[0], params[1], params[3:], params[2]
 
     def _start_rows(self, X, rows: _Rows) -> None:
         """None: the bounds fix the whole initial node."""
 
-    def solve(self, before: Gait, after: Gait, initial: Gait | None = None) -> Gait:
-        """The transition from the periodic gait `before` (rise a; this step starts at
-        its start state) to the periodic gait `after` (rise b; this step's impact leads
-        to its start state), from the initial guess `initial` (None:
-        :func:`transition_guess`). The result has height b and meta["from_height"] = a,
-        meta["to_height"] = b. Raises GaitError when IPOPT fails."""
-        for name, gait in (("before", before), ("after", after)):
-            if "from_height" in gait.meta:
-                raise ValueError(
-                    f"{name} must be a periodic gait; got the transition "
-                    f"{gait.meta['from_height']:+.3f} -> {gait.meta['to_height']:+.3f} m"
-                )
+    def solve(
+        self,
+        before: Gait,
+        after: Gait,
+        initial: Gait | None = None,
+        start: np.ndarray | None = None,
+        shift: float = 0.0,
+    ) -> Gait:
+        """The transition from the gait `before` (rise a; this step starts at its start
+        state, or at `start` (14,) when given, e.g. the walker's own state after an
+        impact) to the periodic gait `after` (rise b; this step's impact leads to its
+        start state), from the initial guess `initial` (None: :func:`transition_guess`).
+        `shift` [m]: how far the stance toe stands past its planned landing point (the
+        step then lands at L - shift, on the planned point). The result has height b,
+        meta["from_height"] = a, meta["to_height"] = b, meta["shift_m"] = shift.
+        Raises GaitError when IPOPT fails."""
+        if not (math.isfinite(shift) and abs(shift) < self.options.nose_setback):
+            raise ValueError(
+                f"shift {shift} m: the stance toe must stand within the nose setback "
+                f"({self.options.nose_setback} m) of its planned landing point"
+            )
+        if "from_height" in after.meta:
+            raise ValueError(
+                f"after must be a periodic gait; got the step "
+                f"{after.meta['from_height']:+.3f} -> {after.meta['to_height']:+.3f} m"
+            )
         a, b = before.height, after.height
-        x_start, x_target = before.x[:, 0], after.x[:, 0]
+        x_target = after.x[:, 0]
         if initial is None:
-            initial = transition_guess(before, after)
-        lbw, ubw = self._lbw.copy(), self._ubw.copy()
-        first = self._blocks["x"][0]
-        lbw[first : first + NX] = ubw[first : first + NX] = x_start
+            initial = self._guess(before, after)
+        lbw, ubw = self._fixed_bounds(before)
+        if start is not None:
+            start = np.asarray(start, dtype=float)
+            if start.shape != (NX,) or not np.all(np.isfinite(start)):
+                raise StateError(f"start must be a finite state of shape ({NX},), got {start}")
+        first = self._blocks["x"][0] + NX * self._free  # the first free node's state
+        if start is not None:
+            lbw[first : first + NX] = ubw[first : first + NX] = start
+        x_start = lbw[first : first + NX].copy()
         w, meta = self._run(
             self.initial_vector(initial),
-            np.r_[a, b, x_target],
+            np.r_[a, b, shift, x_target],
             (lbw, ubw),
-            f"transition gait from stair height {a:+.3f} m to {b:+.3f} m",
+            f"{self._what} from stair height {a:+.3f} m to {b:+.3f} m",
         )
-        meta.update(from_height=a, to_height=b)
+        meta.update(from_height=a, to_height=b, shift_m=float(shift))
         gait = self._gait(b, w, meta, target=x_target)
-        gait.meta["start_error"] = float(np.abs(gait.x[:, 0] - x_start).max())
+        gait.meta["start_error"] = float(np.abs(gait.x[:, self._free] - x_start).max())
+        gait.meta["reset_state"] = reset_map(self.walker, gait.x[:, -1])[0].tolist()
+        return gait
+
+
+REVEAL_RESET_WEIGHT = 100.0
+"""Weight of the squared reset error (rad, rad/s) in a late-reveal step's cost."""
+REVEAL_TAIL_SCALE = (0.5, 2.0)
+"""Bounds of a late-reveal step's duration after the reveal, in multiples of the
+assumed gait's rest of the step (0.15-0.6 s for a reveal 0.3 s before touchdown)."""
+
+
+class RevealProblem(TransitionProblem):
+    """The NLP of a late-reveal step: the walker has walked the periodic gait of rise a
+    up to node `node` (time t_r = node T / K) when it learns that the stair it steps
+    onto has rise b. Everything up to t_r is fixed to the gait of a by the variable
+    bounds (nodes before `node` with their torques, accelerations and forces, the
+    intervals before it, and the state at `node`); from t_r on it is the transition
+    step's NLP: its rows at the free nodes and intervals, the swing toe over the
+    stairs of rises a (behind) and b (ahead), touchdown on b, and the impact leading to
+    x_0(b). The joints follow Bezier polynomials in the phase s = (t - t_r) / (T - t_r)
+    of the free part (``meta["bezier_start_s"] = t_r``); the cost is the whole step's
+    (the fixed part adds a constant). The free part's duration is a decision variable
+    (:data:`REVEAL_TAIL_SCALE`): a walker that learns late of a lower stair may take
+    longer to come down to it, so the step ends at t_r plus that duration and its node
+    times are not uniform.
+
+    With the reveal 0.3 s before touchdown, the exact reset onto x_0(b) is infeasible
+    for 15 of the 20 ordered pairs of rises in {0, +-0.075, +-0.15} m (IPOPT:
+    infeasible), so by default (`reset_weight`) the reset error enters the cost with
+    that weight instead, and the walker starts its next step near, not at, x_0(b);
+    ``meta["reset_error"]`` says how near. ``reset_weight=None``: the exact reset."""
+
+    _name = "reveal"
+    _what = "late-reveal step"
+
+    def __init__(
+        self,
+        walker,
+        options: GaitOptions | None = None,
+        node: int = 1,
+        reset_weight: float | None = REVEAL_RESET_WEIGHT,
+    ):
+        K = (options or GaitOptions()).nodes - 1
+        if not 1 <= node <= K - 2:
+            raise ValueError(f"reveal node must be in [1, {K - 2}] (K = {K}), got {node}")
+        self._free = int(node)
+        rest = (options or GaitOptions()).duration * (K - node) / K
+        self._tail_range = (REVEAL_TAIL_SCALE[0] * rest, REVEAL_TAIL_SCALE[1] * rest)
+        super().__init__(walker, options, reset_weight)
+
+    def _guess(self, before: Gait, after: Gait) -> Gait:
+        """The gait of a up to the reveal, then moving linearly in the phase onto the
+        gait of b at touchdown."""
+        s_r = self._free / (self.options.nodes - 1)
+        return blend_gaits(before, after, lambda s: np.clip((s - s_r) / (1 - s_r), 0.0, 1.0))
+
+    def solve(
+        self,
+        before: Gait,
+        after: Gait,
+        initial: Gait | None = None,
+        start: np.ndarray | None = None,
+    ) -> Gait:
+        """The late-reveal step from the gait `before` (rise a, walked up to the reveal;
+        any step on this problem's grid) onto the periodic gait `after` (rise b), its
+        impact leading to meta["reset_state"]. `start` (14,): the state at the reveal
+        (the walker's own, measured) instead of before's; the step then goes on from
+        there, and before only fills in the past. The result has height b,
+        meta["from_height"] = a, meta["to_height"] = b, meta["reveal_s"] = t_r and
+        meta["past_error"], the largest deviation from `before` before the reveal.
+        Raises GaitError when IPOPT fails."""
+        shift = before.meta.get("shift_m", 0.0)
+        gait = super().solve(before, after, initial, start=start, shift=shift)
+        f = self._free
+        past = np.abs(gait.x[:, :f] - before.x[:, :f]).max()
+        gait.meta.update(reveal_s=self._bezier_start(), past_error=float(past))
         return gait
 
 
@@ -957,10 +1170,14 @@ def gait_metrics(
     target = gait.x[:, 0] if target is None else np.asarray(target, dtype=float)
     lam = gait.lam if lam_mid is None else np.hstack([gait.lam, lam_mid])
     toe_T = np.array(walker.p_swing(gait.x[:NQ, K])).ravel()
-    s_nodes, s_mid = gait.t / T, (gait.t[:-1] + gait.t[1:]) / (2 * T)
-    vc_velocity = bezier_derivative(gait.bezier, s_nodes) / T
+    # the virtual constraints hold from gait.bezier_start on (0 but for a late reveal)
+    s_nodes, s_mid = gait.phase(gait.t), gait.phase((gait.t[:-1] + gait.t[1:]) / 2)
+    on, on_mid = s_nodes > -1e-9, s_mid > 0
+    T_vc = T - gait.bezier_start
+    vc_velocity = bezier_derivative(gait.bezier, s_nodes[on]) / T_vc
     ddalpha = _derivative_coefficients(gait.bezier)
-    vc_acceleration = bezier_derivative(ddalpha, s_nodes) / T**2
+    vc_acceleration = bezier_derivative(ddalpha, s_nodes[on]) / T_vc**2
+    vc_joints = bezier(gait.bezier, s_mid[on_mid])
     knees = q_all[[4, 6]]
     dt = np.diff(gait.t)
     u2, um2 = np.sum(gait.u**2, axis=0), np.sum(gait.u_mid**2, axis=0)
@@ -984,21 +1201,21 @@ def gait_metrics(
         "pitch_range_rad": [float(q_all[2].min()), float(q_all[2].max())],
         "knee_range_rad": [float(knees.min()), float(knees.max())],
         "hip_z_max_m": float(q_all[1].max()),
-        "vc_midpoint_error": float(np.abs(gait.x_mid[ACTUATED] - bezier(gait.bezier, s_mid)).max()),
-        "vc_velocity_error": float(np.abs(gait.x[NQ + 3 :] - vc_velocity).max()),
-        "vc_acceleration_error": float(np.abs(gait.dx[NQ + 3 :] - vc_acceleration).max()),
+        "vc_midpoint_error": float(np.abs(gait.x_mid[ACTUATED][:, on_mid] - vc_joints).max()),
+        "vc_velocity_error": float(np.abs(gait.x[NQ + 3 :, on] - vc_velocity).max()),
+        "vc_acceleration_error": float(np.abs(gait.dx[NQ + 3 :, on] - vc_acceleration).max()),
     }
 
 
 _PROBLEMS: dict = {}
 
 
-def _problem(cls, walker, options: GaitOptions | None):
+def _problem(cls, walker, options: GaitOptions | None, *args):
     options = options or GaitOptions()
-    key = (cls, id(walker), options)
+    key = (cls, id(walker), options, *args)
     problem = _PROBLEMS.get(key)
     if problem is None or problem.walker is not walker:
-        problem = _PROBLEMS[key] = cls(walker, options)
+        problem = _PROBLEMS[key] = cls(walker, options, *args)
     return problem
 
 
@@ -1008,10 +1225,13 @@ def gait_problem(walker, options: GaitOptions | None = None) -> GaitProblem:
     return _problem(GaitProblem, walker, options)
 
 
-def transition_problem(walker, options: GaitOptions | None = None) -> TransitionProblem:
-    """The :class:`TransitionProblem` of this walker and these options, built on first
-    use and kept for the life of the process."""
-    return _problem(TransitionProblem, walker, options)
+def transition_problem(
+    walker, options: GaitOptions | None = None, reset_weight: float | None = None
+) -> TransitionProblem:
+    """The :class:`TransitionProblem` of this walker, these options and this reset
+    weight (None: exact reset), built on first use and kept for the life of the
+    process."""
+    return _problem(TransitionProblem, walker, options, reset_weight)
 
 
 def optimize_gait(
@@ -1059,16 +1279,23 @@ def optimize_transition(
     *,
     initial: Gait | None = None,
     options: GaitOptions | None = None,
+    start: np.ndarray | None = None,
+    shift: float = 0.0,
+    reset_weight: float | None = None,
 ) -> Gait:
     """Optimal transition step T(a -> b) from the periodic gait `before` (rise a) to the
-    periodic gait `after` (rise b): starts at before's start state, lands on the stair
-    of rise b, and its impact leads to after's start state (see
-    :class:`TransitionProblem`). `initial`: the initial guess, None for
+    periodic gait `after` (rise b): starts at before's start state (or at the state
+    `start`, with the stance toe `shift` [m] past its planned landing point), lands on
+    the stair of rise b, and its impact leads to after's start state (see
+    :class:`TransitionProblem`). A shift changes the step length, which the joint
+    angles of after's start fix: such a step needs a `reset_weight` (the reset error
+    in the cost) to be feasible. `initial`: the initial guess, None for
     :func:`transition_guess`; `options`: None for :func:`transition_options` of
     `after`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's status when the
     optimization fails."""
     options = options or transition_options(after)
-    return transition_problem(walker, options).solve(before, after, initial)
+    problem = transition_problem(walker, options, reset_weight)
+    return problem.solve(before, after, initial, start, shift)
 
 
 def blend_gaits(first: Gait, second: Gait, weight) -> Gait:
@@ -1113,3 +1340,51 @@ def transition_guess(before: Gait, after: Gait) -> Gait:
     """The initial guess of a transition T(a -> b): the gait of rise a at its start,
     moving linearly in the phase onto the gait of rise b at touchdown."""
     return blend_gaits(before, after, lambda s: s)
+
+
+def reveal_node(preview_s: float, options: GaitOptions) -> int:
+    """The node of a late-reveal step whose rise becomes known `preview_s` [s] before
+    the step's planned end: the last node at or before T - preview_s (the walker has
+    followed the assumed gait at least that far). Raises ValueError when that leaves
+    fewer than two intervals after it or no node before it (preview >= T is not a late
+    reveal: the rise is known at the start, a transition step)."""
+    K, T = options.nodes - 1, options.duration
+    node = math.floor((T - preview_s) / (T / K) + 1e-9)
+    if not 1 <= node <= K - 2:
+        raise ValueError(
+            f"a preview of {preview_s:g} s puts the reveal at node {node}; a late reveal "
+            f"needs a preview in [{2 * T / K:g}, {T - T / K:g}] s for {K} intervals of "
+            f"{T / K:g} s"
+        )
+    return node
+
+
+def reveal_problem(
+    walker, options: GaitOptions, node: int, reset_weight: float | None = REVEAL_RESET_WEIGHT
+) -> RevealProblem:
+    """The :class:`RevealProblem` of this walker, these options, this reveal node and
+    reset weight, built on first use and kept for the life of the process."""
+    return _problem(RevealProblem, walker, options, int(node), reset_weight)
+
+
+def optimize_reveal(
+    walker,
+    before: Gait,
+    after: Gait,
+    preview_s: float,
+    *,
+    initial: Gait | None = None,
+    options: GaitOptions | None = None,
+    reset_weight: float | None = REVEAL_RESET_WEIGHT,
+    start: np.ndarray | None = None,
+) -> Gait:
+    """Optimal late-reveal step (see :class:`RevealProblem`): the periodic gait
+    `before` (rise a) walked until the rise b of `after` becomes known, `preview_s` [s]
+    before the planned touchdown (at :func:`reveal_node`), then onto the stair of rise b
+    with the impact leading to the start of `after`. `options`: None for
+    :func:`transition_options` of `after`. `start`: the state at the reveal when it is
+    not before's (the walker's own). Raises GaitError when IPOPT fails, ValueError for
+    a preview that is not a late reveal."""
+    options = options or transition_options(after)
+    problem = reveal_problem(walker, options, reveal_node(preview_s, options), reset_weight)
+    return problem.solve(before, after, initial, start)

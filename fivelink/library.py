@@ -23,14 +23,24 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
 from .errors import GaitError, GaitLibraryError
-from .gait import Gait, GaitOptions, gait_problem, optimize_transition, transition_options
+from .gait import (
+    REVEAL_RESET_WEIGHT,
+    REVEAL_TAIL_SCALE,
+    Gait,
+    GaitOptions,
+    gait_problem,
+    optimize_reveal,
+    optimize_transition,
+    reveal_node,
+    transition_options,
+)
 
 __all__ = [
     "HEIGHTS",
@@ -46,6 +56,7 @@ __all__ = [
     "build_transitions",
     "transition_file_name",
     "transition_key",
+    "reveal_key",
     "gait_key",
 ]
 
@@ -56,6 +67,7 @@ INDEX_NAME = "index.json"
 _ARRAYS = ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier")
 _GAIT_FILE = re.compile(r"^(flat|(up|down)_\d+\.\d{3})\.npz$")
 TRANSITION_DIR = "transitions"  # subfolder of a library with its transition steps
+REVEAL_DIR = "reveals"  # subfolder of the user cache with the late-reveal steps
 DIRECTIONS = ("up", "down", "flat")
 
 # FROST reference gaits beside this checkout (not part of the package; optional).
@@ -98,6 +110,31 @@ def transition_key(before: Gait, after: Gait) -> str:
     _digest_gait(digest, before)
     _digest_gait(digest, after)
     digest.update(json.dumps(asdict(transition_options(after)), sort_keys=True).encode())
+    return digest.hexdigest()
+
+
+REPLAN_MU_DESIGN = 0.5
+"""Design friction coefficient of the steps planned during a climb (from a measured
+state, or after a late reveal)."""
+
+
+def replan_options(after: Gait) -> GaitOptions:
+    """Options of a step planned during a climb towards the gait `after`: its
+    transition options with :data:`REPLAN_MU_DESIGN`."""
+    return replace(transition_options(after), mu_design=REPLAN_MU_DESIGN)
+
+
+def _options_digest(digest, options: GaitOptions) -> None:
+    digest.update(json.dumps(asdict(options), sort_keys=True).encode())
+
+
+def reveal_key(before: Gait, after: Gait, node: int, reset_weight: float | None) -> str:
+    """SHA-256 of what a late-reveal step depends on: its transition key, its options
+    (:func:`replan_options`), the reveal node and the reset weight."""
+    digest = hashlib.sha256(transition_key(before, after).encode())
+    _options_digest(digest, replan_options(after))
+    shift = before.meta.get("shift_m", 0.0)
+    digest.update(json.dumps([int(node), reset_weight, REVEAL_TAIL_SCALE, shift]).encode())
     return digest.hexdigest()
 
 
@@ -355,6 +392,113 @@ class GaitLibrary:
         else:
             gait = _solve_transition(walker or _default_walker(), a, b, key)
             _store(gait, candidates[-1])
+        self._computed[key] = gait
+        return gait
+
+    def transition_from(
+        self, start: np.ndarray, before: float, after: float, shift: float = 0.0, walker=None
+    ) -> Gait:
+        """The transition step from the state `start` (14, stance frame), where a step
+        on a stair of rise `before` [m] left the walker (its impact, planned or
+        measured), with the stance toe `shift` [m] past its planned landing point, to
+        the gait of `after`: lands on the planned point of the stair of `after` and its
+        impact leads near the start of that gait (the reset error weighted in the cost
+        by :data:`~fivelink.gait.REVEAL_RESET_WEIGHT`: landing elsewhere than a step
+        length ahead changes the posture at the impact). Computed on demand (about 1 s) and
+        cached under ``~/.cache/fivelink/transitions`` by its key (the start state's
+        bytes, the shift and :func:`transition_key`). Raises GaitLibraryError for a
+        rise outside the library's range, a non-finite start or shift, or when the
+        optimization fails."""
+        a, b = self.gait_at(before, walker), self.gait_at(after, walker)
+        start = np.ascontiguousarray(start, dtype=float)
+        if start.shape != (14,) or not np.all(np.isfinite(start)) or not np.isfinite(shift):
+            raise GaitLibraryError(
+                f"a transition needs a finite start state (14,) and shift; got a start of "
+                f"shape {start.shape} (finite: {bool(np.all(np.isfinite(start)))}), shift {shift}"
+            )
+        digest = hashlib.sha256(transition_key(a, b).encode())
+        digest.update(start.tobytes())
+        digest.update(repr((float(shift), REVEAL_RESET_WEIGHT)).encode())
+        _options_digest(digest, replan_options(b))
+        key = digest.hexdigest()
+        if key in self._computed:
+            return self._computed[key]
+        name = f"state_{key[:16]}_to_{gait_file_name(b.height)}"
+        path = _user_cache_dir() / name
+        gait = _cached(path, key)
+        if gait is None:
+            try:
+                gait = optimize_transition(
+                    walker or _default_walker(),
+                    a,
+                    b,
+                    options=replan_options(b),
+                    start=start,
+                    shift=shift,
+                    reset_weight=REVEAL_RESET_WEIGHT,
+                )
+            except (GaitError, ValueError) as exc:
+                raise GaitLibraryError(str(exc)) from exc
+            gait.meta["key"] = key
+            _store(gait, path)
+        self._computed[key] = gait
+        return gait
+
+    def reveal(
+        self,
+        before: float | Gait,
+        after: float,
+        preview_s: float,
+        walker=None,
+        reset_weight: float | None = REVEAL_RESET_WEIGHT,
+        start: np.ndarray | None = None,
+    ) -> Gait:
+        """The late-reveal step (:func:`~fivelink.gait.optimize_reveal`): the gait of
+        signed rise `before` (or the step `before` itself, e.g. a transition) walked
+        until the rise `after` [m] becomes known `preview_s` [s] before the planned
+        touchdown, then onto the stair of `after`, its impact leading near the start of
+        the gait of `after` (to ``meta["reset_state"]``). `start` (14,): the walker's
+        own state at the reveal (stance frame), which the step then starts from. The walked step itself when
+        it already lands on `after`. Computed on demand (about 0.1 s) and cached under
+        ``~/.cache/fivelink/reveals`` by :func:`reveal_key`. Raises GaitLibraryError
+        for a rise outside the library's range, a preview that is not a late reveal,
+        or when the optimization fails."""
+        a = before if isinstance(before, Gait) else self.gait_at(before, walker)
+        b = self.gait_at(after, walker)
+        if abs(a.height - b.height) <= MATCH_TOL:
+            return a
+        options = replan_options(b)
+        try:
+            node = reveal_node(preview_s, options)
+        except ValueError as exc:
+            raise GaitLibraryError(str(exc)) from None
+        key = reveal_key(a, b, node, reset_weight)
+        if start is not None:
+            start = np.ascontiguousarray(start, dtype=float)
+            if start.shape != (14,) or not np.all(np.isfinite(start)):
+                raise GaitLibraryError(f"a reveal needs a finite start state (14,), got {start}")
+            key = hashlib.sha256((key + start.tobytes().hex()).encode()).hexdigest()
+        if key in self._computed:
+            return self._computed[key]
+        t_r = options.duration * node / (options.nodes - 1)
+        name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
+        path = _user_cache_dir(REVEAL_DIR) / name
+        gait = _cached(path, key)
+        if gait is None:
+            try:
+                gait = optimize_reveal(
+                    walker or _default_walker(),
+                    a,
+                    b,
+                    preview_s,
+                    options=options,
+                    reset_weight=reset_weight,
+                    start=start,
+                )
+            except GaitError as exc:
+                raise GaitLibraryError(str(exc)) from exc
+            gait.meta["key"] = key
+            _store(gait, path)
         self._computed[key] = gait
         return gait
 

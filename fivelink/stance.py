@@ -125,6 +125,13 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
     def set_preview(self, k_abs: int, w) -> None:
         super().set_preview(k_abs, _reduce(w))
 
+    def set_disturbance(self, w) -> None:
+        """As :meth:`nmpc.TrackingNMPC.set_disturbance`, w in the 14 full states (its
+        stance coordinates are taken) or the 10 reduced ones."""
+        if w is not None and np.asarray(w).size == 14:
+            w = _reduce(w)
+        super().set_disturbance(w)
+
     def problem_data(self, x, k: int = 0, w_preview=None):
         x = np.asarray(x, float)
         if x.size == 14:

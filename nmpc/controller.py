@@ -175,6 +175,22 @@ class _RecedingHorizon(abc.ABC):
         """True when the solver runs as generated C."""
         return self.backend.generated
 
+    disturbance: np.ndarray | None = None
+    """(nx,) model-error estimate on the right-hand side of every dynamics row,
+    x_{k+1} = F(x_k, u_k) + w (see :meth:`set_disturbance`); None: none"""
+
+    def set_disturbance(self, w) -> None:
+        """Offset-free NMPC: predict with x_{k+1} = F(x_k, u_k) + w over the whole
+        horizon, w (nx,) an estimate of the model's one-step error (added to any eq 17
+        preview); None clears it."""
+        if w is None:
+            self.disturbance = None
+            return
+        w = np.asarray(w, float).reshape(-1)
+        if w.shape != (self.nx,) or not np.all(np.isfinite(w)):
+            raise ConfigurationError(f"disturbance must be finite of shape ({self.nx},), got {w}")
+        self.disturbance = w
+
     def reset(self) -> None:
         """Forget the previous solution (the next solve is cold)."""
         self._prev = None  # (w, lam_g, lam_x) of the last successful solve
@@ -207,6 +223,8 @@ class _RecedingHorizon(abc.ABC):
         ocp = self.ocp
         x_ref, u_ref, c, t, live, end_index = self._window(k)
         w = self._preview_window(k) if w_preview is None else np.asarray(w_preview, float)
+        if self.disturbance is not None:  # on every row, on top of the previews
+            w = (np.zeros((self.nx, self.N)) if w is None else w) + self.disturbance[:, None]
         P = self._terminal_matrix(end_index, x_ref[:, live], u_ref[:, max(live - 1, 0)])
         y_ref = None if self._y_window is None else np.array(self._y_window(x_ref))
         p = ocp.parameters(x, x_ref, u_ref, w, c, t, P, y_ref)

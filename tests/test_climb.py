@@ -9,24 +9,27 @@ integrates with event location, so the touchdown height error is the root finder
 (1e-9 m) and the bounds of eq 14 hold to the solver's 1e-6.
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from fivelink.climb import DEFAULT_RISES, ClimbConfig, blend_references, climb
 from fivelink.errors import FiveLinkError
 from fivelink.experiments import MU_CONTROL, NORMAL_FORCE_MIN
+from fivelink.hybrid import FailureLimits
 
 BOUND_TOL = 1e-6  # solver feasibility tolerance on eq 14's bounds
 TOUCHDOWN_TOL = 1e-9  # [m] event location on the tread height
 
 
-def _check_climb(result):
+def _check_climb(result, friction=MU_CONTROL):
     m = result.metrics
     assert m["failure"] is None, m["failure"]
     assert m["steps_completed"] == len(result.config.rises)
     assert m["touchdown_error_m_max"] <= TOUCHDOWN_TOL
     assert m["min_normal_force_N"] >= NORMAL_FORCE_MIN - 1e-6
-    assert m["max_friction_ratio"] <= MU_CONTROL + 1e-6
+    assert m["max_friction_ratio"] <= friction + 1e-6
     assert m["max_bound_violation"] <= BOUND_TOL
     heights = np.cumsum(result.config.rises)
     landed = np.array([row["touchdown_z_m"] for row in result.rows])
@@ -64,6 +67,38 @@ def test_mixed_staircase_with_gaits_between_the_library_rises(tmp_path, monkeypa
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     rises = (0.041, -0.069, -0.138, -0.145, 0.094, 0.124, 0.032, 0.069)
     _check_climb(climb(ClimbConfig(rises=rises)))
+
+
+PLANT_FRICTION = FailureLimits().friction  # the ground's mu, 0.6
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_random_staircase_with_the_rise_known_300_ms_ahead(tmp_path, monkeypatch, seed):
+    """Eight seeded random rises in [-0.15, 0.15] m (--random 8 --seed S --preview 0.3):
+    each step's rise becomes known 0.3 s before its planned touchdown; until then the
+    walker assumes the previous rise. Every step then goes through a late-reveal step
+    (replanned from the walker's state at the reveal) and the next step is planned from
+    the state after the impact. The stance force stays inside the ground's cone
+    (0.6); the controller's 0.5 holds on its own model, and the aggressive re-planned
+    ends of steps take the plant to 0.51-0.52."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    rises = tuple(np.random.default_rng(seed).uniform(-0.15, 0.15, 8))
+    result = climb(ClimbConfig(rises=rises, preview_s=0.3, seed=seed))
+    _check_climb(result, friction=PLANT_FRICTION)
+    changed = [i for i in range(1, 8) if rises[i] != rises[i - 1]]
+    assert all(result.rows[i]["plan_reveal_s"] is not None for i in changed)
+    assert all(0 < result.rows[i]["plan_ipopt_s"] < 0.3 for i in changed)
+
+
+def test_model_error_estimate_with_a_heavier_plant(tmp_path, monkeypatch):
+    """D x 1.1 and torque noise 0.1 on the random staircase of seed 3, rises known at
+    each step's start: without the model-error estimate the walker does not come down
+    on step 2 within 0.5 s past the gait's end; with it (gain 0.2) it climbs all 8."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    rises = tuple(np.random.default_rng(3).uniform(-0.15, 0.15, 8))
+    config = ClimbConfig(rises=rises, seed=3, torque_noise=0.1, mass_scale=1.1)
+    assert climb(config).metrics["failure"] == "no touchdown"
+    _check_climb(climb(replace(config, model_error_gain=0.2)), friction=PLANT_FRICTION)
 
 
 def test_failed_transition_falls_back_to_the_blend(monkeypatch):
@@ -126,6 +161,7 @@ def test_blend_reference_is_consistent():
         (ClimbConfig(rises=(0.1, float("nan"))), "nan"),
         (ClimbConfig(preview_s=-0.1), "preview"),
         (ClimbConfig(transition="jump"), "'blend', 'switch'"),
+        (ClimbConfig(model_error_gain=1.5), r"model error gain must be in \[0, 1\], got 1.5"),
     ],
 )
 def test_bad_staircase_is_refused(config, words):

@@ -18,11 +18,14 @@ import numpy as np
 import pytest
 
 from fivelink import GaitLibrary
-from fivelink.errors import GaitLibraryError
+from fivelink.errors import GaitError, GaitLibraryError
 from fivelink.gait import (
+    REVEAL_TAIL_SCALE,
     GaitOptions,
     TransitionProblem,
+    optimize_reveal,
     reset_map,
+    reveal_node,
     stair_profile,
     transition_options,
 )
@@ -144,3 +147,112 @@ def test_gait_between_library_rises(tmp_path, monkeypatch, walker):
     end = np.array(walker.p_swing(gait.x[:7, -1])).ravel()
     np.testing.assert_allclose(end, [L, 0.083], atol=1e-6)
     assert len(list((tmp_path / "gaits").glob("up_0.083_*.npz"))) == 1
+
+
+# --------------------------------------------------------------- late-reveal steps
+REVEAL_PAIRS = [(0.10, -0.05), (-0.05, 0.10), (0.0, -0.15)]
+PREVIEW_S = 0.3  # the rise becomes known 0.3 s before the planned touchdown: node 14
+
+
+@pytest.fixture(scope="module", params=REVEAL_PAIRS, ids=[f"{a:+g}->{b:+g}" for a, b in REVEAL_PAIRS])
+def reveal(request):
+    a, b = request.param
+    return LIBRARY.get(a), LIBRARY.get(b), LIBRARY.reveal(a, b, PREVIEW_S)
+
+
+def _defects(walker, step):
+    f_nodes = np.array(walker.f.map(step.x.shape[1])(step.x, step.u))
+    f_mid = np.array(walker.f.map(step.x_mid.shape[1])(step.x_mid, step.u_mid))
+    dt = np.diff(step.t)
+    return step.x[:, 1:] - step.x[:, :-1] - dt / 6 * (f_nodes[:, :-1] + 4 * f_mid + f_nodes[:, 1:])
+
+
+def test_reveal_keeps_the_walked_past(reveal):
+    """Up to the reveal (node 14, t = 0.7 s) the step is the assumed gait, exactly: the
+    walker has already walked it (fixed by the variable bounds)."""
+    before, _, step = reveal
+    node = reveal_node(PREVIEW_S, OPTIONS)
+    assert node == 14 and step.t[node] == pytest.approx(0.7)
+    assert step.meta["reveal_s"] == pytest.approx(0.7)
+    np.testing.assert_array_equal(step.x[:, : node + 1], before.x[:, : node + 1])
+    np.testing.assert_array_equal(step.u[:, :node], before.u[:, :node])
+    np.testing.assert_array_equal(step.x_mid[:, :node], before.x_mid[:, :node])
+
+
+def test_reveal_obeys_the_dynamics_after_the_reveal(walker, reveal):
+    """Hermite–Simpson defects with walker.f on the free intervals (their length is the
+    free part's duration over 6; 1e-6 as for the transitions), and that duration inside
+    its bounds."""
+    _, _, step = reveal
+    node = reveal_node(PREVIEW_S, OPTIONS)
+    assert np.abs(_defects(walker, step)[:, node:]).max() < 1e-6
+    rest = 1.0 - 0.7
+    tail = step.duration - 0.7
+    assert REVEAL_TAIL_SCALE[0] * rest - 1e-9 <= tail <= REVEAL_TAIL_SCALE[1] * rest + 1e-9
+    assert np.allclose(np.diff(step.t[node:]), tail / (len(step.t) - 1 - node))
+
+
+def test_reveal_lands_on_the_revealed_stair(walker, reveal):
+    """Lands at (L, b) moving down, clears the stair boxes of a behind and b ahead on a
+    1 ms grid (1 mm, as for the periodic gaits), with a physical impact; the reset state
+    it reports is the impact map's, and its distance from x_0(b) is the reported
+    reset error."""
+    before, after, step = reveal
+    a, b = before.height, after.height
+    end = np.array(walker.p_swing(step.x[:7, -1])).ravel()
+    np.testing.assert_allclose(end, [L, b], atol=1e-6)
+    t = np.linspace(0.0, step.duration, 1001)
+    toe = np.array(walker.p_swing.map(t.size)(step.state_at(t)[:7]))
+    top = stair_profile(toe[0], b, L, OPTIONS.nose_setback, from_height=a)
+    assert np.min(toe[1] - top) >= -1e-3
+    x_reset, impulse, v_trailing = reset_map(walker, step.x[:, -1])
+    np.testing.assert_allclose(step.meta["reset_state"], x_reset, atol=1e-12)
+    assert step.meta["reset_error"] == pytest.approx(np.abs(x_reset - after.x[:, 0]).max())
+    assert impulse[1] >= OPTIONS.impulse_min - 1e-9
+    assert abs(impulse[0]) <= OPTIONS.mu_design * impulse[1] + 1e-9
+    assert v_trailing[1] >= -1e-9
+
+
+def test_reveal_of_the_assumed_rise_is_the_walked_step():
+    gait = LIBRARY.get(0.05)
+    assert LIBRARY.reveal(0.05, 0.05, PREVIEW_S) is gait
+
+
+def test_exact_reset_after_a_late_reveal_is_infeasible(walker):
+    """Why the reveal's reset is weighted: from flat ground with 0.15 m up revealed
+    0.3 s before touchdown, no step lands with the impact exactly onto x_0(+0.15)
+    (IPOPT: infeasible); with the reset weighted it solves, within 0.1 (rad, rad/s)."""
+    before, after = LIBRARY.get(0.0), LIBRARY.get(0.15, "up")
+    with pytest.raises(GaitError, match="Infeasible"):
+        optimize_reveal(walker, before, after, PREVIEW_S, reset_weight=None)
+    step = optimize_reveal(walker, before, after, PREVIEW_S)
+    assert 0 < step.meta["reset_error"] < 0.1
+
+
+@pytest.mark.parametrize("preview_s", [0.05, 1.0, 1.5])
+def test_preview_that_is_not_a_late_reveal_is_refused(preview_s):
+    with pytest.raises(ValueError, match="late reveal needs a preview in"):
+        reveal_node(preview_s, OPTIONS)
+    with pytest.raises(GaitLibraryError, match="late reveal"):
+        LIBRARY.reveal(0.0, 0.05, preview_s)
+
+
+def test_transition_from_a_state_lands_on_the_planned_point(walker):
+    """A step planned from the walker's own state with its stance toe 8 mm past the
+    planned landing point lands 8 mm short of a step length, on the planned point; it
+    starts at that state exactly and obeys the dynamics."""
+    before, after = LIBRARY.get(0.10, "up"), LIBRARY.get(0.05, "up")
+    start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]  # rates off
+    step = LIBRARY.transition_from(start, 0.10, 0.05, shift=0.008)
+    np.testing.assert_array_equal(step.x[:, 0], start)
+    end = np.array(walker.p_swing(step.x[:7, -1])).ravel()
+    np.testing.assert_allclose(end, [L - 0.008, 0.05], atol=1e-6)
+    assert np.abs(_defects(walker, step)).max() < 1e-6
+    assert step.meta["shift_m"] == 0.008
+
+
+def test_transition_from_a_bad_state_is_refused():
+    with pytest.raises(GaitLibraryError, match="finite start state"):
+        LIBRARY.transition_from(np.full(14, np.nan), 0.10, 0.05)
+    with pytest.raises(GaitLibraryError, match="nose setback"):
+        LIBRARY.transition_from(LIBRARY.get(0.1, "up").x[:, 0], 0.10, 0.05, shift=0.2)
