@@ -584,6 +584,9 @@ class _StepNLP(ABC):
     """
 
     _name = "step"
+    _held_torque = False
+    """True: the touchdown torque, held through the impact (legs relabelled), must keep
+    the new stance toe's force in the design cone"""
     _reset_weight: float | None = None
     """None: the impact must reach the target exactly; a weight: its squared error in the
     cost instead"""
@@ -807,6 +810,16 @@ class _StepNLP(ABC):
         rows.add(impulse[0] - mu * impulse[1], -ca.inf, 0.0)
         rows.add(-impulse[0] - mu * impulse[1], -ca.inf, 0.0)
         rows.add(v_trailing[1], 0.0, ca.inf)
+        if self._held_torque:
+            # the torque of the touchdown sample is held through the impact until the
+            # next control update: on the new stance toe (legs relabelled) it must
+            # keep that toe's force in the design cone too
+            u_held = v["u"][[2, 3, 0, 1], -1]
+            weight = self.walker.total_mass * GRAVITY
+            lam = self.walker.grf(x_reset, u_held) / weight
+            rows.add(lam[1], opt.normal_force_min / weight, ca.inf)
+            rows.add(lam[0] - mu * lam[1], -ca.inf, 0.0)
+            rows.add(-lam[0] - mu * lam[1], -ca.inf, 0.0)
 
     def _cost(self, v: dict):
         """Simpson quadrature of ||u||^2 (+ regularization times that of ||dq||^2,
@@ -1011,11 +1024,16 @@ class TransitionProblem(_StepNLP):
     _what = "transition gait"
 
     def __init__(
-        self, walker, options: GaitOptions | None = None, reset_weight: float | None = None
+        self,
+        walker,
+        options: GaitOptions | None = None,
+        reset_weight: float | None = None,
+        held_torque: bool = False,
     ):
         if reset_weight is not None and not reset_weight > 0:
             raise ValueError(f"reset weight must be > 0 or None, got {reset_weight}")
         self._reset_weight = reset_weight
+        self._held_torque = bool(held_torque)
         super().__init__(walker, options)
 
     def _guess(self, before: Gait, after: Gait) -> Gait:
@@ -1117,6 +1135,7 @@ class RevealProblem(TransitionProblem):
         options: GaitOptions | None = None,
         node: int = 1,
         reset_weight: float | None = REVEAL_RESET_WEIGHT,
+        held_torque: bool = False,
     ):
         K = (options or GaitOptions()).nodes - 1
         if not 1 <= node <= K - 2:
@@ -1124,7 +1143,7 @@ class RevealProblem(TransitionProblem):
         self._free = int(node)
         rest = (options or GaitOptions()).duration * (K - node) / K
         self._tail_range = (REVEAL_TAIL_SCALE[0] * rest, REVEAL_TAIL_SCALE[1] * rest)
-        super().__init__(walker, options, reset_weight)
+        super().__init__(walker, options, reset_weight, held_torque)
 
     def _guess(self, before: Gait, after: Gait) -> Gait:
         """The gait of a up to the reveal, then moving linearly in the phase onto the
@@ -1226,12 +1245,15 @@ def gait_problem(walker, options: GaitOptions | None = None) -> GaitProblem:
 
 
 def transition_problem(
-    walker, options: GaitOptions | None = None, reset_weight: float | None = None
+    walker,
+    options: GaitOptions | None = None,
+    reset_weight: float | None = None,
+    held_torque: bool = False,
 ) -> TransitionProblem:
-    """The :class:`TransitionProblem` of this walker, these options and this reset
-    weight (None: exact reset), built on first use and kept for the life of the
-    process."""
-    return _problem(TransitionProblem, walker, options, reset_weight)
+    """The :class:`TransitionProblem` of this walker, these options, this reset weight
+    (None: exact reset) and held-torque rows, built on first use and kept for the life
+    of the process."""
+    return _problem(TransitionProblem, walker, options, reset_weight, bool(held_torque))
 
 
 def optimize_gait(
@@ -1282,6 +1304,7 @@ def optimize_transition(
     start: np.ndarray | None = None,
     shift: float = 0.0,
     reset_weight: float | None = None,
+    held_torque: bool = False,
 ) -> Gait:
     """Optimal transition step T(a -> b) from the periodic gait `before` (rise a) to the
     periodic gait `after` (rise b): starts at before's start state (or at the state
@@ -1294,7 +1317,7 @@ def optimize_transition(
     `after`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's status when the
     optimization fails."""
     options = options or transition_options(after)
-    problem = transition_problem(walker, options, reset_weight)
+    problem = transition_problem(walker, options, reset_weight, held_torque)
     return problem.solve(before, after, initial, start, shift)
 
 
@@ -1360,11 +1383,16 @@ def reveal_node(preview_s: float, options: GaitOptions) -> int:
 
 
 def reveal_problem(
-    walker, options: GaitOptions, node: int, reset_weight: float | None = REVEAL_RESET_WEIGHT
+    walker,
+    options: GaitOptions,
+    node: int,
+    reset_weight: float | None = REVEAL_RESET_WEIGHT,
+    held_torque: bool = False,
 ) -> RevealProblem:
-    """The :class:`RevealProblem` of this walker, these options, this reveal node and
-    reset weight, built on first use and kept for the life of the process."""
-    return _problem(RevealProblem, walker, options, int(node), reset_weight)
+    """The :class:`RevealProblem` of this walker, these options, this reveal node,
+    reset weight and held-torque rows, built on first use and kept for the life of the
+    process."""
+    return _problem(RevealProblem, walker, options, int(node), reset_weight, bool(held_torque))
 
 
 def optimize_reveal(
@@ -1377,6 +1405,7 @@ def optimize_reveal(
     options: GaitOptions | None = None,
     reset_weight: float | None = REVEAL_RESET_WEIGHT,
     start: np.ndarray | None = None,
+    held_torque: bool = False,
 ) -> Gait:
     """Optimal late-reveal step (see :class:`RevealProblem`): the periodic gait
     `before` (rise a) walked until the rise b of `after` becomes known, `preview_s` [s]
@@ -1386,5 +1415,6 @@ def optimize_reveal(
     not before's (the walker's own). Raises GaitError when IPOPT fails, ValueError for
     a preview that is not a late reveal."""
     options = options or transition_options(after)
-    problem = reveal_problem(walker, options, reveal_node(preview_s, options), reset_weight)
+    node = reveal_node(preview_s, options)
+    problem = reveal_problem(walker, options, node, reset_weight, held_torque)
     return problem.solve(before, after, initial, start)

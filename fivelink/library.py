@@ -113,19 +113,38 @@ def transition_key(before: Gait, after: Gait) -> str:
     return digest.hexdigest()
 
 
-REPLAN_MU_DESIGN = 0.5
+REPLAN_MU_DESIGN = 0.4
 """Design friction coefficient of the steps planned during a climb (from a measured
-state, or after a late reveal)."""
+state, or after a late reveal); the library gaits' is 0.5, the ground's 0.6."""
+REPLAN_NORMAL_FORCE_MIN = 100.0
+"""Least stance normal force [N] of the steps planned during a climb (a third of the
+walker's weight; the library gaits': 20 N). With the plant's D 10 % above the model's
+and torque noise 0.1 N m, random staircases with a 0.3 s preview slipped on 15 of 40
+steps (seeds 0-4) with the library's margins, on 11 with mu 0.4 alone, and on none
+with both."""
 
 
 def replan_options(after: Gait) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
-    transition options with :data:`REPLAN_MU_DESIGN`."""
-    return replace(transition_options(after), mu_design=REPLAN_MU_DESIGN)
+    transition options with :data:`REPLAN_MU_DESIGN` and
+    :data:`REPLAN_NORMAL_FORCE_MIN`, for a margin against the model's errors."""
+    return replace(
+        transition_options(after),
+        mu_design=REPLAN_MU_DESIGN,
+        normal_force_min=REPLAN_NORMAL_FORCE_MIN,
+    )
+
+
+REPLAN_HELD_TORQUE = True
+"""Steps planned during a climb keep the new stance toe's force in the design cone
+under the touchdown torque held through the impact (see
+:class:`~fivelink.gait.TransitionProblem`): with the plant's D 10 % above the model's,
+most slips of a re-planning climb came in the sample of the impact without it."""
 
 
 def _options_digest(digest, options: GaitOptions) -> None:
     digest.update(json.dumps(asdict(options), sort_keys=True).encode())
+    digest.update(repr(REPLAN_HELD_TORQUE).encode())
 
 
 def reveal_key(before: Gait, after: Gait, node: int, reset_weight: float | None) -> str:
@@ -436,6 +455,7 @@ class GaitLibrary:
                     start=start,
                     shift=shift,
                     reset_weight=REVEAL_RESET_WEIGHT,
+                    held_torque=REPLAN_HELD_TORQUE,
                 )
             except (GaitError, ValueError) as exc:
                 raise GaitLibraryError(str(exc)) from exc
@@ -494,6 +514,7 @@ class GaitLibrary:
                     options=options,
                     reset_weight=reset_weight,
                     start=start,
+                    held_torque=REPLAN_HELD_TORQUE,
                 )
             except GaitError as exc:
                 raise GaitLibraryError(str(exc)) from exc

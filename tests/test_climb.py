@@ -76,18 +76,28 @@ PLANT_FRICTION = FailureLimits().friction  # the ground's mu, 0.6
 def test_random_staircase_with_the_rise_known_300_ms_ahead(tmp_path, monkeypatch, seed):
     """Eight seeded random rises in [-0.15, 0.15] m (--random 8 --seed S --preview 0.3):
     each step's rise becomes known 0.3 s before its planned touchdown; until then the
-    walker assumes the previous rise. Every step then goes through a late-reveal step
-    (replanned from the walker's state at the reveal) and the next step is planned from
-    the state after the impact. The stance force stays inside the ground's cone
-    (0.6); the controller's 0.5 holds on its own model, and the aggressive re-planned
-    ends of steps take the plant to 0.51-0.52."""
+    walker assumes the previous rise. Every change of rise goes through a late-reveal
+    step, planned from the walker's state at the reveal by an IPOPT solve shorter than
+    the preview, and each step is planned from the state after the impact."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     rises = tuple(np.random.default_rng(seed).uniform(-0.15, 0.15, 8))
     result = climb(ClimbConfig(rises=rises, preview_s=0.3, seed=seed))
-    _check_climb(result, friction=PLANT_FRICTION)
+    _check_climb(result)
     changed = [i for i in range(1, 8) if rises[i] != rises[i - 1]]
     assert all(result.rows[i]["plan_reveal_s"] is not None for i in changed)
     assert all(0 < result.rows[i]["plan_ipopt_s"] < 0.3 for i in changed)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_preview_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch, seed):
+    """The same staircases with the plant's D scaled 1.1 and torque noise 0.1 N m: no
+    failure. The controller plans its cone (0.5) on its own, 10 % light model; the
+    plant's stance force stays inside the ground's cone (0.6), which the planned
+    steps' margins (mu 0.4, normal force >= 100 N) keep it in."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    rises = tuple(np.random.default_rng(seed).uniform(-0.15, 0.15, 8))
+    config = ClimbConfig(rises=rises, preview_s=0.3, seed=seed, torque_noise=0.1, mass_scale=1.1)
+    _check_climb(climb(config), friction=PLANT_FRICTION)
 
 
 def test_model_error_estimate_with_a_heavier_plant(tmp_path, monkeypatch):
