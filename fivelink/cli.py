@@ -249,6 +249,10 @@ def _track_config(args: argparse.Namespace, **overrides):
         swing_foot_weight=args.swing_foot_weight,
         contact_constraints=not args.no_contact_constraints,
     )
+    if getattr(args, "recover", False):
+        from .experiments import RECOVER_WEIGHTS
+
+        cfg.update(recover=True, position_weight=RECOVER_WEIGHTS[0], velocity_weight=RECOVER_WEIGHTS[1])
     cfg.update(overrides)
     return TrackConfig(**cfg)
 
@@ -606,6 +610,12 @@ def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
             type=float,
             default=None,
             help="start from the first state of the gait of this rise [m]",
+        )
+        p.add_argument(
+            "--recover",
+            action="store_true",
+            help="with --start-from: track the transition step from that gait onto this "
+            "one (Q weights 100 on positions, 30 on rates)",
         )
     p.add_argument("--N", type=_positive_int, default=10, help="horizon (study: 10)")
     p.add_argument(

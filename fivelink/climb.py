@@ -22,9 +22,21 @@ from the nearest library gait on first use and cached
 
 Perception preview: the rise of the step being taken becomes known ``preview_s``
 before that step's planned touchdown (the gait's duration). Until then the controller
-assumes the previous step's rise (a staircase of constant height); when the true rise
-becomes known, the reference switches to its gait and the dynamics row at the switch
-carries the jump of the reference as its right-hand side (eq 17), as in Table IV.
+assumes the previous step's rise (a staircase of constant height). When the true rise
+becomes known, the reference becomes the late-reveal step
+(:meth:`~fivelink.library.GaitLibrary.reveal`): the walked part kept, the rest planned
+from the walker's state at that moment onto the revealed stair. With a preview
+(``replan``, also on its own), each step is planned at its start from the walker's
+state after the impact (:meth:`~fivelink.library.GaitLibrary.transition_from`),
+landing on the planned point of its tread. These plans are IPOPT solves during the
+climb (median 0.10 s for a reveal, 0.6 s for a step, on 2 cores; the plant is held
+while they run), with margins against the model's errors (friction cone 0.4, normal force
+>= 100 N). Without transition steps, or when a plan fails, the reference blends onto
+the true gait ("blend"), or switches to it with the jump as the preview right-hand
+side of eq 17 ("switch"), as in Table IV.
+
+Offset-free NMPC (``model_error_gain`` > 0): the controller's one-step prediction
+error, filtered, is added to the right-hand side of every dynamics row of the horizon.
 """
 
 from __future__ import annotations

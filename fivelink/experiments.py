@@ -25,7 +25,7 @@ import numpy as np
 import nmpc
 
 from .errors import FiveLinkError
-from .hybrid import HybridPlant, Staircase
+from .hybrid import HybridPlant, Staircase, stance_frame
 from .library import GaitLibrary
 from .model import Walker
 from .stance import StanceTrackingNMPC
@@ -125,6 +125,7 @@ class TrackConfig:
     coordinates: str = "stance"  # the controller's state: "stance" (10) or "full" (14)
     position_weight: float = 1.0  # Q = diag(position_weight I_7, velocity_weight I_7)
     velocity_weight: float = 1.0
+    recover: bool = False  # with start_from: track the transition step onto the gait
 
     def check(self) -> None:
         if self.direction not in ("up", "down"):
@@ -142,6 +143,8 @@ class TrackConfig:
             raise FiveLinkError(f"coordinates {self.coordinates!r}: valid are 'stance', 'full'")
         if self.swing_foot_weight < 0:
             raise FiveLinkError(f"swing-foot weight must be >= 0, got {self.swing_foot_weight}")
+        if self.recover and self.start_from is None:
+            raise FiveLinkError("recover tracks the transition from start_from's gait: give start_from")
 
     @property
     def signed_height(self) -> float:
@@ -211,9 +214,14 @@ def swing_toe_output(walker: Walker):
 def reference(config: TrackConfig, library: GaitLibrary | None = None):
     """(x_ref (14, T+1), u_ref (4, T)) the controller tracks: the gait of the config's
     stair, or for the preview experiment the old gait until t_d and the correct one
-    after (eq 17's switch)."""
+    after (eq 17's switch), or with ``recover`` the transition step from the start
+    gait onto it (it starts where the walker starts, and its touchdown state is the
+    gait's)."""
     lib = library or _library()
     gait = lib.get(config.height, config.direction)
+    if config.recover:
+        start = lib.get(config.start_from, config.direction)
+        return lib.transition(start.height, gait.height).sample(config.dt)
     x_ref, u_ref = gait.sample(config.dt)
     if config.preview_from is None:
         return x_ref, u_ref
@@ -645,13 +653,26 @@ def settling_time(t: np.ndarray, err: np.ndarray, tol: float = 0.02) -> float | 
 
 
 # ------------------------------------------------- perturbations (VI-A..C)
+RECOVER_WEIGHTS = (100.0, 30.0)
+"""(position, velocity) weights of Q for a perturbed start tracked on the transition
+step: the touchdown state holds rates, and with the study's Q = I the run ends 0.025
+from the gait's touchdown state, with (100, 10) 0.008, with (100, 30) 0.002 (start
+0.04)."""
+
+
 def robustness_configs(base: TrackConfig = TrackConfig()) -> list[tuple[str, TrackConfig]]:
     """The study's perturbation experiments on 0.05 m up: perturbed starts (the first
-    states of the 0.04 and 0.06 m gaits), plant D and B scaled 0.9 and 1.1."""
+    states of the 0.04 and 0.06 m gaits), tracking the gait as the study did and
+    tracking the transition step from the start gait onto it; plant D and B scaled 0.9
+    and 1.1."""
     b = replace(base, height=0.05, direction="up")
+    pw, vw = RECOVER_WEIGHTS
+    recover = dict(recover=True, position_weight=pw, velocity_weight=vw)
     return [
         ("start 0.04", replace(b, start_from=0.04)),
         ("start 0.06", replace(b, start_from=0.06)),
+        ("start 0.04, transition", replace(b, start_from=0.04, **recover)),
+        ("start 0.06, transition", replace(b, start_from=0.06, **recover)),
         ("D x 0.9", replace(b, mass_scale=0.9)),
         ("D x 1.1", replace(b, mass_scale=1.1)),
         ("B x 0.9", replace(b, input_scale=0.9)),
@@ -659,15 +680,27 @@ def robustness_configs(base: TrackConfig = TrackConfig()) -> list[tuple[str, Tra
     ]
 
 
-def convergence(result: TrackResult) -> dict:
-    """Initial and final state error to the reference (the perturbed-start figure)."""
-    n = result.pre_impact
-    ref = np.hstack([result.x_ref, np.repeat(result.x_ref[:, -1:], EXTRA_SAMPLES + 1, axis=1)])
-    err = np.linalg.norm(result.sim.x[:, :n] - ref[:, :n], axis=0)
+def convergence(result: TrackResult, library: GaitLibrary | None = None) -> dict:
+    """How far the walker is from the gait of the config's stair (the perturbed-start
+    figure), 2-norm of the 14 states: at the start, against the gait's start state; at
+    touchdown, the state at the located touchdown event (stance frame) against the
+    gait's touchdown state (when the run ends without a touchdown: the last state
+    against the gait's at that sample)."""
+    cfg = result.config
+    gait = (library or _library()).get(cfg.height, cfg.direction)
+    toe = result.plant.stance_toe_samples[0]
+    initial = float(np.linalg.norm(stance_frame(result.sim.x[:, 0], toe) - gait.x[:, 0]))
+    if result.plant.events:
+        x_td = stance_frame(result.plant.events[0].x_minus, toe)
+        final = float(np.linalg.norm(x_td - gait.x[:, -1]))
+    else:
+        x_ref = gait.sample(cfg.dt)[0]
+        k = min(result.sim.x.shape[1] - 1, x_ref.shape[1] - 1)
+        final = float(np.linalg.norm(stance_frame(result.sim.x[:, -1], toe) - x_ref[:, k]))
     return {
-        "initial_error": float(err[0]),
-        "touchdown_state_error": float(err[-1]),
-        "error_ratio": float(err[-1] / err[0]) if err[0] > 0 else 0.0,
+        "initial_error": initial,
+        "touchdown_state_error": final,
+        "error_ratio": final / initial if initial > 0 else 0.0,
     }
 
 

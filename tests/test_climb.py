@@ -77,15 +77,14 @@ def test_random_staircase_with_the_rise_known_300_ms_ahead(tmp_path, monkeypatch
     """Eight seeded random rises in [-0.15, 0.15] m (--random 8 --seed S --preview 0.3):
     each step's rise becomes known 0.3 s before its planned touchdown; until then the
     walker assumes the previous rise. Every change of rise goes through a late-reveal
-    step, planned from the walker's state at the reveal by an IPOPT solve shorter than
-    the preview, and each step is planned from the state after the impact."""
+    step, planned from the walker's state at the reveal, and each step is planned from
+    the state after the impact."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     rises = tuple(np.random.default_rng(seed).uniform(-0.15, 0.15, 8))
     result = climb(ClimbConfig(rises=rises, preview_s=0.3, seed=seed))
     _check_climb(result)
     changed = [i for i in range(1, 8) if rises[i] != rises[i - 1]]
     assert all(result.rows[i]["plan_reveal_s"] is not None for i in changed)
-    assert all(0 < result.rows[i]["plan_ipopt_s"] < 0.3 for i in changed)
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -50,13 +50,30 @@ def test_regulator_reaches_and_holds_a_pose():
     assert m["max_bound_violation"] <= BOUND_TOL
 
 
-@pytest.mark.parametrize("case", range(6))
+@pytest.mark.parametrize("case", range(8))
 def test_perturbed_starts_and_mismatch_finish_the_step(case):
     label, cfg = ex.robustness_configs()[case]
     result = ex.track(cfg)
     m = result.metrics
     assert m["failure"] is None, (label, m["failure"])
     assert m["touchdown"] and m["touchdown_error_m"] < 1e-6
+
+
+@pytest.mark.parametrize("start", [0.04, 0.06])
+def test_perturbed_start_converges_on_the_transition_step(start):
+    """From the first state of the 0.04 (0.06) m gait on the 0.05 m stair: tracking
+    the gait leaves the walker further from the gait's touchdown state than it started
+    (the unactuated error cannot be removed by tracking within the step); tracking the
+    transition step from that gait onto the 0.05 m gait, a path the dynamics can
+    follow, the touchdown state comes within 10 % of the initial error (the issue's
+    bound; measured 2.3 %)."""
+    configs = dict(ex.robustness_configs())
+    study = ex.convergence(ex.track(configs[f"start {start:g}"]))
+    ours = ex.convergence(ex.track(configs[f"start {start:g}, transition"]))
+    assert ours["initial_error"] == pytest.approx(study["initial_error"])
+    assert ours["initial_error"] > 0.09
+    assert study["error_ratio"] > 1.0
+    assert ours["error_ratio"] <= 0.10
 
 
 def test_bad_input_is_refused_clearly():
@@ -68,6 +85,8 @@ def test_bad_input_is_refused_clearly():
         ex.track(ex.TrackConfig(torque_noise=-0.1))
     with pytest.raises(FiveLinkError, match="direction 'sideways'"):
         ex.track(ex.TrackConfig(direction="sideways"))
+    with pytest.raises(FiveLinkError, match="give start_from"):
+        ex.track(ex.TrackConfig(recover=True))
 
 
 def test_infeasible_torque_limit_is_reported(tmp_path):
