@@ -1,9 +1,11 @@
 """Perturbed initial condition (Section VI-A, Figs 10-11 of the study).
 
-TT-NMPC tracks the 0.05 m up gait starting from the first state of the 0.04 m and of
-the 0.06 m up gaits (and, for comparison, from the gait's own first state). Prints
-the initial and touchdown-state errors; the PNG shows the position and velocity error
-norms against time for every start.
+TT-NMPC on the 0.05 m up stair starting from the first state of the 0.04 m and of
+the 0.06 m up gaits (and, for comparison, from the gait's own first state): tracking
+the 0.05 m gait, as the study did, and tracking the transition step from the start
+gait onto it. Prints the initial and touchdown-state errors (against the 0.05 m
+gait); the PNG shows the position and velocity error norms to the 0.05 m gait against
+time for every run.
 
     python examples/05_perturbed_start.py [--out DIR] [--N N]
 """
@@ -21,11 +23,12 @@ from fivelink.plots import new_figure, save_figure
 OUT = Path(__file__).resolve().parent / "out"
 
 
-def error_norms(result: ex.TrackResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """t (n,), |q - q_ref| (n,), |dq - dq_ref| (n,) up to the touchdown."""
+def error_norms(result: ex.TrackResult, x_gait: np.ndarray):
+    """t (n,), |q - q_gait| (n,), |dq - dq_gait| (n,) up to the touchdown, against the
+    gait's states x_gait (14, T+1) (its last one after its end)."""
     n = result.pre_impact
-    pad = max(0, n - result.x_ref.shape[1])
-    ref = np.hstack([result.x_ref, np.repeat(result.x_ref[:, -1:], pad, axis=1)])[:, :n]
+    pad = max(0, n - x_gait.shape[1])
+    ref = np.hstack([x_gait, np.repeat(x_gait[:, -1:], pad, axis=1)])[:, :n]
     err = result.sim.x[:, :n] - ref
     return result.sim.t[:n], np.linalg.norm(err[:7], axis=0), np.linalg.norm(err[7:], axis=0)
 
@@ -40,6 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     cases = [("nominal start", base)] + [
         (label, cfg) for label, cfg in ex.robustness_configs(base) if label.startswith("start")
     ]
+    x_gait = ex.reference(base)[0]  # the 0.05 m gait
     fig, axes = new_figure(1, 2, size=(12.0, 4.5))
     print("| start | initial err | touchdown-state err | ratio | touchdown err [mm] | failure |")
     print("|---|---|---|---|---|---|")
@@ -50,12 +54,13 @@ def main(argv: list[str] | None = None) -> int:
             f"| {label} | {c['initial_error']:.4f} | {c['touchdown_state_error']:.4f} | "
             f"{c['error_ratio']:.3f} | {1e3 * m['touchdown_error_m']:.2f} | {m['failure'] or '-'} |"
         )
-        t, e_q, e_v = error_norms(result)
+        t, e_q, e_v = error_norms(result, x_gait)
         name = label if cfg.start_from is None else f"from the {cfg.start_from:g} m gait's start"
+        name += ", transition step" if cfg.recover else ""
         axes[0, 0].semilogy(t[1:], e_q[1:], label=name)  # the nominal start's error is 0 at t = 0
         axes[0, 1].semilogy(t[1:], e_v[1:], label=name)
-    axes[0, 0].set_ylabel("|q - q_ref| [m, rad]")
-    axes[0, 1].set_ylabel("|dq - dq_ref| [m/s, rad/s]")
+    axes[0, 0].set_ylabel("|q - q_gait| [m, rad]")
+    axes[0, 1].set_ylabel("|dq - dq_gait| [m/s, rad/s]")
     for ax in axes[0]:
         ax.set_xlabel("t [s]")
         ax.grid(alpha=0.3)
