@@ -248,6 +248,7 @@ def _track_config(args: argparse.Namespace, **overrides):
         slack=args.slack,
         swing_foot_weight=args.swing_foot_weight,
         contact_constraints=not args.no_contact_constraints,
+        ground_friction=args.ground_friction,
     )
     if getattr(args, "recover", False):
         from .experiments import RECOVER_WEIGHTS
@@ -451,14 +452,19 @@ def cmd_noise(args: argparse.Namespace) -> int:
     from . import experiments as ex
 
     rows = ex.noise_study(sigmas=args.sigmas, seeds=range(args.seeds), base=_track_config(args))
-    print("| sigma [N m] | seeds | falls | pos rms | vel rms | touchdown err [mm] |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| ground mu | sigma [N m] | seeds | falls | pos rms | vel rms | touchdown err [mm] | "
+        "friction needed |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     for r in rows:
+        ground = "no slip" if r["ground_friction"] >= ex.NO_SLIP else f"{r['ground_friction']:g}"
         print(
-            f"| {r['torque_noise']:g} | {r['seeds']} | {r['falls']} | "
+            f"| {ground} | {r['torque_noise']:g} | {r['seeds']} | {r['falls']} | "
             f"{r['pos_err_rms_mean']:.4f} ± {r['pos_err_rms_std']:.4f} | "
             f"{r['vel_err_rms_mean']:.4f} ± {r['vel_err_rms_std']:.4f} | "
-            f"{1e3 * r['touchdown_error_m_mean']:.2f} ± {1e3 * r['touchdown_error_m_std']:.2f} |"
+            f"{1e3 * r['touchdown_error_m_mean']:.2f} ± {1e3 * r['touchdown_error_m_std']:.2f} | "
+            f"{r['max_friction_ratio_mean']:.2f} ± {r['max_friction_ratio_std']:.2f} |"
         )
     if args.json:
         write_json(
@@ -630,6 +636,12 @@ def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
     p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--torque-limit", type=float, default=None, help="±limit [N m]")
+    p.add_argument(
+        "--ground-friction",
+        type=float,
+        default=0.6,
+        help="the plant's friction coefficient (1e6: the study's ground, no slip)",
+    )
     p.add_argument("--slack", action="store_true", help="soft state bounds (L1 slacks)")
     p.add_argument(
         "--swing-foot-weight", type=float, default=0.0, help="weight of the swing-toe position cost"

@@ -25,7 +25,7 @@ import numpy as np
 import nmpc
 
 from .errors import FiveLinkError
-from .hybrid import HybridPlant, Staircase, stance_frame
+from .hybrid import FailureLimits, HybridPlant, Staircase, stance_frame
 from .library import GaitLibrary
 from .model import Walker
 from .stance import StanceTrackingNMPC
@@ -99,6 +99,10 @@ STUDY_TABLE_IV = {
 }
 
 
+GROUND_FRICTION = 0.6  # the plant's friction coefficient (the controller plans with 0.5)
+NO_SLIP = 1e6  # a ground friction coefficient no force reaches: the study's plant, no slip
+
+
 @dataclass(frozen=True)
 class TrackConfig:
     """One step of TT-NMPC on a stair (the study's setting by default)."""
@@ -126,6 +130,7 @@ class TrackConfig:
     position_weight: float = 1.0  # Q = diag(position_weight I_7, velocity_weight I_7)
     velocity_weight: float = 1.0
     recover: bool = False  # with start_from: track the transition step onto the gait
+    ground_friction: float = GROUND_FRICTION  # the plant's mu (NO_SLIP: the study's ground)
 
     def check(self) -> None:
         if self.direction not in ("up", "down"):
@@ -143,6 +148,8 @@ class TrackConfig:
             raise FiveLinkError(f"coordinates {self.coordinates!r}: valid are 'stance', 'full'")
         if self.swing_foot_weight < 0:
             raise FiveLinkError(f"swing-foot weight must be >= 0, got {self.swing_foot_weight}")
+        if not self.ground_friction > 0:
+            raise FiveLinkError(f"ground friction must be > 0, got {self.ground_friction}")
         if self.recover and self.start_from is None:
             raise FiveLinkError("recover tracks the transition from start_from's gait: give start_from")
 
@@ -309,6 +316,7 @@ def track(
         seed=config.seed,
         mass_scale=config.mass_scale,
         input_scale=config.input_scale,
+        limits=FailureLimits(friction=config.ground_friction),
     )
 
     def stop(x, k):
@@ -710,35 +718,56 @@ NOISE_KEYS = (
     "touchdown_error_m",
     "step_end_error_m",
     "max_bound_violation",
+    "max_friction_ratio",
 )
 
 
 def noise_study(
-    sigmas=(0.1, 0.5), seeds=range(10), base: TrackConfig = TrackConfig(), progress=None
+    sigmas=(0.1, 0.5),
+    seeds=range(10),
+    base: TrackConfig = TrackConfig(),
+    progress=None,
+    grounds=(GROUND_FRICTION, NO_SLIP),
 ) -> list[dict]:
-    """Torque noise N(0, sigma^2) on every applied torque, several seeds: mean and
-    standard deviation of the errors, falls counted."""
+    """Torque noise N(0, sigma^2) on every applied torque, several seeds, on each
+    ground (friction coefficient; NO_SLIP: the study's plant, whose toe never slips):
+    mean and standard deviation of the errors and of the friction the stance force
+    needed (max |lam_x| / lam_z), falls counted.
+
+    Why both grounds: the noise acts on the torque within the sample, before any
+    feedback, and the stance force is affine in the torque. On the 0.05 m gait a
+    torque noise of 0.5 N m moves lam_x by 23-34 N and lam_z by 25-65 N (one sigma)
+    against a friction margin 0.6 lam_z - |lam_x| of 40-180 N: 1.0-3.4 sigma, 1.0-1.3 in
+    the last 0.2 s. So on a ground of friction 0.6 the noise alone slips the toe at
+    some sample of nearly every step, whatever the controller does."""
     rows = []
-    for sigma in sigmas:
-        runs = []
-        for seed in seeds:
-            runs.append(track(replace(base, torque_noise=sigma, seed=seed)).metrics)
-            if progress:
-                progress(sigma, seed, runs[-1])
-        row = {
-            "height": base.height,
-            "direction": base.direction,
-            "N": base.N,
-            "torque_noise": sigma,
-            "seeds": len(runs),
-            "falls": sum(r["failure"] is not None for r in runs),
-        }
-        for key in NOISE_KEYS:
-            values = np.array([r[key] for r in runs], float)
-            row[f"{key}_mean"] = float(np.mean(values))
-            row[f"{key}_std"] = float(np.std(values))
-        rows.append(row)
+    for ground in grounds:
+        for sigma in sigmas:
+            rows.append(_noise_row(base, sigma, seeds, ground, progress))
     return rows
+
+
+def _noise_row(base: TrackConfig, sigma: float, seeds, ground: float, progress) -> dict:
+    runs = []
+    for seed in seeds:
+        cfg = replace(base, torque_noise=sigma, seed=seed, ground_friction=ground)
+        runs.append(track(cfg).metrics)
+        if progress:
+            progress(sigma, seed, runs[-1])
+    row = {
+        "height": base.height,
+        "direction": base.direction,
+        "N": base.N,
+        "torque_noise": sigma,
+        "ground_friction": ground,
+        "seeds": len(runs),
+        "falls": sum(r["failure"] is not None for r in runs),
+    }
+    for key in NOISE_KEYS:
+        values = np.array([r[key] for r in runs], float)
+        row[f"{key}_mean"] = float(np.mean(values))
+        row[f"{key}_std"] = float(np.std(values))
+    return row
 
 
 # ------------------------------------------- I/O linearization comparison (VII)

@@ -76,6 +76,19 @@ def test_perturbed_start_converges_on_the_transition_step(start):
     assert ours["error_ratio"] <= 0.10
 
 
+def test_strong_torque_noise_finishes_on_the_studys_ground():
+    """sigma = 0.5 N m (seeds 0-2): on the study's ground (no slip) every step lands on
+    its stair; the friction its stance force needed, max |lam_x| / lam_z, is above the
+    0.6 of our ground in each run: the noise, which acts within the sample before any
+    feedback, is what slips the toe there (see noise_study)."""
+    rows = ex.noise_study(sigmas=(0.5,), seeds=range(3), grounds=(ex.NO_SLIP,))
+    assert rows[0]["falls"] == 0
+    assert rows[0]["touchdown_error_m_mean"] < 1e-6
+    for seed in range(3):
+        cfg = ex.TrackConfig(torque_noise=0.5, seed=seed, ground_friction=ex.NO_SLIP)
+        assert ex.track(cfg).metrics["max_friction_ratio"] > ex.GROUND_FRICTION
+
+
 def test_bad_input_is_refused_clearly():
     with pytest.raises(GaitLibraryError, match=r"0\.07.*available"):
         ex.track(ex.TrackConfig(height=0.07))
@@ -85,6 +98,8 @@ def test_bad_input_is_refused_clearly():
         ex.track(ex.TrackConfig(torque_noise=-0.1))
     with pytest.raises(FiveLinkError, match="direction 'sideways'"):
         ex.track(ex.TrackConfig(direction="sideways"))
+    with pytest.raises(FiveLinkError, match="ground friction must be > 0, got 0"):
+        ex.track(ex.TrackConfig(ground_friction=0.0))
     with pytest.raises(FiveLinkError, match="give start_from"):
         ex.track(ex.TrackConfig(recover=True))
 
