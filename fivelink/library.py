@@ -119,9 +119,9 @@ state, or after a late reveal); the library gaits' is 0.5, the ground's 0.6."""
 REPLAN_NORMAL_FORCE_MIN = 100.0
 """Least stance normal force [N] of the steps planned during a climb (a third of the
 walker's weight; the library gaits': 20 N). With the plant's D 10 % above the model's
-and torque noise 0.1 N m, random staircases with a 0.3 s preview slipped on 15 of 40
-steps (seeds 0-4) with the library's margins, on 11 with mu 0.4 alone, and on none
-with both."""
+and torque noise 0.1 N m, random staircases with a 0.3 s preview (seeds 0-4, 40 steps)
+completed 14 steps with the library's margins (every run ended in a slip), 24 with
+mu 0.4 alone (3 of 5 runs slipped), and all 40 with both."""
 
 
 def replan_options(after: Gait) -> GaitOptions:
