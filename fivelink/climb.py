@@ -29,11 +29,11 @@ from the walker's state at that moment onto the revealed stair. With a preview
 (``replan``, also on its own), each step is planned at its start from the walker's
 state after the impact (:meth:`~fivelink.library.GaitLibrary.transition_from`),
 landing on the planned point of its tread. These plans are IPOPT solves during the
-climb (median 0.10 s for a reveal, 0.6 s for a step, on 2 cores; the plant is held
-while they run), with margins against the model's errors (friction cone 0.4, normal force
->= 100 N). Without transition steps, or when a plan fails, the reference blends onto
-the true gait ("blend"), or switches to it with the jump as the preview right-hand
-side of eq 17 ("switch"), as in Table IV.
+climb (median 0.10 s for a reveal, 0.6-0.9 s for a step, on 2 cores; the plant is
+held while they run), with margins against the model's errors (friction cone 0.35,
+normal force >= 100 N). Without transition steps, or when a plan fails, the reference
+blends onto the true gait ("blend"), or switches to it with the jump as the preview
+right-hand side of eq 17 ("switch"), as in Table IV.
 
 Offset-free NMPC (``model_error_gain`` > 0): the controller's one-step prediction
 error, filtered, is added to the right-hand side of every dynamics row of the horizon.
@@ -182,7 +182,7 @@ class _StepReference:
         self.target_z = target_z  # [m] world height of the tread this step lands on
         self.known = known  # False while the controller assumes the previous rise
         self.gait = gait  # the planned step it samples (None: a blend of two)
-        self.phase_start = 0  # the sample the phase index (re)starts from
+        self.phase_start: int | None = None  # the sample the phase index restarts from
         self.plan_start_s = 0.0  # [s] wall time to plan the step at its start
         self.plan_reveal_s: float | None = None  # [s] and at the reveal
 
@@ -220,8 +220,8 @@ def climb(
     first = gait_for_rise(lib, config.rises[0])
     known_at_start = _known_at_start(config, first.duration)
     ctl = _controller(config, walker, first)
-    start = first if config.start_from is None else gait_for_rise(lib, config.start_from)
-    x = start.x[:, 0].copy()
+    start_gait = first if config.start_from is None else gait_for_rise(lib, config.start_from)
+    x = start_gait.x[:, 0].copy()
     t_start = time.perf_counter()
     xs, us, rows = [x.copy()], [], []
     step, k, fails_in_row, failure = 0, 0, 0, None
@@ -236,7 +236,7 @@ def climb(
         if k_known is not None and k == k_known:  # the true rise becomes known now
             measured = stance_frame(x, plant.stance_toe) if replan else None
             ref = _switch_to_true_rise(ctl, lib, config, plant, step, ref, k, measured)
-            k_ref = ref.phase_start if measured is not None else k_ref
+            k_ref = k_ref if ref.phase_start is None else ref.phase_start
             k_known = None
         k_ref = _phase_index(ref, x, k_ref, plant.stance_toe) if config.phase_indexing else k
         res = ctl.step(x, k_ref)
@@ -457,7 +457,7 @@ def _switch_to_true_rise(ctl, lib, config, plant, step, ref, k, measured) -> _St
         u_mix = np.hstack([ref.u_ref[:, :k_r], u_new[:, k_r:]])
         ctl.set_reference(x_mix, u_mix)
         new = _StepReference(x_mix, u_mix, toe[1] + rise, True, toe, gait)
-        new.phase_start = k_r
+        new.phase_start = k_r if measured is not None else None
         new.plan_start_s, new.plan_reveal_s = ref.plan_start_s, plan_s
         return new
     x_new, u_new = _sampled(gait_for_rise(lib, rise), config.dt, toe)

@@ -113,15 +113,17 @@ def transition_key(before: Gait, after: Gait) -> str:
     return digest.hexdigest()
 
 
-REPLAN_MU_DESIGN = 0.4
+REPLAN_MU_DESIGN = 0.35
 """Design friction coefficient of the steps planned during a climb (from a measured
-state, or after a late reveal); the library gaits' is 0.5, the ground's 0.6."""
+state, or after a late reveal); the library gaits' is 0.5, the ground's 0.6. With 0.4
+(and 100 N) 3 of 20 random staircases with the plant's D x 1.1 and torque noise 0.1
+slipped (seeds 10, 11, 15), with 0.35 none; with 0.3 some reveals are infeasible."""
 REPLAN_NORMAL_FORCE_MIN = 100.0
 """Least stance normal force [N] of the steps planned during a climb (a third of the
 walker's weight; the library gaits': 20 N). With the plant's D 10 % above the model's
 and torque noise 0.1 N m, random staircases with a 0.3 s preview (seeds 0-4, 40 steps)
 completed 14 steps with the library's margins (every run ended in a slip), 24 with
-mu 0.4 alone (3 of 5 runs slipped), and all 40 with both."""
+mu 0.4 alone (3 of 5 runs slipped), and all 40 with mu 0.4 and 100 N."""
 
 
 def replan_options(after: Gait) -> GaitOptions:

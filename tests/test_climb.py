@@ -92,7 +92,7 @@ def test_preview_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch, se
     """The same staircases with the plant's D scaled 1.1 and torque noise 0.1 N m: no
     failure. The controller plans its cone (0.5) on its own, 10 % light model; the
     plant's stance force stays inside the ground's cone (0.6), which the planned
-    steps' margins (mu 0.4, normal force >= 100 N) keep it in."""
+    steps' margins (mu 0.35, normal force >= 100 N) keep it in."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     rises = tuple(np.random.default_rng(seed).uniform(-0.15, 0.15, 8))
     config = ClimbConfig(rises=rises, preview_s=0.3, seed=seed, torque_noise=0.1, mass_scale=1.1)
