@@ -186,12 +186,12 @@ class _StepReference:
         self.plan_start_s = 0.0  # [s] wall time to plan the step at its start
         self.plan_reveal_s: float | None = None  # [s] and at the reveal
 
-    def next_start(self) -> np.ndarray | None:
-        """Where this step's planned impact leads (stance frame) when that is not the
-        start of its rise's gait (a late-reveal step's), else None."""
+    def next_start(self) -> tuple[np.ndarray, float] | None:
+        """(state, shift 0): where this step's planned impact leads (stance frame) when
+        that is not the start of its rise's gait (a late-reveal step's), else None."""
         meta = self.gait.meta if self.gait is not None else {}
         if "reset_state" in meta and meta.get("reset_error", 0.0) > 1e-6:
-            return np.asarray(meta["reset_state"], dtype=float)
+            return np.asarray(meta["reset_state"], dtype=float), 0.0
         return None
 
 
@@ -235,7 +235,7 @@ def climb(
     while failure is None:
         if k_known is not None and k == k_known:  # the true rise becomes known now
             measured = stance_frame(x, plant.stance_toe) if replan else None
-            ref = _switch_to_true_rise(ctl, lib, config, plant, step, ref, k, measured)
+            ref = _switch_to_true_rise(ctl, lib, config, step, ref, k, measured)
             k_ref = k_ref if ref.phase_start is None else ref.phase_start
             k_known = None
         k_ref = _phase_index(ref, x, k_ref, plant.stance_toe) if config.phase_indexing else k
@@ -366,14 +366,14 @@ def _measured_start(plant: HybridPlant, x: np.ndarray) -> tuple[np.ndarray, floa
 
 def _planned(lib, config, previous: float, rise: float, start):
     """The planned step of rise `rise` after a step of rise `previous`: from `start`
-    (a state, or (state, shift): the walker's own, or where a late-reveal step's impact
-    leads) the transition from that state; else, with transition gaits and a change of
+    ((state, shift): the walker's own, or where a late-reveal step's impact leads) the
+    transition from that state; else, with transition gaits and a change of
     rise, the transition step T(previous -> rise); else the periodic gait of `rise`.
     None, with a warning, when a transition cannot be had (IPOPT failed)."""
     if config.transition_gaits and (start is not None or abs(previous - rise) > 1e-12):
         try:
             if start is not None:
-                state, shift = start if isinstance(start, tuple) else (start, 0.0)
+                state, shift = start
                 return lib.transition_from(state, previous, rise, shift)
             return lib.transition(previous, rise)
         except GaitLibraryError as exc:
@@ -392,8 +392,8 @@ def _sampled(gait: Gait, dt: float, toe: np.ndarray):
 
 
 def _begin_step(ctl, lib, config, plant, step, known: bool, start) -> _StepReference:
-    """Reference of step ``step``, whose plan starts at `start` (a state; None: the
-    start of the previous rise's gait). Its rise known (or the same as the previous
+    """Reference of step ``step``, whose plan starts at `start` ((state, shift); None:
+    the start of the previous rise's gait). Its rise known (or the same as the previous
     step's): :func:`_planned` for it, or where that fails, a smooth blend from the
     previous gait into the new one. Unknown yet: the planned step for the previous
     step's rise (a staircase of constant height is assumed until the preview arrives)."""
@@ -435,7 +435,7 @@ def _reveal(lib, config, ref: _StepReference, rise: float, measured) -> Gait | N
         return None
 
 
-def _switch_to_true_rise(ctl, lib, config, plant, step, ref, k, measured) -> _StepReference:
+def _switch_to_true_rise(ctl, lib, config, step, ref, k, measured) -> _StepReference:
     """The step's true rise is known from sample k on. With transition gaits, the
     reference becomes the late-reveal step, which is the walked step up to the reveal
     and lands on the true stair: from the reference's state at the reveal (no jump), or

@@ -1077,12 +1077,11 @@ class TransitionProblem(_StepNLP):
         if initial is None:
             initial = self._guess(before, after)
         lbw, ubw = self._fixed_bounds(before)
+        first = self._blocks["x"][0] + NX * self._free  # the first free node's state
         if start is not None:
             start = np.asarray(start, dtype=float)
             if start.shape != (NX,) or not np.all(np.isfinite(start)):
                 raise StateError(f"start must be a finite state of shape ({NX},), got {start}")
-        first = self._blocks["x"][0] + NX * self._free  # the first free node's state
-        if start is not None:
             lbw[first : first + NX] = ubw[first : first + NX] = start
         x_start = lbw[first : first + NX].copy()
         w, meta = self._run(

@@ -144,16 +144,24 @@ under the touchdown torque held through the impact (see
 most slips of a re-planning climb came in the sample of the impact without it."""
 
 
-def _options_digest(digest, options: GaitOptions) -> None:
-    digest.update(json.dumps(asdict(options), sort_keys=True).encode())
+def _replan_digest(digest, after: Gait) -> None:
+    """Add what a step planned during a climb towards `after` is built with."""
+    digest.update(json.dumps(asdict(replan_options(after)), sort_keys=True).encode())
     digest.update(repr(REPLAN_HELD_TORQUE).encode())
+
+
+def _finite_state(x, what: str) -> np.ndarray:
+    x = np.ascontiguousarray(x, dtype=float)
+    if x.shape != (14,) or not np.all(np.isfinite(x)):
+        raise GaitLibraryError(f"{what} needs a finite start state (14,), got {x}")
+    return x
 
 
 def reveal_key(before: Gait, after: Gait, node: int, reset_weight: float | None) -> str:
     """SHA-256 of what a late-reveal step depends on: its transition key, its options
     (:func:`replan_options`), the reveal node and the reset weight."""
     digest = hashlib.sha256(transition_key(before, after).encode())
-    _options_digest(digest, replan_options(after))
+    _replan_digest(digest, after)
     shift = before.meta.get("shift_m", 0.0)
     digest.update(json.dumps([int(node), reset_weight, REVEAL_TAIL_SCALE, shift]).encode())
     return digest.hexdigest()
@@ -369,21 +377,16 @@ class GaitLibrary:
             )
         start = min(self._gaits, key=lambda g: abs(g.height - signed))
         key = gait_key(start, signed)
-        if key in self._computed:
-            return self._computed[key]
         path = _user_cache_dir("gaits") / f"{gait_file_name(signed)[:-4]}_{key[:16]}.npz"
-        gait = _cached(path, key)
-        if gait is None:
+
+        def solve() -> Gait:
             options = GaitOptions(**start.meta.get("options", {}))
             problem = gait_problem(walker or _default_walker(), options)
-            try:
-                gait = problem.solve(signed, start)
-            except GaitError as exc:
-                raise GaitLibraryError(str(exc)) from exc
-            gait.meta.update(key=key, solved_from=start.height)
-            _store(gait, path)
-        self._computed[key] = gait
-        return gait
+            gait = problem.solve(signed, start)
+            gait.meta["solved_from"] = start.height
+            return gait
+
+        return self._memoized(key, [path], solve)
 
     def transition(self, before: float, after: float, walker=None) -> Gait:
         """The transition step from the gait of signed rise `before` to that of `after`
@@ -401,20 +404,12 @@ class GaitLibrary:
         if a is b:
             return b
         key = transition_key(a, b)
-        if key in self._computed:
-            return self._computed[key]
         name = transition_file_name(a.height, b.height)
         candidates = [self.path / TRANSITION_DIR / name] if self.path else []
         candidates.append(_user_cache_dir() / f"{name[:-4]}_{key[:16]}.npz")
-        for path in candidates:
-            gait = _cached(path, key)
-            if gait is not None:
-                break
-        else:
-            gait = _solve_transition(walker or _default_walker(), a, b, key)
-            _store(gait, candidates[-1])
-        self._computed[key] = gait
-        return gait
+        return self._memoized(
+            key, candidates, lambda: optimize_transition(walker or _default_walker(), a, b)
+        )
 
     def transition_from(
         self, start: np.ndarray, before: float, after: float, shift: float = 0.0, walker=None
@@ -431,40 +426,29 @@ class GaitLibrary:
         rise outside the library's range, a non-finite start or shift, or when the
         optimization fails."""
         a, b = self.gait_at(before, walker), self.gait_at(after, walker)
-        start = np.ascontiguousarray(start, dtype=float)
-        if start.shape != (14,) or not np.all(np.isfinite(start)) or not np.isfinite(shift):
-            raise GaitLibraryError(
-                f"a transition needs a finite start state (14,) and shift; got a start of "
-                f"shape {start.shape} (finite: {bool(np.all(np.isfinite(start)))}), shift {shift}"
-            )
+        start = _finite_state(start, "a transition")
+        if not np.isfinite(shift):
+            raise GaitLibraryError(f"a transition needs a finite shift, got {shift}")
         digest = hashlib.sha256(transition_key(a, b).encode())
         digest.update(start.tobytes())
         digest.update(repr((float(shift), REVEAL_RESET_WEIGHT)).encode())
-        _options_digest(digest, replan_options(b))
+        _replan_digest(digest, b)
         key = digest.hexdigest()
-        if key in self._computed:
-            return self._computed[key]
-        name = f"state_{key[:16]}_to_{gait_file_name(b.height)}"
-        path = _user_cache_dir() / name
-        gait = _cached(path, key)
-        if gait is None:
-            try:
-                gait = optimize_transition(
-                    walker or _default_walker(),
-                    a,
-                    b,
-                    options=replan_options(b),
-                    start=start,
-                    shift=shift,
-                    reset_weight=REVEAL_RESET_WEIGHT,
-                    held_torque=REPLAN_HELD_TORQUE,
-                )
-            except (GaitError, ValueError) as exc:
-                raise GaitLibraryError(str(exc)) from exc
-            gait.meta["key"] = key
-            _store(gait, path)
-        self._computed[key] = gait
-        return gait
+        path = _user_cache_dir() / f"state_{key[:16]}_to_{gait_file_name(b.height)}"
+
+        def solve() -> Gait:
+            return optimize_transition(
+                walker or _default_walker(),
+                a,
+                b,
+                options=replan_options(b),
+                start=start,
+                shift=shift,
+                reset_weight=REVEAL_RESET_WEIGHT,
+                held_torque=REPLAN_HELD_TORQUE,
+            )
+
+        return self._memoized(key, [path], solve)
 
     def reveal(
         self,
@@ -496,32 +480,42 @@ class GaitLibrary:
             raise GaitLibraryError(str(exc)) from None
         key = reveal_key(a, b, node, reset_weight)
         if start is not None:
-            start = np.ascontiguousarray(start, dtype=float)
-            if start.shape != (14,) or not np.all(np.isfinite(start)):
-                raise GaitLibraryError(f"a reveal needs a finite start state (14,), got {start}")
+            start = _finite_state(start, "a reveal")
             key = hashlib.sha256((key + start.tobytes().hex()).encode()).hexdigest()
-        if key in self._computed:
-            return self._computed[key]
         t_r = options.duration * node / (options.nodes - 1)
         name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
-        path = _user_cache_dir(REVEAL_DIR) / name
-        gait = _cached(path, key)
-        if gait is None:
+
+        def solve() -> Gait:
+            return optimize_reveal(
+                walker or _default_walker(),
+                a,
+                b,
+                preview_s,
+                options=options,
+                reset_weight=reset_weight,
+                start=start,
+                held_torque=REPLAN_HELD_TORQUE,
+            )
+
+        return self._memoized(key, [_user_cache_dir(REVEAL_DIR) / name], solve)
+
+    def _memoized(self, key: str, paths: list[Path], solve: Callable[[], Gait]) -> Gait:
+        """The gait of this key: computed earlier in this process, else stored under
+        its key at one of `paths`, else solve() (its GaitError, or ValueError for bad
+        parameters, as GaitLibraryError), keyed and stored at the last of `paths`."""
+        if key in self._computed:
+            return self._computed[key]
+        for path in paths:
+            gait = _cached(path, key)
+            if gait is not None:
+                break
+        else:
             try:
-                gait = optimize_reveal(
-                    walker or _default_walker(),
-                    a,
-                    b,
-                    preview_s,
-                    options=options,
-                    reset_weight=reset_weight,
-                    start=start,
-                    held_torque=REPLAN_HELD_TORQUE,
-                )
-            except GaitError as exc:
+                gait = solve()
+            except (GaitError, ValueError) as exc:
                 raise GaitLibraryError(str(exc)) from exc
             gait.meta["key"] = key
-            _store(gait, path)
+            _store(gait, paths[-1])
         self._computed[key] = gait
         return gait
 
