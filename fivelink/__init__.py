@@ -4,7 +4,7 @@ URDF, stair gaits, controllers, animation."""
 from .errors import FiveLinkError, GaitError, GaitLibraryError, ModelError, StateError
 from .gait import Gait, GaitOptions, optimize_gait
 from .library import GaitLibrary
-from .model import CartPole, Walker
+from .robot.model import CartPole, Walker
 
 __all__ = [
     "Walker",

@@ -86,21 +86,14 @@ def _harness_us(ctl, x, k: int) -> float | None:
     """One call of the generated solver at (x, k), timed from C."""
     if not ctl.generated:
         return None
-    w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, _, _, _ = ctl.problem_data(x, k)
+    data = ctl.problem_data(x, k)
     compiled = ctl.backend.compile_info[0]
-    if ctl.backend_name == "rti":
-        args = [w0, p, lbx, ubx, lbg, ubg]
-    else:  # a whole nlpsol: x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0
+    args = [data.w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg]
+    if ctl.backend_name != "rti":  # a whole nlpsol: x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0
         zeros_x, zeros_g = np.zeros(ctl.ocp.n_w), np.zeros(ctl.ocp.n_g)
-        args = [
-            w0,
-            p,
-            lbx,
-            ubx,
-            lbg,
-            ubg,
-            zeros_x if lam_x0 is None else lam_x0,
-            zeros_g if lam_g0 is None else lam_g0,
+        args += [
+            zeros_x if data.lam_x0 is None else data.lam_x0,
+            zeros_g if data.lam_g0 is None else data.lam_g0,
         ]
         args = [np.where(np.isinf(a), np.sign(a) * 1e20, a) for a in args]
     timing = time_in_c(compiled, args, warmup=5, repeats=50)

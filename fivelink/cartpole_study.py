@@ -19,7 +19,7 @@ import numpy as np
 import nmpc
 
 from .errors import FiveLinkError
-from .model import CartPole
+from .robot.model import CartPole
 
 __all__ = ["TABLE_I", "EXAMPLES", "PERTURBATION", "CartPoleRun", "regulate", "track"]
 

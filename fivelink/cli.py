@@ -50,7 +50,7 @@ def _json_default(obj):
 
 # ------------------------------------------------------------------------- commands
 def cmd_info(args: argparse.Namespace) -> int:
-    from .model import CartPole, Walker
+    from .robot.model import CartPole, Walker
 
     walker = Walker() if args.urdf is None else Walker.from_urdf(args.urdf)
     print(f"Walker: {walker.pin_model.name}  ({walker.urdf_path})")
@@ -184,7 +184,7 @@ def cmd_gaits_list(args: argparse.Namespace) -> int:
 
 def cmd_animate(args: argparse.Namespace) -> int:
     from . import viz
-    from .model import Walker
+    from .robot.model import Walker
 
     walker = Walker()
     run = viz.load_run(args.run)

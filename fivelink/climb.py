@@ -54,7 +54,7 @@ from .experiments import DT, MU_CONTROL, NORMAL_FORCE_MIN, U_MAX, X_MAX
 from .gait import Gait, blend_gaits
 from .hybrid import HybridPlant, Staircase, physical_q, rebase_reference, stance_frame
 from .library import GaitLibrary
-from .model import Walker
+from .robot.model import Walker
 from .stance import REDUCED, StanceTrackingNMPC
 
 __all__ = ["ClimbConfig", "ClimbResult", "climb", "DEFAULT_RISES", "gait_for_rise"]
@@ -155,8 +155,8 @@ class _ModelError:
     def update(self, x_prev: np.ndarray, u: np.ndarray, x_next: np.ndarray) -> None:
         if self.gain <= 0:
             return
-        predicted = np.array(self.ctl.ocp.F(x_prev[REDUCED], u)).ravel()
-        self.w = self.w + self.gain * (x_next[REDUCED] - predicted - self.w)
+        error = self.ctl.controller_state(x_next) - self.ctl.predict(x_prev, u)
+        self.w = self.w + self.gain * (error - self.w)
         self.ctl.set_disturbance(self.w)
 
     def clear(self) -> None:

@@ -27,7 +27,7 @@ import nmpc
 from .errors import FiveLinkError
 from .hybrid import FailureLimits, HybridPlant, Staircase, stance_frame
 from .library import GaitLibrary
-from .model import Walker
+from .robot.model import Walker
 from .stance import StanceTrackingNMPC
 
 __all__ = [

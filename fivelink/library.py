@@ -737,7 +737,7 @@ def _progress_bar(done: int, total: int, gait: Gait) -> None:
 def _default_walker():
     """One shipped walker per process, so that the NLPs built for it (gait_problem and
     transition_problem keep them per walker) are built once."""
-    from .model import Walker
+    from .robot.model import Walker
 
     return Walker()
 

@@ -21,7 +21,7 @@ import numpy as np
 
 import nmpc
 
-from .model import Walker
+from .robot.model import Walker
 
 __all__ = ["REDUCED", "StanceTrackingNMPC", "full_state", "stance_functions"]
 
@@ -132,20 +132,23 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
             w = _reduce(w)
         super().set_disturbance(w)
 
+    def controller_state(self, x) -> np.ndarray:
+        """The controller's state x_r (10,) of a plant state x (14,) (x_r itself passes)."""
+        x = np.asarray(x, float).reshape(-1)
+        return _reduce(x) if x.size == 14 else x
+
     def problem_data(self, x, k: int = 0, w_preview=None):
-        x = np.asarray(x, float)
-        if x.size == 14:
-            x = _reduce(x)
         if w_preview is not None:
             w_preview = _reduce(w_preview)
-        return super().problem_data(x, k, w_preview)
+        return super().problem_data(self.controller_state(x), k, w_preview)
+
+    def predict(self, x, u) -> np.ndarray:
+        """x_r (10,) one sample after the plant state x (14,) or x_r (10,) under u."""
+        return super().predict(self.controller_state(x), u)
 
     def step(self, x, k: int = 0, w_preview=None):
         """Solve at the plant's state x (14,) (or x_r (10,)); the result's X, U are
         the prediction in x_r."""
-        x = np.asarray(x, float).reshape(-1)
-        if x.size == 14:
-            x = _reduce(x)
         if w_preview is not None:
             w_preview = _reduce(w_preview)
-        return super().step(x, k, w_preview)
+        return super().step(self.controller_state(x), k, w_preview)

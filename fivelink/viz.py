@@ -78,7 +78,7 @@ with warnings.catch_warnings():
     from meshcat.visualizer import ViewerWindow
 
 from .errors import FiveLinkError, ModelError, StateError
-from .model import Walker
+from .robot.model import Walker
 
 __all__ = [
     "CAMERA_MODES",

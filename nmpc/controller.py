@@ -36,27 +36,71 @@ from .ocp import OCP
 from .solvers import make_backend
 from .terminal import linearize, lqr_terminal_cost, riccati_sequence
 
-__all__ = ["SolveResult", "TrackingNMPC", "RegulatorNMPC", "DEFAULT_BACKEND"]
+__all__ = ["SolveResult", "ProblemData", "TrackingNMPC", "RegulatorNMPC", "DEFAULT_BACKEND"]
 
 DEFAULT_BACKEND = "rti"
+_CONTROLLER_OPTIONS = (
+    "backend",
+    "codegen",
+    "solver_options",
+    "codegen_options",
+    "terminal_cost",
+    "terminal_constraint",
+    "dead_weight",
+)
 
 
 @dataclass
 class SolveResult:
     """One control step."""
 
-    u0: np.ndarray  # (nu,) input to apply now (eq 13, or the fallback)
-    X: np.ndarray  # (nx, N+1) predicted states
-    U: np.ndarray  # (nu, N) predicted inputs
+    u0: np.ndarray
+    """(nu,) input to apply now (eq 13, or the fallback)"""
+    X: np.ndarray
+    """(nx, N+1) predicted states"""
+    U: np.ndarray
+    """(nu, N) predicted inputs"""
     status: str
     success: bool
-    iterations: int  # solver iterations (-1: not reported)
-    solve_time: float  # [s] wall time of the solver call
-    constraint_violation: float  # largest row / bound violation of the returned point
-    horizon: int  # live stages (shrinks near the reference end)
-    fallback: bool = False  # True when u0 is not this solve's u_0
-    max_slack: float = 0.0  # largest slack (soft bounds) [state units]
+    iterations: int
+    """solver iterations (-1: not reported)"""
+    solve_time: float
+    """[s] wall time of the solver call"""
+    constraint_violation: float
+    """largest row / bound violation of the returned point"""
+    horizon: int
+    """live stages (shrinks near the reference end)"""
+    fallback: bool = False
+    """True when u0 is not this solve's u_0"""
+    max_slack: float = 0.0
+    """largest slack (soft bounds) [state units]"""
     info: dict = field(default_factory=dict)
+
+
+@dataclass
+class ProblemData:
+    """What one solve at (x, k) hands to the back end."""
+
+    w0: np.ndarray
+    """(n_w,) initial guess: the shifted previous solution, or the reference window"""
+    p: np.ndarray
+    """(n_p,) parameters (state, reference window, previews, weights)"""
+    lbx: np.ndarray
+    """(n_w,) variable bounds"""
+    ubx: np.ndarray
+    lbg: np.ndarray
+    """(n_g,) row bounds"""
+    ubg: np.ndarray
+    lam_g0: np.ndarray | None
+    """(n_g,) row multipliers of the warm start (None: cold)"""
+    lam_x0: np.ndarray | None
+    """(n_w,) bound multipliers of the warm start (None: cold)"""
+    warm: bool
+    """True when w0 is the shifted previous solution"""
+    live: int
+    """live stages of this window"""
+    u_ref0: np.ndarray
+    """(nu,) the reference input at k (what the fallback clips)"""
 
 
 def _check_x(x, nx: int) -> np.ndarray:
@@ -81,51 +125,24 @@ class _RecedingHorizon(abc.ABC):
         N: int,
         Q,
         R,
-        Q_term=None,
-        x_min=None,
-        x_max=None,
-        u_min=None,
-        u_max=None,
+        *,
         backend: str = DEFAULT_BACKEND,
         codegen: bool | None = None,
         solver_options: dict | None = None,
         codegen_options: dict | None = None,
-        integrator: str = "euler",
-        substeps: int = 1,
-        soft_bounds: bool = False,
-        slack_weight: float = 1e3,
         terminal_cost=None,
         terminal_constraint=None,
         dead_weight: float = 1e-3,
-        output: ca.Function | None = None,
-        output_weight=None,
-        path: ca.Function | None = None,
-        path_min=None,
-        path_max=None,
+        **ocp_options,
     ):
-        self.ocp = OCP(
-            f,
-            nx,
-            nu,
-            dt,
-            N,
-            Q,
-            R,
-            Q_term,
-            x_min,
-            x_max,
-            u_min,
-            u_max,
-            integrator,
-            substeps,
-            soft_bounds,
-            slack_weight,
-            output=output,
-            output_weight=output_weight,
-            path=path,
-            path_min=path_min,
-            path_max=path_max,
-        )
+        unknown = sorted(set(ocp_options) - set(OCP.OPTIONS))
+        if unknown:
+            raise ConfigurationError(
+                f"{type(self).__name__}: unknown option(s) {', '.join(unknown)}; valid: "
+                f"{', '.join(sorted(OCP.OPTIONS + _CONTROLLER_OPTIONS))}"
+            )
+        self.ocp = OCP(f, nx, nu, dt, N, Q, R, **ocp_options)
+        output = self.ocp.output
         self._y_window = None if output is None else output.map(N + 1)
         if codegen is None:  # the fastest thing that works (see nmpc.solvers)
             codegen = backend in ("rti", "sqp")
@@ -217,9 +234,8 @@ class _RecedingHorizon(abc.ABC):
             self._P_cache[end_index] = lqr_terminal_cost(A, B, self.ocp.Q_term, self.ocp.R)
         return self._P_cache[end_index]
 
-    def problem_data(self, x, k: int = 0, w_preview=None):
-        """What one solve at (x, k) hands to the back end: (w0, p, lbx, ubx, lam_g0,
-        lam_x0, warm, live stages, reference input at k)."""
+    def problem_data(self, x, k: int = 0, w_preview=None) -> ProblemData:
+        """What one solve at state x (nx,), sample k hands to the back end."""
         ocp = self.ocp
         x_ref, u_ref, c, t, live, end_index = self._window(k)
         w = self._preview_window(k) if w_preview is None else np.asarray(w_preview, float)
@@ -235,7 +251,18 @@ class _RecedingHorizon(abc.ABC):
         lbx, ubx = self._bounds(live, box)
         lbg, ubg = self._rows(live)
         w0, lam_g0, lam_x0, warm = self._initial_guess(x, x_ref, u_ref)
-        return w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm, live, u_ref[:, 0]
+        return ProblemData(w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm, live, u_ref[:, 0])
+
+    def controller_state(self, x) -> np.ndarray:
+        """The controller's own state of a plant state x (the identity here; a
+        controller in reduced coordinates maps the plant's state to its own)."""
+        return np.asarray(x, float).reshape(-1)
+
+    def predict(self, x, u) -> np.ndarray:
+        """(nx,) the model's state one sample after x (nx,) under the held input u (nu,),
+        without preview or disturbance: F(x, u) of the NLP's discretization."""
+        x = _check_x(x, self.nx)
+        return np.array(self.ocp.F(x, np.asarray(u, float).reshape(self.nu))).reshape(-1)
 
     def _bounds(self, live: int, box):
         if box is not None:
@@ -253,66 +280,64 @@ class _RecedingHorizon(abc.ABC):
         """Solve at state x (nx,), sample k; ``w_preview`` (nx, N) overrides the preview
         right-hand sides of this window (see TrackingNMPC.set_preview)."""
         x = _check_x(x, self.nx)
-        ocp = self.ocp
-        w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm, live, u_ref0 = self.problem_data(
-            x, k, w_preview
-        )
+        data = self.problem_data(x, k, w_preview)
         t0 = time.perf_counter()
         try:
-            raw = self.backend.solve(w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm)
+            raw = self.backend.solve(data)
             error = None
         except RuntimeError as err:  # CasADi raises RuntimeError on evaluation errors
             raw, error = None, str(err).strip().splitlines()[-1]
         solve_time = time.perf_counter() - t0
         self.solves += 1
         if raw is not None and raw.success and np.all(np.isfinite(raw.w)):
-            X, U, S = ocp.unpack(raw.w)
-            self._prev = (raw.w, raw.lam_g, raw.lam_x)
-            self._plan_U, self._plan_age = U, 0
-            viol = (
-                raw.violation
-                if raw.violation is not None
-                else ocp.constraint_violation(raw.w, p, lbx, ubx, lbg, ubg)
-            )
-            max_slack = max((float(np.max(s)) for s in S.values()), default=0.0)
-            return SolveResult(
-                U[:, 0].copy(),
-                X,
-                U,
-                raw.status,
-                True,
-                raw.iterations,
-                solve_time,
-                viol,
-                live,
-                False,
-                max_slack,
-                raw.info,
-            )
+            return self._accepted(raw, data, solve_time)
+        return self._failed(raw, data, solve_time, error)
+
+    def _accepted(self, raw, data: ProblemData, solve_time: float) -> SolveResult:
+        ocp = self.ocp
+        X, U, S = ocp.unpack(raw.w)
+        self._prev = (raw.w, raw.lam_g, raw.lam_x)
+        self._plan_U, self._plan_age = U, 0
+        viol = raw.violation
+        if viol is None:
+            viol = ocp.constraint_violation(raw.w, data.p, data.lbx, data.ubx, data.lbg, data.ubg)
+        return SolveResult(
+            u0=U[:, 0].copy(),
+            X=X,
+            U=U,
+            status=raw.status,
+            success=True,
+            iterations=raw.iterations,
+            solve_time=solve_time,
+            constraint_violation=viol,
+            horizon=data.live,
+            max_slack=max((float(np.max(s)) for s in S.values()), default=0.0),
+            info=raw.info,
+        )
+
+    def _failed(self, raw, data: ProblemData, solve_time: float, error) -> SolveResult:
+        """The fallback input, with the failed solve's point where it is finite."""
+        ocp = self.ocp
         self.failed_solves += 1
         self._prev = None  # the next solve starts cold
-        status = error if raw is None else raw.status
-        X, U = (
-            ocp.unpack(raw.w)[:2]
-            if raw is not None and np.all(np.isfinite(raw.w))
-            else (np.full((self.nx, self.N + 1), np.nan), np.full((self.nu, self.N), np.nan))
-        )
-        viol = (
-            ocp.constraint_violation(raw.w, p, lbx, ubx, lbg, ubg)
-            if raw is not None and np.all(np.isfinite(raw.w))
-            else float("inf")
-        )
+        finite = raw is not None and np.all(np.isfinite(raw.w))
+        if finite:
+            X, U, _ = ocp.unpack(raw.w)
+            viol = ocp.constraint_violation(raw.w, data.p, data.lbx, data.ubx, data.lbg, data.ubg)
+        else:
+            X, U = np.full((self.nx, self.N + 1), np.nan), np.full((self.nu, self.N), np.nan)
+            viol = float("inf")
         return SolveResult(
-            self._fallback_input(u_ref0),
-            X,
-            U,
-            f"failed: {status}",
-            False,
-            -1 if raw is None else raw.iterations,
-            solve_time,
-            viol,
-            live,
-            True,
+            u0=self._fallback_input(data.u_ref0),
+            X=X,
+            U=U,
+            status=f"failed: {error if raw is None else raw.status}",
+            success=False,
+            iterations=-1 if raw is None else raw.iterations,
+            solve_time=solve_time,
+            constraint_violation=viol,
+            horizon=data.live,
+            fallback=True,
         )
 
     def _fallback_input(self, u_ref0) -> np.ndarray:

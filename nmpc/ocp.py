@@ -164,6 +164,25 @@ class OCP:
             (e.g. a swing-foot position); y_ref is a parameter like x_ref.
     """
 
+    OPTIONS = (
+        "Q_term",
+        "x_min",
+        "x_max",
+        "u_min",
+        "u_max",
+        "integrator",
+        "substeps",
+        "soft_bounds",
+        "slack_weight",
+        "slack_quadratic",
+        "output",
+        "output_weight",
+        "path",
+        "path_min",
+        "path_max",
+    )
+    """the keyword options after (f, nx, nu, dt, N, Q, R), which the controllers pass on"""
+
     def __init__(
         self,
         f: ca.Function,
@@ -368,10 +387,8 @@ class OCP:
         self._shift_indices()
 
         # the flattened SX NLP, for the in-process solvers
-        Xm = ca.reshape(w[self._x_sel], nx, N)
-        Um = ca.reshape(w[self._u_sel], nu, N)
         self.w, self.p = w, p
-        self.g = self.g_template(w, p, self.stage_value.map(N)(Xm, Um))
+        self.g = self.rows(w, p)
         self.cost = cost
 
     def split_parameters(self, p):
@@ -390,6 +407,13 @@ class OCP:
             ca.reshape(part[6], nx, nx),
             ca.reshape(part[7], self.ny, N + 1),
         )
+
+    def rows(self, w, p):
+        """g(w, p), every constraint row, for SX or MX w and p: the row template filled
+        with one mapped call of the stage function."""
+        X = ca.reshape(w[self._x_sel], self.nx, self.N)
+        U = ca.reshape(w[self._u_sel], self.nu, self.N)
+        return self.g_template(w, p, self.stage_value.map(self.N)(X, U))
 
     def stage_values(self, w):
         """(V (nx+nh, N), A (nx+nh, nx N), B (nx+nh, nu N)) at w, V_k = [F(x_k, u_k);

@@ -22,6 +22,7 @@ from __future__ import annotations
 import abc
 import warnings
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
@@ -30,6 +31,9 @@ from codegen.fastcall import FastCall
 
 from .errors import ConfigurationError
 from .ocp import OCP
+
+if TYPE_CHECKING:
+    from .controller import ProblemData
 
 __all__ = ["BACKENDS", "RawSolution", "make_backend"]
 
@@ -75,10 +79,9 @@ class _Backend(abc.ABC):
         self.compile_info: list = []
 
     @abc.abstractmethod
-    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm: bool) -> RawSolution:
-        """One solve from the initial guess (w0, multipliers) with variable bounds
-        (lbx, ubx) and row bounds (lbg, ubg); ``warm`` when w0 is the shifted previous
-        solution."""
+    def solve(self, data: ProblemData) -> RawSolution:
+        """One solve from the initial guess of ``data`` (w0, multipliers) with its
+        parameters, variable bounds and row bounds."""
 
 
 class _NlpsolBackend(_Backend):
@@ -124,13 +127,13 @@ class _NlpsolBackend(_Backend):
                 if self.warm is not None:
                     self._warm_call = compiled[1].function
 
-    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm):
-        use_warm = warm and self.warm is not None
+    def solve(self, data: ProblemData) -> RawSolution:
+        use_warm = data.warm and self.warm is not None
         call = self._warm_call if use_warm else self._cold_call
         solver = self.warm if use_warm else self.cold
-        args = dict(x0=w0, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg)
-        if lam_g0 is not None:
-            args.update(lam_g0=lam_g0, lam_x0=lam_x0)
+        args = dict(x0=data.w0, p=data.p, lbx=data.lbx, ubx=data.ubx, lbg=data.lbg, ubg=data.ubg)
+        if data.lam_g0 is not None:
+            args.update(lam_g0=data.lam_g0, lam_x0=data.lam_x0)
         sol = call(**args)
         w = np.array(sol["x"]).reshape(-1)
         out = RawSolution(
@@ -142,7 +145,9 @@ class _NlpsolBackend(_Backend):
             iterations=-1,
         )
         if self.generated:
-            viol = self.ocp.constraint_violation(w, p, lbx, ubx, lbg, ubg)
+            viol = self.ocp.constraint_violation(
+                w, data.p, data.lbx, data.ubx, data.lbg, data.ubg
+            )
             out.violation = viol
             out.success = bool(np.all(np.isfinite(w)) and viol <= FEAS_TOL)
             out.status = "solved (checked)" if out.success else f"infeasible point ({viol:.2e})"
@@ -161,8 +166,8 @@ class _SqpBackend(_NlpsolBackend):
             ocp, "sqpmethod", options, None, codegen, codegen_options, "sqp-rti" if rti else "sqp"
         )
 
-    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm):
-        out = super().solve(w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm)
+    def solve(self, data: ProblemData) -> RawSolution:
+        out = super().solve(data)
         if self.rti and np.all(np.isfinite(out.w)):
             # one iteration by design: "maximum iterations" is the normal outcome
             if self.generated or out.status in ("Maximum_Iterations_Exceeded", "Solve_Succeeded"):
@@ -240,9 +245,7 @@ class _GaussNewtonRTI(_Backend):
         viol = ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0)))
         # violation of the nonlinear rows at the new point (what RTI leaves unsolved)
         w_new = w + dw
-        X = ca.reshape(w_new[ocp._x_sel], ocp.nx, ocp.N)
-        U = ca.reshape(w_new[ocp._u_sel], ocp.nu, ocp.N)
-        g_new = ocp.g_template(w_new, p, ocp.stage_value.map(ocp.N)(X, U))
+        g_new = ocp.rows(w_new, p)
         nlp_viol = ca.mmax(ca.vertcat(lbg - g_new, g_new - ubg, lbx - w_new, w_new - ubx, ca.MX(0)))
         return ca.Function(
             f"rti_N{ocp.N}",
@@ -252,12 +255,13 @@ class _GaussNewtonRTI(_Backend):
             ["w", "lam_g", "lam_x", "qp_violation", "step_inf", "violation"],
         )
 
-    def solve(self, w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm):
-        w = np.asarray(w0, float)
+    def solve(self, data: ProblemData) -> RawSolution:
+        w = np.asarray(data.w0, float)
+        bounds = (data.lbx, data.ubx, data.lbg, data.ubg)
         done, ok = 0, True
         while done < self.iterations:
             done += 1
-            w_next, lam_g, lam_x, viol, step, nlp_viol = self._call(w, p, lbx, ubx, lbg, ubg)
+            w_next, lam_g, lam_x, viol, step, nlp_viol = self._call(w, data.p, *bounds)
             w = np.asarray(w_next, float).reshape(-1)
             viol, step = float(np.ravel(viol)[0]), float(np.ravel(step)[0])
             ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fivelink import CartPole, ModelError, StateError, Walker
-from fivelink.model import load_urdf, shipped_urdf
+from fivelink.robot.model import load_urdf, shipped_urdf
 
 
 def test_missing_urdf_path(tmp_path):

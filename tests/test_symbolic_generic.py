@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 from fivelink.errors import ModelError
-from fivelink.symbolic import SymbolicModel
+from fivelink.robot.symbolic import SymbolicModel
 
 
 def _robots_dir() -> Path | None:

@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError, StateError
+from ..errors import ModelError, StateError
 from .symbolic import SUPPORTED_URDF_TYPES, SymbolicModel, ltdl, ltdl_solve, solve_spd
 
 __all__ = ["CheckedFunction", "Walker", "CartPole", "load_urdf", "shipped_urdf"]

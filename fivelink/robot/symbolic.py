@@ -30,7 +30,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .errors import ModelError
+from ..errors import ModelError
 
 __all__ = [
     "SUPPORTED_JOINTS",
