@@ -6,8 +6,9 @@ expressions), compiles it with the system C compiler against the headers and lib
 inside the installed ``casadi`` wheel (with an rpath, so nothing needs
 ``LD_LIBRARY_PATH``) and loads it back.
 
-Cache: one folder per user (``$FIVELINK_CACHE``, else ``$XDG_CACHE_HOME/fivelink``, else
-``~/.cache/fivelink``), one entry per SHA-256 of (generated source, compiler version,
+Cache: one folder per user and application (:func:`cache_dir`: the application's
+environment variable, else ``$XDG_CACHE_HOME/<app>``, else ``~/.cache/<app>``; the
+caller names both), one entry per SHA-256 of (generated source, compiler version,
 flags, casadi version). Loading a library runs its code, so the folder must be private
 (created with mode 0700; refused if group or others can write it, or if another user
 owns it), and a library is loaded only when the SHA-256 recorded beside it matches the
@@ -36,7 +37,9 @@ from .errors import CodegenError, CompilerNotFound
 
 __all__ = ["CompiledFunction", "compile_solver", "cache_dir", "find_compiler", "casadi_dirs"]
 
-CACHE_ENV = "FIVELINK_CACHE"
+DEFAULT_APP = "casadi-codegen"
+"""the cache folder's name when the caller does not name its application"""
+DEFAULT_ENV = "CASADI_CODEGEN_CACHE"
 _FORMAT = 1  # bump when the entry layout changes
 
 
@@ -77,14 +80,16 @@ def _compiler_version(cc: str) -> str:
     return out.stdout.splitlines()[0] if out.stdout else cc
 
 
-def cache_dir() -> Path:
-    """The private cache folder (created with mode 0700 if missing)."""
-    env = os.environ.get(CACHE_ENV)
-    if env:
-        path = Path(env)
+def cache_dir(app: str = DEFAULT_APP, env: str | None = DEFAULT_ENV) -> Path:
+    """The private cache folder of application ``app`` (created with mode 0700 if
+    missing): ``$env`` when that variable is set, else ``$XDG_CACHE_HOME/app``, else
+    ``~/.cache/app``."""
+    override = os.environ.get(env) if env else None
+    if override:
+        path = Path(override)
     else:
         base = os.environ.get("XDG_CACHE_HOME") or (Path.home() / ".cache")
-        path = Path(base) / "fivelink"
+        path = Path(base) / app
     path.mkdir(mode=0o700, parents=True, exist_ok=True)
     info = path.stat()
     if hasattr(os, "getuid") and info.st_uid != os.getuid():
@@ -92,7 +97,8 @@ def cache_dir() -> Path:
     if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
         raise CodegenError(
             f"cache folder {path} is writable by others (mode {stat.S_IMODE(info.st_mode):o}); "
-            f"it holds libraries that are loaded and run: chmod 700 it or set ${CACHE_ENV}"
+            f"it holds libraries that are loaded and run: chmod 700 it"
+            + (f" or set ${env}" if env else "")
         )
     return path
 

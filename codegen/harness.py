@@ -115,14 +115,16 @@ int main(int argc, char** argv) {
 """
 
 
-def harness_path() -> Path:
-    """The compiled harness (built once per source and compiler, in the cache)."""
+def harness_path(cache: Path | None = None) -> Path:
+    """The compiled harness (built once per source and compiler) in the cache folder
+    ``cache`` (None: :func:`~codegen.compile.cache_dir`'s default)."""
     cc = find_compiler()
     key = hashlib.sha256((_SOURCE + cc).encode()).hexdigest()[:16]
-    exe = cache_dir() / f"harness-{key}"
+    root = cache or cache_dir()
+    exe = root / f"harness-{key}"
     if exe.is_file():
         return exe
-    with tempfile.TemporaryDirectory(dir=cache_dir(), prefix=".harness-") as tmp:
+    with tempfile.TemporaryDirectory(dir=root, prefix=".harness-") as tmp:
         src = Path(tmp) / "harness.c"
         src.write_text(_SOURCE)
         out = Path(tmp) / "harness"
@@ -158,7 +160,7 @@ def time_in_c(compiled: CompiledFunction, inputs, warmup: int = 20, repeats: int
     try:
         out = subprocess.run(
             [
-                str(harness_path()),
+                str(harness_path(compiled.library.parent.parent)),
                 str(compiled.library),
                 fun.name(),
                 path,

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from fivelink import CartPole, Walker
-from fivelink.hybrid import Staircase
-from fivelink.viz import plot_filmstrip
+from fivelink.viz.figures import plot_filmstrip
+from fivelink.world import Staircase
 
 OUT = Path(__file__).resolve().parent / "out"
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from fivelink import cartpole_study as cps
+from fivelink.study import cartpole as cps
 
 OUT = Path(__file__).resolve().parent / "out"
 

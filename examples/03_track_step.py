@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from fivelink import Walker
-from fivelink import experiments as ex
-from fivelink.plots import plot_track
+from fivelink.study.track import TrackConfig, track
+from fivelink.viz.figures import plot_track
 
 OUT = Path(__file__).resolve().parent / "out"
 KEYS = (
@@ -44,8 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     walker = Walker()
-    cfg = ex.TrackConfig(height=args.height, direction=args.direction, N=args.N)
-    result = ex.track(cfg, walker=walker)
+    cfg = TrackConfig(height=args.height, direction=args.direction, N=args.N)
+    result = track(cfg, walker=walker)
     print(f"TT-NMPC, {args.height:g} m {args.direction}, N = {args.N}")
     for key in KEYS:
         value = result.metrics[key]

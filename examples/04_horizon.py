@@ -17,8 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fivelink import experiments as ex
-from fivelink.plots import new_figure, plot_table, save_figure
+from fivelink.limits import DT
+from fivelink.study.tables import STUDY_TABLE_III, format_rows, run_rows, table3_configs
+from fivelink.viz.figures import new_figure, plot_table, save_figure
 
 OUT = Path(__file__).resolve().parent / "out"
 
@@ -31,15 +32,15 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
 
-    configs = ex.table3_configs()
+    configs = table3_configs()
     if args.horizons:
         configs = [replace(configs[0], N=n) for n in args.horizons]
 
     def progress(i, n, row):
         print(f"  {i}/{n}: N = {row['N']}, {row['failure'] or 'ok'}", flush=True)
 
-    rows = ex.run_rows(configs, progress)
-    print(ex.format_rows(rows, "table3"))
+    rows = run_rows(configs, progress)
+    print(format_rows(rows, "table3"))
     path = plot_table(args.out / "04_horizon_table3.png", rows, "table3")
     print(f"wrote {path}")
     print(f"wrote {plot_horizons(args.out / '04_horizon_swing_z_solve_ms.png', rows)}")
@@ -53,7 +54,7 @@ def plot_horizons(path: Path, rows: list[dict]) -> Path:
     h = rows[0]["height"]
     ax = axes[0, 0]
     ax.plot(N, [1e3 * r["step_end_error_m"] for r in rows], "o-", label="ours")
-    study = {n: z for n, (_, _, z) in ex.STUDY_TABLE_III.items()}
+    study = {n: z for n, (_, _, z) in STUDY_TABLE_III.items()}
     n_study = [n for n in N if n in study]
     ax.plot(n_study, [1e3 * abs(study[n] - h) for n in n_study], "s--", label="study")
     for r in rows:
@@ -65,7 +66,7 @@ def plot_horizons(path: Path, rows: list[dict]) -> Path:
     ax = axes[0, 1]
     ax.plot(N, [r["solve_ms_median"] for r in rows], "o-", label="median")
     ax.plot(N, [r["solve_ms_p95"] for r in rows], "s--", label="95th percentile")
-    ax.axhline(1e3 * ex.DT, color="tab:red", lw=1.0, ls=":", label="sampling period")
+    ax.axhline(1e3 * DT, color="tab:red", lw=1.0, ls=":", label="sampling period")
     ax.set_ylabel("solve time per sample [ms]")
     ax.legend(fontsize=8)
     for ax in axes[0]:

@@ -17,13 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fivelink import experiments as ex
-from fivelink.plots import new_figure, save_figure
+from fivelink.study.robustness import convergence, robustness_configs
+from fivelink.study.track import TrackConfig, TrackResult, reference, track
+from fivelink.viz.figures import new_figure, save_figure
 
 OUT = Path(__file__).resolve().parent / "out"
 
 
-def error_norms(result: ex.TrackResult, x_gait: np.ndarray):
+def error_norms(result: TrackResult, x_gait: np.ndarray):
     """t (n,), |q - q_gait| (n,), |dq - dq_gait| (n,) up to the touchdown, against the
     gait's states x_gait (14, T+1) (its last one after its end)."""
     n = result.pre_impact
@@ -39,17 +40,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--N", type=int, default=10, help="horizon (study: 10)")
     args = parser.parse_args(argv)
 
-    base = ex.TrackConfig(N=args.N)
+    base = TrackConfig(N=args.N)
     cases = [("nominal start", base)] + [
-        (label, cfg) for label, cfg in ex.robustness_configs(base) if label.startswith("start")
+        (label, cfg) for label, cfg in robustness_configs(base) if label.startswith("start")
     ]
-    x_gait = ex.reference(base)[0]  # the 0.05 m gait
+    x_gait = reference(base)[0]  # the 0.05 m gait
     fig, axes = new_figure(1, 2, size=(12.0, 4.5))
     print("| start | initial err | touchdown-state err | ratio | touchdown err [mm] | failure |")
     print("|---|---|---|---|---|---|")
     for label, cfg in cases:
-        result = ex.track(cfg)
-        c, m = ex.convergence(result), result.metrics
+        result = track(cfg)
+        c, m = convergence(result), result.metrics
         print(
             f"| {label} | {c['initial_error']:.4f} | {c['touchdown_state_error']:.4f} | "
             f"{c['error_ratio']:.3f} | {1e3 * m['touchdown_error_m']:.2f} | {m['failure'] or '-'} |"

@@ -15,13 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fivelink import experiments as ex
-from fivelink.plots import new_figure, save_figure
+from fivelink.study.robustness import robustness_configs
+from fivelink.study.track import TrackConfig, TrackResult, track
+from fivelink.viz.figures import new_figure, save_figure
 
 OUT = Path(__file__).resolve().parent / "out"
 
 
-def error_norms(result: ex.TrackResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def error_norms(result: TrackResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """t (n,), |q - q_ref| (n,), |dq - dq_ref| (n,) up to the touchdown."""
     n = result.pre_impact
     pad = max(0, n - result.x_ref.shape[1])
@@ -36,15 +37,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--N", type=int, default=10, help="horizon (study: 10)")
     args = parser.parse_args(argv)
 
-    base = ex.TrackConfig(N=args.N)
+    base = TrackConfig(N=args.N)
     cases = [("nominal plant", base)] + [
-        (label, cfg) for label, cfg in ex.robustness_configs(base) if label[0] in "DB"
+        (label, cfg) for label, cfg in robustness_configs(base) if label[0] in "DB"
     ]
     fig, axes = new_figure(1, 2, size=(12.0, 4.5))
     print("| plant | pos rms | vel rms | touchdown err [mm] | z at T [m] | failure |")
     print("|---|---|---|---|---|---|")
     for label, cfg in cases:
-        result = ex.track(cfg)
+        result = track(cfg)
         m = result.metrics
         print(
             f"| {label} | {m['pos_err_rms']:.4f} | {m['vel_err_rms']:.4f} | "

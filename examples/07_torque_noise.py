@@ -18,13 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
-from fivelink import experiments as ex
-from fivelink.plots import new_figure, save_figure
+from fivelink.study.noise import NOISE_KEYS
+from fivelink.study.track import TrackConfig, TrackResult, track
+from fivelink.viz.figures import new_figure, save_figure
 
 OUT = Path(__file__).resolve().parent / "out"
 
 
-def error_norms(result: ex.TrackResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def error_norms(result: TrackResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """t (n,), |q - q_ref| (n,), |dq - dq_ref| (n,) up to the touchdown."""
     n = result.pre_impact
     pad = max(0, n - result.x_ref.shape[1])
@@ -49,16 +50,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--N", type=int, default=10, help="horizon (study: 10)")
     args = parser.parse_args(argv)
 
-    base = ex.TrackConfig(N=args.N)
+    base = TrackConfig(N=args.N)
     fig, axes = new_figure(1, 2, size=(12.0, 4.5))
-    t, e_q, e_v = error_norms(ex.track(base))
+    t, e_q, e_v = error_norms(track(base))
     axes[0, 0].semilogy(t[1:], e_q[1:], color="k", lw=1.0, label="no noise")
     axes[0, 1].semilogy(t[1:], e_v[1:], color="k", lw=1.0, label="no noise")
     print("| sigma [N m] | seeds | falls | pos rms | vel rms | abs(z(T) - h) [mm] |")
     print("|---|---|---|---|---|---|")
     for sigma, color in zip(args.sigmas, ("tab:blue", "tab:orange", "tab:green", "tab:red")):
-        runs = [ex.track(replace(base, torque_noise=sigma, seed=s)) for s in range(args.seeds)]
-        m = {key: np.array([r.metrics[key] for r in runs]) for key in ex.NOISE_KEYS}
+        runs = [track(replace(base, torque_noise=sigma, seed=s)) for s in range(args.seeds)]
+        m = {key: np.array([r.metrics[key] for r in runs]) for key in NOISE_KEYS}
         causes = [r.metrics["failure"] for r in runs if r.metrics["failure"] is not None]
         falls = f"{len(causes)} ({', '.join(sorted(set(causes)))})" if causes else "0"
         print(

@@ -20,16 +20,18 @@ import numpy as np
 
 import nmpc
 from fivelink import GaitLibrary, Walker
-from fivelink import experiments as ex
-from fivelink.hybrid import HybridPlant, Staircase
-from fivelink.io_control import IOController
-from fivelink.plots import new_figure, save_figure
+from fivelink.control import IOController
+from fivelink.limits import DT, X_MAX
+from fivelink.plant import HybridPlant
+from fivelink.study.track import EXTRA_SAMPLES, TrackConfig, TrackResult, track, track_metrics
+from fivelink.viz.figures import new_figure, save_figure
+from fivelink.world import Staircase
 
 OUT = Path(__file__).resolve().parent / "out"
 JOINTS = ("q1 stance", "q2 stance", "q1 swing", "q2 swing")
 
 
-def track_io(cfg: ex.TrackConfig, walker: Walker, library: GaitLibrary) -> ex.TrackResult:
+def track_io(cfg: TrackConfig, walker: Walker, library: GaitLibrary) -> TrackResult:
     """The input-output linearizing controller on the step of ``cfg`` (its torque limit)."""
     gait = library.get(cfg.height, cfg.direction)
     x_ref, u_ref = gait.sample(cfg.dt)
@@ -42,14 +44,14 @@ def track_io(cfg: ex.TrackConfig, walker: Walker, library: GaitLibrary) -> ex.Tr
     def stop(x, k):
         return "touchdown" if plant.last_event is not None else plant.stop_on_failure(x, k)
 
-    steps = u_ref.shape[1] + ex.EXTRA_SAMPLES
+    steps = u_ref.shape[1] + EXTRA_SAMPLES
     sim = nmpc.simulate(io, plant, x_ref[:, 0], steps, stop=stop)
-    result = ex.TrackResult(cfg, sim, x_ref, u_ref, plant)
-    result.metrics = ex.track_metrics(result, walker)
+    result = TrackResult(cfg, sim, x_ref, u_ref, plant)
+    result.metrics = track_metrics(result, walker)
     return result
 
 
-def joint_errors(result: ex.TrackResult) -> tuple[np.ndarray, np.ndarray]:
+def joint_errors(result: TrackResult) -> tuple[np.ndarray, np.ndarray]:
     """t (n,) and q_a - q_a,ref (4, n) up to the touchdown or the fall."""
     n = result.pre_impact
     pad = max(0, n - result.x_ref.shape[1])
@@ -66,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     walker, library = Walker(), GaitLibrary.load()
-    base = ex.TrackConfig(slack=True)
+    base = TrackConfig(slack=True)
     fig, axes = new_figure(len(args.limits), 2, size=(12.0, 3.2 * len(args.limits) + 0.8))
     print("| limit [N m] | controller | joint err rms [rad] | joint err max [rad] | ", end="")
     print("state bound viol | samples | failure |")
@@ -74,14 +76,14 @@ def main(argv: list[str] | None = None) -> int:
     for row, limit in enumerate(args.limits):
         cfg = replace(base, torque_limit=limit)
         runs = {
-            "TT-NMPC": ex.track(cfg, walker=walker),
+            "TT-NMPC": track(cfg, walker=walker),
             "I/O linearization": track_io(cfg, walker, library),
         }
         for col, (name, result) in enumerate(runs.items()):
             t, err = joint_errors(result)
             norms = np.linalg.norm(err, axis=0)
             n = result.pre_impact
-            viol = nmpc.metrics.bound_violation(result.sim.x[:, :n], -ex.X_MAX, ex.X_MAX)
+            viol = nmpc.metrics.bound_violation(result.sim.x[:, :n], -X_MAX, X_MAX)
             failure = result.metrics["failure"]
             print(
                 f"| {limit:g} | {name} | {np.sqrt(np.mean(norms**2)):.4f} | {norms.max():.4f} | "
@@ -94,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
             ax.set_title(f"{name}, |u| <= {limit:g} N m ({ending})", fontsize=10)
             ax.set_ylabel("q_a - q_a,ref [rad]")
             ax.grid(alpha=0.3)
-    u_peak = float(np.max(np.abs(library.get(0.05, "up").sample(ex.DT)[1])))
+    u_peak = float(np.max(np.abs(library.get(0.05, "up").sample(DT)[1])))
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     t_end = max(ax.get_xlim()[1] for ax in axes.ravel())

@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 
 from fivelink import Walker
-from fivelink import experiments as ex
-from fivelink.plots import new_figure, save_figure
+from fivelink.study.tables import format_rows, table4_configs
+from fivelink.study.track import track
+from fivelink.viz.figures import new_figure, save_figure
 
 OUT = Path(__file__).resolve().parent / "out"
 
@@ -38,11 +39,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     walker = Walker()
-    configs = ex.table4_configs(swing_foot_weight=args.swing_foot_weight)
+    configs = table4_configs(swing_foot_weight=args.swing_foot_weight)
     fig, axes = new_figure(2, 2, size=(12.0, 7.5))
     rows = []
     for ax, cfg in zip(axes.ravel(), configs):
-        result = ex.track(cfg, walker=walker)
+        result = track(cfg, walker=walker)
         row = {"height": cfg.height, "direction": cfg.direction, "N": cfg.N}
         rows.append({**row, "old_height": cfg.preview_from, **result.metrics})
         n = result.pre_impact
@@ -66,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
     fig.suptitle(f"disturbance preview with a swing-toe cost (weight {args.swing_foot_weight:g})")
-    print(ex.format_rows(rows, "table4"))
+    print(format_rows(rows, "table4"))
     print(f"wrote {save_figure(fig, args.out / '09_preview_table4.png')}")
     return 0
 

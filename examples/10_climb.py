@@ -15,9 +15,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from fivelink import Walker, viz
-from fivelink import climb as cl
-from fivelink.plots import plot_climb
+from fivelink import Walker
+from fivelink.climb import DEFAULT_RISES, ClimbConfig, climb
+from fivelink.climb.report import format_table
+from fivelink.viz import write_html
+from fivelink.viz.figures import plot_climb, plot_filmstrip
 
 OUT = Path(__file__).resolve().parent / "out"
 
@@ -36,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
     parser.add_argument(
-        "--staircase", type=rises, default=cl.DEFAULT_RISES, help="rises [m], one per step"
+        "--staircase", type=rises, default=DEFAULT_RISES, help="rises [m], one per step"
     )
     parser.add_argument(
         "--preview", type=float, default=None, help="[s] a rise is known this long before touchdown"
@@ -46,34 +48,19 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     walker = Walker()
-    config = cl.ClimbConfig(rises=args.staircase, N=args.N, preview_s=args.preview)
+    config = ClimbConfig(rises=args.staircase, N=args.N, preview_s=args.preview)
     steps = ", ".join(f"{r:+.2f}" for r in config.rises)
     print(f"climbing {len(config.rises)} steps, rises [m]: {steps}")
-    result = cl.climb(config, walker=walker, progress=True)
+    result = climb(config, walker=walker, progress=True)
 
-    print(
-        "| step | rise [m] | touchdown err [mm] | landing offset [mm] | max track err | "
-        "min λz [N] | max |λx|/λz | solve ms |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
-    for r in result.rows:
-        print(
-            f"| {r['step'] + 1} | {r['rise_m']:+.3f} | {1e3 * r['touchdown_error_m']:.2f} | "
-            f"{1e3 * r['landing_offset_m']:+.1f} | {r['pos_err_max']:.4f} | "
-            f"{r['min_normal_force_N']:.1f} | {r['max_friction_ratio']:.3f} | "
-            f"{r['solve_ms_median']:.2f} |"
-        )
+    print(format_table(result.rows, result.metrics))
     m = result.metrics
-    print(
-        f"steps completed: {m['steps_completed']}/{m['steps_planned']}, "
-        f"failure: {m['failure'] or 'none'}, wall {m['wall_s']:.1f} s"
-    )
 
     t, q, stairs = result.t, result.q_physical, result.staircase.boxes()
-    print(f"wrote {viz.write_html(walker, t, q, stairs, args.out / 'climb.html')}")
+    print(f"wrote {write_html(walker, t, q, stairs, args.out / 'climb.html')}")
     print(f"wrote {plot_climb(args.out / 'climb.png', result, walker)}")
     title = f"{m['steps_completed']}/{m['steps_planned']} steps, failure: {m['failure'] or 'none'}"
-    film = viz.plot_filmstrip(
+    film = plot_filmstrip(
         walker, t, q, stairs, args.out / "climb_filmstrip.png", args.frames, title=title
     )
     print(f"wrote {film}")

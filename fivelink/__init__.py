@@ -1,10 +1,17 @@
 """The planar five-link walker (RABBIT) as a hybrid system: symbolic dynamics from
-URDF, stair gaits, controllers, animation."""
+URDF, stair gaits, controllers, the study's experiments, staircase climbs, animation."""
 
-from .errors import FiveLinkError, GaitError, GaitLibraryError, ModelError, StateError
-from .gait import Gait, GaitOptions, optimize_gait
-from .library import GaitLibrary
-from .robot.model import CartPole, Walker
+from .errors import (
+    ConfigError,
+    FiveLinkError,
+    GaitError,
+    GaitLibraryError,
+    ModelError,
+    StateError,
+    ViewerError,
+)
+from .gaits import Gait, GaitLibrary, GaitOptions, optimize_gait
+from .robot import CartPole, Walker
 
 __all__ = [
     "Walker",
@@ -16,6 +23,8 @@ __all__ = [
     "FiveLinkError",
     "ModelError",
     "StateError",
+    "ConfigError",
     "GaitError",
     "GaitLibraryError",
+    "ViewerError",
 ]

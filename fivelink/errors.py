@@ -1,4 +1,4 @@
-"""Exceptions of the `fivelink` package (one root, :class:`FiveLinkError`)."""
+"""Exceptions of the `fivelink` package: one root, one class per kind of failure."""
 
 from __future__ import annotations
 
@@ -6,8 +6,10 @@ __all__ = [
     "FiveLinkError",
     "ModelError",
     "StateError",
+    "ConfigError",
     "GaitError",
     "GaitLibraryError",
+    "ViewerError",
 ]
 
 
@@ -21,11 +23,18 @@ class ModelError(FiveLinkError, ValueError):
 
 
 class StateError(FiveLinkError, ValueError):
-    """A numeric argument of the wrong shape, or with NaN / inf entries."""
+    """A numeric argument of the wrong shape, or with NaN / inf entries, or outside
+    the range its meaning allows (a negative length, a time past the end)."""
+
+
+class ConfigError(FiveLinkError, ValueError):
+    """A setting out of its valid range: of a controller, an experiment, a gait NLP,
+    a climb (the message names the setting and what would be valid)."""
 
 
 class GaitError(FiveLinkError, RuntimeError):
-    """A gait optimization that did not converge (carries the solver status)."""
+    """A gait, transition or planned step whose optimization did not converge
+    (carries the solver status and iteration count)."""
 
     def __init__(self, message: str, status: str = "", iterations: int = -1):
         super().__init__(message)
@@ -34,7 +43,13 @@ class GaitError(FiveLinkError, RuntimeError):
 
 
 class GaitLibraryError(FiveLinkError, KeyError):
-    """A stair height or direction the gait library does not hold."""
+    """A stair rise or direction the gait library does not hold, or no library where
+    one was asked for."""
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
+
+
+class ViewerError(FiveLinkError, RuntimeError):
+    """The browser view could not be shown: the meshcat server did not start, died or
+    did not answer, or the scene refused a command."""

@@ -30,6 +30,7 @@ __all__ = [
     "stance_frame",
     "full_state",
     "stance_functions",
+    "reset_map",
 ]
 
 NQ = 7
@@ -144,3 +145,17 @@ def stance_functions(walker):
     grf = ca.Function("grf_stance", [xr, u], [walker.grf(x, u)])
     swing = ca.Function("swing_toe_stance", [xr], [walker.p_swing(x[:NQ])])
     return f_r, to_full, grf, swing
+
+
+def reset_map(walker, x_minus):
+    """Impact, relabel and re-base to the new stance toe: x_T -> x_0 of the next step.
+    Returns (x_plus (14,), impulse (2,) [N s], v_trailing (2,) [m/s]) as numpy arrays
+    for a numeric state, as CasADi expressions for a symbolic one."""
+    x_plus, impulse, v_trailing = walker.impact(x_minus)
+    toe = walker.p_swing(x_minus[:NQ])
+    if isinstance(x_plus, ca.DM):
+        x_plus = np.array(x_plus).ravel()
+        x_plus[:2] -= np.array(toe).ravel()
+        return x_plus, np.array(impulse).ravel(), np.array(v_trailing).ravel()
+    x_plus = ca.vertcat(x_plus[0] - toe[0], x_plus[1] - toe[1], x_plus[2:])
+    return x_plus, impulse, v_trailing

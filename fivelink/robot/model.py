@@ -12,6 +12,7 @@ straight to CasADi.
 
 from __future__ import annotations
 
+import functools
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from importlib import resources
@@ -24,7 +25,7 @@ import pinocchio as pin
 from ..errors import ModelError, StateError
 from .symbolic import SUPPORTED_URDF_TYPES, SymbolicModel, ltdl, ltdl_solve, solve_spd
 
-__all__ = ["CheckedFunction", "Walker", "CartPole", "load_urdf", "shipped_urdf"]
+__all__ = ["CheckedFunction", "Walker", "CartPole", "load_urdf", "shipped_urdf", "default_walker"]
 
 _NUMERIC = (np.ndarray, list, tuple, float, int, np.floating, np.integer, ca.DM)
 
@@ -541,3 +542,10 @@ def _check_vector(x, names: Sequence[str], label: str) -> np.ndarray:
         k = int(bad[0])
         raise StateError(f"{label}[{k}] ({names[k]}) is {arr[k]}; every entry must be finite")
     return arr
+
+
+@functools.cache
+def default_walker() -> Walker:
+    """The shipped walker, built once per process (the NLPs and controllers built for
+    it are kept per walker, so they are built once too)."""
+    return Walker()

@@ -1,0 +1,184 @@
+"""``fivelink climb`` (the main job) and ``fivelink animate`` (replay a run)."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..fileio import write_result
+from .common import add_solver_options, positive_int, serve_until_interrupted
+
+__all__ = ["register"]
+
+
+def _staircase_rises(args: argparse.Namespace) -> tuple[float, ...]:
+    from ..climb.config import DEFAULT_RISES
+
+    if args.random is not None:
+        rng = np.random.default_rng(args.seed)
+        return tuple(float(r) for r in rng.uniform(-args.rise_max, args.rise_max, args.random))
+    if args.staircase:
+        try:
+            rises = [float(v) for v in args.staircase.split(",") if v.strip()]
+        except ValueError:
+            raise ConfigError(
+                f"--staircase {args.staircase!r}: expected rises in m separated by commas, "
+                f"e.g. '0.1,0.1,0,-0.05'"
+            ) from None
+    else:
+        rises = list(DEFAULT_RISES)
+    if args.steps is not None:
+        rises = [rises[i % len(rises)] for i in range(args.steps)]
+    return tuple(rises)
+
+
+def _config(args: argparse.Namespace):
+    from ..climb.config import ClimbConfig
+
+    return ClimbConfig(
+        rises=_staircase_rises(args),
+        N=args.N,
+        backend=args.solver,
+        codegen=False if args.no_codegen else None,
+        preview_s=args.preview,
+        torque_noise=args.torque_noise,
+        seed=args.seed,
+        mass_scale=args.mass_scale,
+        transition_gaits=not args.no_transition_gaits,
+        swing_foot_weight=args.swing_foot_weight,
+        replan=args.replan,
+        model_error_gain=args.model_error_gain,
+    )
+
+
+def cmd_climb(args: argparse.Namespace) -> int:
+    from ..climb import climb, config_params
+    from ..climb.report import format_table
+    from ..robot.model import default_walker
+    from ..viz.figures import plot_climb
+    from ..viz.html import write_html
+    from ..viz.runs import save_run
+
+    config = _config(args)
+    walker = default_walker()
+    rises = ", ".join(f"{r:+.3f}" for r in config.rises)
+    print(f"climbing {len(config.rises)} steps, rises [m]: {rises}", flush=True)
+    result = climb(config, walker=walker, progress=not args.quiet)
+    print(format_table(result.rows, result.metrics))
+    stairs = result.staircase.boxes()
+    t, q = result.t, result.q_physical
+    if args.html:
+        print(f"animation: {write_html(walker, t, q, stairs, args.html)}")
+    if args.png:
+        print(f"plot: {plot_climb(args.png, result, walker)}")
+    if args.run:
+        print(f"run: {save_run(args.run, t, q, stairs)}")
+    if args.json:
+        write_result(args.json, "climb", config_params(config), result.metrics, result.rows)
+    if args.serve:
+        serve_until_interrupted(walker, t, q, stairs, args.host, args.loop)
+    return 0
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    from ..robot.model import default_walker
+    from ..viz.figures import plot_filmstrip
+    from ..viz.html import write_html
+    from ..viz.runs import load_run
+
+    walker = default_walker()
+    run = load_run(args.run)
+    t, q, stairs = run.t, run.q, run.stairs
+    if args.html:
+        print(f"wrote {write_html(walker, t, q, stairs, args.html, loop=args.loop)}")
+    if args.png:
+        print(f"wrote {plot_filmstrip(walker, t, q, stairs, args.png)}")
+    if args.serve or not (args.html or args.png):
+        return serve_until_interrupted(walker, t, q, stairs, args.host, args.loop)
+    return 0
+
+
+def _add_staircase(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--staircase",
+        help="rises [m], one per step, e.g. '0.1,0.1,0,-0.05' "
+        "(default: 6 x 0.10 up, a landing, 4 x 0.05 down)",
+    )
+    p.add_argument("--steps", type=positive_int, help="number of steps (the rises repeat)")
+    p.add_argument(
+        "--random",
+        type=positive_int,
+        metavar="N",
+        help="N steps of random rises in [-rise-max, rise-max] (seeded)",
+    )
+    p.add_argument("--rise-max", type=float, default=0.15, help="[m] for --random")
+    p.add_argument(
+        "--preview",
+        type=float,
+        default=None,
+        help="[s] a step's rise becomes known this long before its touchdown",
+    )
+
+
+def _add_controller(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--N", type=positive_int, default=20, help="horizon (20 samples, 0.1 s)")
+    add_solver_options(p)
+    p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")
+    p.add_argument("--mass-scale", type=float, default=1.0, help="plant D scaled")
+    p.add_argument(
+        "--swing-foot-weight",
+        type=float,
+        default=30.0,
+        help="weight of the swing toe's position against its reference path",
+    )
+    p.add_argument(
+        "--no-transition-gaits",
+        action="store_true",
+        help="at a change of rise, blend the two periodic gaits instead of tracking the "
+        "optimized transition step",
+    )
+    p.add_argument(
+        "--replan",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="plan each step (IPOPT, about 1 s) from the walker's own state after the "
+        "impact, landing on the planned point (default: with --preview)",
+    )
+    p.add_argument(
+        "--model-error-gain",
+        type=float,
+        default=0.0,
+        help="per-sample gain of the controller's model-error estimate (offset-free NMPC; 0: off)",
+    )
+    p.add_argument("--seed", type=int, default=0)
+
+
+def _add_outputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--html", default="climb.html", help="animation file ('' for none)")
+    p.add_argument("--png", default="climb.png", help="plot file ('' for none)")
+    p.add_argument("--run", help="write the run file for 'fivelink animate'")
+    p.add_argument("--serve", action="store_true", help="play it in the browser (meshcat)")
+    p.add_argument("--host", default="127.0.0.1")
+    p.add_argument("--loop", action="store_true")
+    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--json")
+
+
+def register(sub) -> None:
+    """Add ``climb`` and ``animate`` to the command parsers."""
+    p = sub.add_parser("climb", help="walk up and down a staircase (the main job)")
+    _add_staircase(p)
+    _add_controller(p)
+    _add_outputs(p)
+    p.set_defaults(func=cmd_climb)
+
+    p = sub.add_parser("animate", help="play a run in the browser or export it")
+    p.add_argument("run", help="a run file (JSON with t, q, stairs)")
+    p.add_argument("--html", help="write a self-contained HTML animation")
+    p.add_argument("--png", help="write a filmstrip picture")
+    p.add_argument("--serve", action="store_true", help="start the meshcat server")
+    p.add_argument("--host", default="127.0.0.1", help="server address (default 127.0.0.1)")
+    p.add_argument("--loop", action="store_true", help="play in a loop")
+    p.set_defaults(func=cmd_animate)

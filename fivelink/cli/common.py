@@ -1,0 +1,75 @@
+"""What the commands share: the printed figures, the option types, the live view."""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from nmpc import BACKENDS
+
+__all__ = [
+    "print_metrics",
+    "positive_int",
+    "add_solver_options",
+    "add_output_options",
+    "serve_until_interrupted",
+]
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    if isinstance(value, (list, tuple)) and value and isinstance(value[0], float):
+        return "[" + ", ".join(f"{v:.4g}" for v in value) + "]"
+    return str(value)
+
+
+def print_metrics(title: str, metrics: dict, keys=None) -> None:
+    """A short two-column table of a run's figures."""
+    print(title)
+    for key in keys or metrics:
+        if key in metrics:
+            print(f"  {key:<22} {_fmt(metrics[key])}")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
+    return value
+
+
+def add_solver_options(p: argparse.ArgumentParser) -> None:
+    """--solver and --no-codegen."""
+    p.add_argument(
+        "--solver",
+        choices=BACKENDS,
+        default=None,
+        help="NMPC back end (default: rti, Gauss-Newton RTI with HPIPM)",
+    )
+    p.add_argument("--no-codegen", action="store_true", help="solve in process, no C")
+
+
+def add_output_options(p: argparse.ArgumentParser, plot: bool = True) -> None:
+    """--quiet, --json and (optionally) --plot."""
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", help="write the metrics as JSON")
+    if plot:
+        p.add_argument("--plot", help="write a plot (PNG)")
+
+
+def serve_until_interrupted(walker, t, q, stairs, host: str, loop: bool) -> int:
+    """Play a run from a meshcat server on ``host`` until Ctrl-C, then stop the server;
+    returns 130 (the shell's code for an interrupt)."""
+    from ..viz.server import serve
+
+    vis = serve(walker, t, q, stairs, host=host, loop=loop)
+    try:
+        print("Ctrl-C stops the server")
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        vis.close()

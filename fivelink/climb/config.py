@@ -1,0 +1,111 @@
+"""A staircase and how to climb it: the settings of one climb."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+import nmpc
+
+from .. import limits
+from ..errors import ConfigError
+from ..world.staircase import STEP_LENGTH
+
+__all__ = ["ClimbConfig", "DEFAULT_RISES", "TRANSITIONS", "config_params"]
+
+DEFAULT_RISES = (0.10,) * 6 + (0.0,) + (-0.05,) * 4
+"""the main job: 6 steps up of 0.10 m, a landing, 4 steps down of 0.05 m"""
+TRANSITIONS = ("blend", "switch")
+"""how a previewed rise enters when no late-reveal step can be had"""
+
+
+@dataclass(frozen=True)
+class ClimbConfig:
+    """A staircase and how to climb it."""
+
+    rises: tuple[float, ...] = DEFAULT_RISES
+    """[m] one per step (> 0 up, < 0 down, 0 flat)"""
+    tread: float = STEP_LENGTH
+    """[m] every tread; the gaits' step length, so every step lands where its gait does"""
+    N: int = 20
+    """horizon [samples]"""
+    dt: float = limits.DT
+    """[s] control period"""
+    backend: str | None = None
+    """NMPC back end (None: the default, Gauss-Newton RTI)"""
+    codegen: bool | None = None
+    """generated C (None: where it pays)"""
+    preview_s: float | None = None
+    """[s] each step's rise becomes known this long before its touchdown; None: always"""
+    swing_foot_weight: float = 30.0
+    """weight of the swing toe against its reference path (stance frame)"""
+    position_weight: float = 100.0
+    """Q = diag(position_weight I_7, velocity_weight I_7)"""
+    velocity_weight: float = 1.0
+    terminal_cost: str | None = None
+    """None: Q_term = Q; "lqr", "tvlqr": see nmpc.TrackingNMPC"""
+    torque_noise: float = 0.0
+    """[N m] sigma of white noise on the applied torques"""
+    seed: int = 0
+    """seed of the torque noise"""
+    mass_scale: float = 1.0
+    """the plant's mass matrix is this times the model's"""
+    input_scale: float = 1.0
+    """the plant's input matrix is this times the model's"""
+    phase_indexing: bool = True
+    """track the reference sample at the hip's progress, not the clock's"""
+    transition_gaits: bool = True
+    """at a change of rise, track the transition step T(a -> b) (else blend the gaits)"""
+    transition: str = "blend"
+    """how a previewed rise enters without a late-reveal step: "blend" or "switch" (eq 17)"""
+    failures_in_row: int = 20
+    """this many failed solves in a row end the run"""
+    start_from: float | None = None
+    """[m] start from the first state of this rise's gait (None: the first step's)"""
+    extra_samples: int = 100
+    """samples past a reference's end (0.5 s) before the run ends with "no touchdown\""""
+    replan: bool | None = None
+    """plan each step from the walker's own state after the impact; None: with a preview"""
+    model_error_gain: float = 0.0
+    """per-sample gain of the offset-free model-error estimate; 0: off"""
+
+    def check(self) -> None:
+        """ConfigError naming the first setting out of its valid range."""
+        if not self.rises:
+            raise ConfigError("a staircase needs at least one step")
+        bound = limits.RISE_MAX + limits.HEIGHT_TOL
+        bad = [r for r in self.rises if not np.isfinite(r) or abs(r) > bound]
+        if bad:
+            raise ConfigError(
+                f"rises {bad} are outside the gait library's range "
+                f"[{-limits.RISE_MAX:+.2f}, {limits.RISE_MAX:+.2f}] m"
+            )
+        if self.preview_s is not None and not self.preview_s > 0:
+            raise ConfigError(f"preview must be > 0 s, got {self.preview_s}")
+        if not 0 <= self.model_error_gain <= 1:
+            raise ConfigError(f"model error gain must be in [0, 1], got {self.model_error_gain}")
+        if self.torque_noise < 0:
+            raise ConfigError(f"torque noise sigma must be >= 0, got {self.torque_noise}")
+        if self.transition not in TRANSITIONS:
+            raise ConfigError(
+                f"transition {self.transition!r}: valid are {', '.join(map(repr, TRANSITIONS))}"
+            )
+
+    @property
+    def replans(self) -> bool:
+        """Whether each step is planned from the walker's own state after the impact."""
+        return self.preview_s is not None if self.replan is None else self.replan
+
+    def known_at_start(self, duration: float) -> bool:
+        """Whether a step's rise is known when it starts (a preview at least as long as
+        the step, `duration` [s])."""
+        return self.preview_s is None or self.preview_s >= duration - 1e-9
+
+
+def config_params(config: ClimbConfig) -> dict:
+    """The JSON ``params`` of a climb."""
+    d = asdict(config)
+    d["rises"] = list(config.rises)
+    d["backend"] = d["backend"] or nmpc.DEFAULT_BACKEND
+    return d

@@ -1,0 +1,287 @@
+"""The climb's one decision point: which reference each step tracks, and when it is
+re-planned.
+
+A step's reference is the planned step of its rise re-based to the stance toe (world
+frame). At a change of rise a -> b it is the transition step T(a -> b), which starts
+where the gait of a starts and whose impact leads to the start of the gait of b, so
+nothing is left to absorb. With a preview, the rise becomes known ``preview_s`` before
+the planned touchdown; until then the previous rise is assumed, and at the reveal the
+reference becomes the late-reveal step (the walked past kept, the rest planned onto the
+revealed stair). With re-planning (default with a preview) each step is planned at its
+start from the walker's own state after the impact, landing on the planned point.
+Where a plan cannot be had, the reference blends between the two periodic gaits, or
+switches with the jump as eq 17's preview (``transition="switch"``). The plans are
+IPOPT solves (:class:`~fivelink.gaits.library.GaitLibrary`); the planner returns a
+:class:`StepReference` and the loop alone applies it to the controller.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import ConfigError, GaitError, GaitLibraryError, StateError
+from ..gaits.gait import Gait, blend_gaits
+from ..gaits.library import GaitLibrary
+from ..gaits.problems import plan_options, reveal_node
+from ..robot.coordinates import rebase_reference, stance_frame
+from .config import ClimbConfig
+
+__all__ = ["StepReference", "StepPlanner", "gait_for_rise", "blend_references"]
+
+_SAME_RISE = 1e-12  # [m] two rises closer than this need no transition step
+_RESET_SETTLED = 1e-6  # a planned impact this close to its gait's start leads onto that gait
+
+
+@dataclass
+class StepReference:
+    """What the controller tracks over one step, in world coordinates."""
+
+    x_ref: np.ndarray
+    """(14, T+1) reference states"""
+    u_ref: np.ndarray
+    """(4, T) reference torques [N m]"""
+    toe: np.ndarray
+    """(2,) [m] where the reference puts the stance toe"""
+    target_z: float
+    """[m] world height of the tread this step lands on"""
+    known: bool
+    """False while the previous step's rise is assumed (before the reveal)"""
+    gait: Gait | None = None
+    """the planned step it samples (None: a blend of two gaits)"""
+    restart: bool = True
+    """a new step: the controller drops its warm start"""
+    preview: tuple[int, np.ndarray] | None = None
+    """eq 17: (sample k, jump (14,)) on the dynamics row from k to k + 1"""
+    phase_start: int | None = None
+    """the sample the phase index restarts from (a reveal planned from the walker)"""
+    reveal_sample: int | None = None
+    """the sample at which the true rise becomes known (None: known already)"""
+    plan_start_s: float = 0.0
+    """[s] wall time of the plan at the step's start"""
+    plan_reveal_s: float | None = None
+    """[s] wall time of the plan at the reveal"""
+
+    @property
+    def samples(self) -> int:
+        """T, the reference's number of intervals."""
+        return self.u_ref.shape[1]
+
+    def next_start(self) -> tuple[np.ndarray, float] | None:
+        """(state, shift 0): where this step's planned impact leads (stance frame) when
+        that is not the start of its rise's gait (a late-reveal step's), else None."""
+        meta = self.gait.meta if self.gait is not None else {}
+        if "reset_state" in meta and meta.get("reset_error", 0.0) > _RESET_SETTLED:
+            return np.asarray(meta["reset_state"], dtype=float), 0.0
+        return None
+
+    def phase_index(self, x: np.ndarray, k_prev: int, toe: np.ndarray) -> int:
+        """Reference sample whose hip position over the stance toe matches the walker's.
+
+        The hip moves forward monotonically over the stance toe during a step, so its
+        distance to the toe is a phase variable (the role the stance-leg angle plays in
+        HZD): a walker that is late or early is not pulled along by the clock. The index
+        never moves back; velocities stay in the cost, so the pace is still tracked.
+        """
+        hip = self.x_ref[0] - self.toe[0]
+        T = self.samples
+        k = int(np.searchsorted(hip[:T], x[0] - toe[0]))
+        return int(min(max(k, k_prev), T - 1))
+
+
+def gait_for_rise(library: GaitLibrary, rise: float) -> Gait:
+    """The periodic gait of this signed rise: the library's, or optimized for it. When
+    that optimization fails, a warning and the linear blend of the two library gaits
+    that bracket the rise (not a solution of the dynamics; the feedback corrects it)."""
+    try:
+        return library.gait_at(rise)
+    except GaitError as exc:
+        levels = sorted(g.height for g in library)
+        warnings.warn(f"{exc}; blending the library gaits around it instead", stacklevel=2)
+        hi = next(h for h in levels if h > rise)
+        lo = max(h for h in levels if h < rise)
+        blend = blend_gaits(library.get(lo), library.get(hi), (rise - lo) / (hi - lo))
+        return replace(blend, height=rise, meta={"blend_of": [lo, hi]})
+
+
+def blend_references(x_a, u_a, x_b, u_b, dt: float, k_start: int = 0):
+    """A reference that follows (x_a, u_a) until sample k_start and then moves smoothly
+    onto (x_b, u_b), reaching it at the end: s(k) = 3 tau^2 - 2 tau^3 with tau running
+    from 0 at k_start to 1 at T. Positions and torques blend as (1 - s) a + s b; rates
+    carry the blend's own rate, (1 - s) dq_a + s dq_b + ds/dt (q_b - q_a), so the
+    reference stays consistent (its rates are its positions' derivatives)."""
+    T = u_a.shape[1]
+    if x_b.shape != x_a.shape or u_b.shape != u_a.shape:
+        raise ConfigError(f"references of different lengths: {x_a.shape} and {x_b.shape}")
+    k = np.arange(T + 1)
+    span = max(T - k_start, 1)
+    tau = np.clip((k - k_start) / span, 0.0, 1.0)
+    s = 3 * tau**2 - 2 * tau**3
+    ds = np.where((k >= k_start) & (k <= T), 6 * tau * (1 - tau) / (span * dt), 0.0)
+    x = (1 - s) * x_a + s * x_b
+    x[7:] += ds * (x_b[:7] - x_a[:7])
+    u = (1 - s[:-1]) * u_a + s[:-1] * u_b
+    return x, u
+
+
+class StepPlanner:
+    """The references of a climb's steps, from its config and a gait library."""
+
+    def __init__(self, config: ClimbConfig, library: GaitLibrary):
+        self.config, self.library = config, library
+        self.first_gait = gait_for_rise(library, config.rises[0])
+        """the periodic gait of the first rise (the controller is built on it)"""
+        self._known_at_start = config.known_at_start(self.first_gait.duration)
+        if config.preview_s is not None and not self._known_at_start:
+            # a preview that no late-reveal step can take is refused before the climb
+            reveal_node(config.preview_s, plan_options(self.first_gait))
+
+    def start_state(self) -> np.ndarray:
+        """(14,) the walker's first state (stance frame): the first state of the first
+        rise's gait, or of ``start_from``'s."""
+        start_from = self.config.start_from
+        gait = self.first_gait if start_from is None else gait_for_rise(self.library, start_from)
+        return gait.x[:, 0].copy()
+
+    # ------------------------------------------------------------ decisions
+    def begin(
+        self, step: int, toe: np.ndarray, start: tuple[np.ndarray, float] | None
+    ) -> StepReference:
+        """The reference of step `step`, its stance toe at `toe` (world) [m], its plan
+        starting at `start` ((state, shift), stance frame; None: the start of the
+        previous rise's gait). Its rise known (or the same as the previous one's): the
+        planned step onto it, else (not planned) a blend of the two periodic gaits.
+        Unknown yet: the planned step for the previous rise (a staircase of constant
+        rise is assumed until the preview arrives)."""
+        rises = self.config.rises
+        rise, previous = rises[step], rises[step - 1] if step > 0 else rises[step]
+        known = self._known_at_start or step == 0 or abs(previous - rise) < _SAME_RISE
+        target = rise if known else previous
+        toe = np.asarray(toe, dtype=float).copy()
+        t0 = time.perf_counter()
+        gait = self._planned(previous, target, start)
+        plan_s = time.perf_counter() - t0
+        if gait is not None:
+            x_ref, u_ref = self._sampled(gait, toe)
+        else:
+            x_prev, u_prev = self._sampled(gait_for_rise(self.library, previous), toe)
+            x_new, u_new = self._sampled(gait_for_rise(self.library, target), toe)
+            x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, self.config.dt, 0)
+        ref = StepReference(x_ref, u_ref, toe, toe[1] + target, known, gait, plan_start_s=plan_s)
+        ref.reveal_sample = self._reveal_sample(ref)
+        return ref
+
+    def after_touchdown(self, step: int, plant, x: np.ndarray, ref: StepReference):
+        """The reference of step `step`, which starts at the plant's touchdown: planned
+        from the walker's own state after the impact with re-planning, else from where
+        the previous step's planned impact led."""
+        start = self._measured_start(plant, x) if self.config.replans else ref.next_start()
+        return self.begin(step, plant.stance_toe, start)
+
+    def reveal(
+        self, step: int, ref: StepReference, k: int, measured: np.ndarray | None
+    ) -> StepReference:
+        """Step `step`'s true rise is known from sample k on. With transition gaits, the
+        late-reveal step: the walked step up to the reveal, then onto the true stair,
+        from the reference's state there, or from `measured` (the walker's state,
+        stance frame), the phase index then restarting at the reveal. Else, or when that
+        step cannot be had, a move from the assumed gait onto the true one over the
+        rest of the step ("blend"), or a jump to it at k with eq 17's preview
+        ("switch")."""
+        rise, toe = self.config.rises[step], ref.toe
+        t0 = time.perf_counter()
+        gait = self._late_reveal(ref, rise, measured)
+        plan_s = time.perf_counter() - t0
+        if gait is not None:
+            x_new, u_new = self._sampled(gait, toe)
+            k_r = int(round(gait.meta["reveal_s"] / self.config.dt))
+            x_mix = np.hstack([ref.x_ref[:, :k_r], x_new[:, k_r:]])
+            u_mix = np.hstack([ref.u_ref[:, :k_r], u_new[:, k_r:]])
+            return StepReference(
+                x_mix,
+                u_mix,
+                toe,
+                toe[1] + rise,
+                True,
+                gait,
+                restart=False,
+                phase_start=k_r if measured is not None else None,
+                plan_start_s=ref.plan_start_s,
+                plan_reveal_s=plan_s,
+            )
+        return self._unplanned_reveal(ref, rise, k)
+
+    # ------------------------------------------------------------ plans
+    def _planned(self, previous: float, rise: float, start) -> Gait | None:
+        """The planned step of rise `rise` after a step of rise `previous`: from `start`
+        the step planned from that state; else, with transition gaits and a change of
+        rise, the transition step; else the periodic gait. None, with a warning, when
+        a transition cannot be had (IPOPT failed)."""
+        config, lib = self.config, self.library
+        changes = start is not None or abs(previous - rise) > _SAME_RISE
+        if not (config.transition_gaits and changes):
+            return gait_for_rise(lib, rise)
+        try:
+            if start is not None:
+                state, shift = start
+                return lib.transition_from(state, previous, rise, shift)
+            return lib.transition(previous, rise)
+        except (GaitError, GaitLibraryError, StateError) as exc:
+            warnings.warn(
+                f"no transition step {previous:+.3f} -> {rise:+.3f} m ({exc}); "
+                f"blending the two periodic gaits instead",
+                stacklevel=3,
+            )
+            return None
+
+    def _late_reveal(self, ref: StepReference, rise: float, measured) -> Gait | None:
+        """The late-reveal step from the step being walked onto the stair of `rise`;
+        None, with a warning, when it cannot be had."""
+        if not self.config.transition_gaits or ref.gait is None:
+            return None
+        try:
+            return self.library.reveal(ref.gait, rise, self.config.preview_s, start=measured)
+        except (GaitError, GaitLibraryError) as exc:
+            warnings.warn(
+                f"no late-reveal step {ref.gait.height:+.3f} -> {rise:+.3f} m ({exc}); "
+                f"moving onto the periodic gait instead",
+                stacklevel=3,
+            )
+            return None
+
+    def _unplanned_reveal(self, ref: StepReference, rise: float, k: int) -> StepReference:
+        """The blend onto, or the eq 17 switch to, the true rise's periodic gait."""
+        x_new, u_new = self._sampled(gait_for_rise(self.library, rise), ref.toe)
+        preview = None
+        if self.config.transition == "blend":
+            x_mix, u_mix = blend_references(ref.x_ref, ref.u_ref, x_new, u_new, self.config.dt, k)
+        else:
+            x_mix, u_mix = ref.x_ref.copy(), ref.u_ref.copy()
+            x_mix[:, k:] = x_new[:, k:]
+            u_mix[:, k:] = u_new[:, k:]
+            preview = (k - 1, x_new[:, k] - ref.x_ref[:, k])
+        return StepReference(
+            x_mix, u_mix, ref.toe, ref.toe[1] + rise, True, restart=False, preview=preview
+        )
+
+    # ------------------------------------------------------------ helpers
+    def _sampled(self, gait: Gait, toe: np.ndarray):
+        x_ref, u_ref = gait.sample(self.config.dt)
+        return rebase_reference(x_ref, toe), u_ref
+
+    def _reveal_sample(self, ref: StepReference) -> int | None:
+        """Sample of the step at which its true rise becomes known (None: known)."""
+        config = self.config
+        if config.preview_s is None or ref.known:
+            return None
+        return max(1, ref.samples - int(round(config.preview_s / config.dt)))
+
+    @staticmethod
+    def _measured_start(plant, x: np.ndarray) -> tuple[np.ndarray, float]:
+        """The walker's state after the impact in the stance frame, and how far [m] its
+        stance toe stands past the point it was meant to land on."""
+        planned = plant.staircase.landing_point(plant.step_index - 1)[0]
+        return stance_frame(x, plant.stance_toe), float(plant.stance_toe[0] - planned)

@@ -1,0 +1,178 @@
+"""TT-NMPC of the walker in the stance leg's coordinates, and the package's default one.
+
+With the stance toe pinned the base follows from the angles, so the controller predicts
+in x_r = x[REDUCED] (10 states, :mod:`fivelink.robot.coordinates`): its QP loses the
+four modes no input reaches (toe position and velocity) and is about half the work per
+Riccati stage ((10 + 4)^3 against (14 + 4)^3). It takes and returns the plant's
+14-state quantities; the base rows of Q and of the bounds drop out.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+import nmpc
+
+from .. import limits
+from ..fileio import codegen_options
+from ..robot.coordinates import NU, NX, REDUCED, stance_functions
+from ..robot.model import Walker
+
+__all__ = ["StanceTrackingNMPC", "friction_cone", "tracking_weights", "tracking_controller"]
+
+
+def _reduce(v):
+    v = np.asarray(v, float)
+    return v[REDUCED] if v.ndim == 1 else v[REDUCED, :]
+
+
+def friction_cone(grf: ca.Function, mu: float, lam_min: float):
+    """Path rows keeping the predicted stance force in a friction cone with a margin:
+    (casadi.Function (x, u) -> [lam_z, lam_x - mu lam_z, -lam_x - mu lam_z], lower
+    bounds, upper bounds), for a ``grf`` (x, u) -> lam of any state size."""
+    xs = ca.SX.sym("x", grf.numel_in(0))
+    us = ca.SX.sym("u", grf.numel_in(1))
+    lam = grf(xs, us)
+    h = ca.vertcat(lam[1], lam[0] - mu * lam[1], -lam[0] - mu * lam[1])
+    return (
+        ca.Function("contact", [xs, us], [h]),
+        np.array([lam_min, -np.inf, -np.inf]),
+        np.array([np.inf, 0.0, 0.0]),
+    )
+
+
+def tracking_weights(position_weight: float, velocity_weight: float) -> np.ndarray:
+    """Q (14, 14) = diag(position_weight I_7, velocity_weight I_7)."""
+    return np.diag([float(position_weight)] * (NX // 2) + [float(velocity_weight)] * (NX // 2))
+
+
+class StanceTrackingNMPC(nmpc.TrackingNMPC):
+    """nmpc.TrackingNMPC on x_r; states, references and previews are the 14-state
+    ones (they are reduced on the way in).
+
+    Args: the walker, then as nmpc.TrackingNMPC with 14-state Q (its 10 x 10 block
+    on x_r is used), x_ref (14, T+1), bounds x_min, x_max (14,). ``contact``: the
+    friction-cone rows (mu, normal force min [N]) on the predicted stance force, or
+    None. ``swing_foot_weight``: weight of the swing toe's position relative to the
+    stance toe, against the reference's.
+    """
+
+    def __init__(
+        self,
+        walker: Walker,
+        dt: float,
+        N: int,
+        Q,
+        R,
+        x_ref,
+        u_ref,
+        x_min=None,
+        x_max=None,
+        contact=None,
+        swing_foot_weight: float = 0.0,
+        **kwargs,
+    ):
+        f_r, self._to_full, grf, swing = stance_functions(walker)
+        Q = np.asarray(Q, float)
+        Q_r = Q[np.ix_(REDUCED, REDUCED)] if Q.ndim == 2 else Q
+        Q_term = kwargs.pop("Q_term", None)
+        if Q_term is not None:
+            Q_term = np.asarray(Q_term, float)[np.ix_(REDUCED, REDUCED)]
+        if contact is not None:
+            path, lo, hi = friction_cone(grf, *contact)
+            kwargs.update(path=path, path_min=lo, path_max=hi)
+        if swing_foot_weight > 0:
+            kwargs.update(output=swing, output_weight=swing_foot_weight * np.eye(2))
+        super().__init__(
+            f_r,
+            REDUCED.size,
+            NU,
+            dt,
+            N,
+            Q_r,
+            R,
+            x_ref,
+            u_ref,
+            x_min=None if x_min is None else _reduce(x_min),
+            x_max=None if x_max is None else _reduce(x_max),
+            Q_term=Q_term,
+            **kwargs,
+        )
+
+    def set_reference(self, x_ref, u_ref) -> None:
+        super().set_reference(_reduce(x_ref), u_ref)
+
+    def set_preview(self, k_abs: int, w) -> None:
+        super().set_preview(k_abs, _reduce(w))
+
+    def set_disturbance(self, w) -> None:
+        """As :meth:`nmpc.TrackingNMPC.set_disturbance`, w in the 14 full states (its
+        stance coordinates are taken) or the 10 reduced ones."""
+        if w is not None and np.asarray(w).size == NX:
+            w = _reduce(w)
+        super().set_disturbance(w)
+
+    def controller_state(self, x) -> np.ndarray:
+        """The controller's state x_r (10,) of a plant state x (14,) (x_r itself passes)."""
+        x = np.asarray(x, float).reshape(-1)
+        return _reduce(x) if x.size == NX else x
+
+    def problem_data(self, x, k: int = 0, w_preview=None):
+        if w_preview is not None:
+            w_preview = _reduce(w_preview)
+        return super().problem_data(self.controller_state(x), k, w_preview)
+
+    def predict(self, x, u) -> np.ndarray:
+        """x_r (10,) one sample after the plant state x (14,) or x_r (10,) under u."""
+        return super().predict(self.controller_state(x), u)
+
+    def step(self, x, k: int = 0, w_preview=None):
+        """Solve at the plant's state x (14,) (or x_r (10,)); the result's X, U are
+        the prediction in x_r."""
+        if w_preview is not None:
+            w_preview = _reduce(w_preview)
+        return super().step(self.controller_state(x), k, w_preview)
+
+
+def tracking_controller(
+    walker: Walker,
+    x_ref,
+    u_ref,
+    *,
+    N: int,
+    dt: float = limits.DT,
+    position_weight: float = 1.0,
+    velocity_weight: float = 1.0,
+    u_max: float = limits.U_MAX,
+    contact: bool = True,
+    swing_foot_weight: float = 0.0,
+    **options,
+) -> StanceTrackingNMPC:
+    """The package's tracking controller: stance coordinates, Q = Q_term =
+    :func:`tracking_weights`, R = I, the state bounds of eq 14, |u| <= u_max [N m], the
+    controller's friction cone (``contact``), generated C in the package's cache.
+    ``options``: further :class:`nmpc.TrackingNMPC` options (backend, codegen,
+    terminal_cost, soft_bounds, solver_options, ...)."""
+    Q = tracking_weights(position_weight, velocity_weight)
+    cone = (limits.MU_CONTROL, limits.NORMAL_FORCE_MIN_CONTROL) if contact else None
+    options.setdefault("codegen_options", codegen_options())
+    if options.get("backend") is None:
+        options["backend"] = nmpc.DEFAULT_BACKEND
+    return StanceTrackingNMPC(
+        walker,
+        dt,
+        N,
+        Q,
+        np.eye(NU),
+        x_ref,
+        u_ref,
+        x_min=-limits.X_MAX,
+        x_max=limits.X_MAX,
+        u_min=-u_max,
+        u_max=u_max,
+        Q_term=Q,
+        contact=cone,
+        swing_foot_weight=swing_foot_weight,
+        **options,
+    )

@@ -1,0 +1,292 @@
+"""Building the gait library: the gaits by continuation, the transition steps between
+every ordered pair, and the summary table (beside the FROST reference where present).
+
+Builds are reproducible: the gait of rise h is defined by its continuation chain (the
+flat gait from the cold start, then every library rise of the same direction below
+|h| in increasing order, each solved from the previous solution, then h itself), and
+:func:`build_library` and :func:`build_gait` run the same IPOPT solves.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .. import limits
+from ..errors import ConfigError, GaitError
+from ..robot.model import default_walker
+from .gait import Gait, GaitOptions
+from .library import GaitLibrary
+from .problems import gait_problem, optimize_transition
+from .storage import (
+    TRANSITION_DIR,
+    save_gait,
+    shipped_gait_dir,
+    transition_file_name,
+    transition_key,
+    write_index,
+    write_library,
+)
+
+__all__ = [
+    "HEIGHTS",
+    "continuation_chain",
+    "build_gait",
+    "build_library",
+    "build_transitions",
+    "frost_comparison",
+    "format_table",
+]
+
+HEIGHTS = (0.04, 0.05, 0.06, 0.075, 0.10, 0.15, 0.20)
+"""Stair rises of the library [m] (the study's), each up and down, plus flat ground."""
+MATCH_TOL = limits.HEIGHT_TOL
+# FROST reference gaits beside this checkout (not part of the package; optional).
+_SHARED = Path(__file__).resolve().parents[3] / "shared"
+FROST_INDEX = _SHARED / "reference" / "frost_rabbit_stairs" / "index.json"
+
+
+def continuation_chain(height: float, heights: Sequence[float] = HEIGHTS) -> list[float]:
+    """Signed heights solved in turn to build the gait of `height`: 0 (from the cold
+    start), then each rise in `heights` below |height|, with height's sign, then height."""
+    height = float(height)
+    if abs(height) <= MATCH_TOL:
+        return [0.0]
+    sign = 1.0 if height > 0 else -1.0
+    steps = sorted(float(r) for r in heights if MATCH_TOL < r < abs(height) - MATCH_TOL)
+    return [0.0, *(sign * r for r in steps), height]
+
+
+def build_gait(
+    height: float,
+    *,
+    walker=None,
+    heights: Sequence[float] = HEIGHTS,
+    options: GaitOptions | None = None,
+) -> Gait:
+    """The gait of signed rise `height` [m] by its continuation chain (see the module
+    docstring); the same procedure :func:`build_library` uses."""
+    walker = walker if walker is not None else default_walker()
+    problem = gait_problem(walker, options or GaitOptions())
+    chain = continuation_chain(height, heights)
+    gait = None
+    for h in chain:
+        gait = _solve_step(problem, h, gait, chain)
+    return gait
+
+
+def _solve_step(problem, height: float, previous: Gait | None, chain: Sequence[float]) -> Gait:
+    gait = problem.solve(height, previous)
+    gait.meta["continuation"] = [h for h in chain if abs(h) < abs(height) - MATCH_TOL]
+    return gait
+
+
+def build_library(
+    heights: Sequence[float] | None = None,
+    out_dir: str | Path | None = None,
+    progress: bool | Callable[[int, int, Gait], None] = True,
+    *,
+    walker=None,
+    options: GaitOptions | None = None,
+) -> list[Gait]:
+    """Build the flat gait and the gait of every rise in `heights` (default
+    :data:`HEIGHTS`), up and down, by continuation, and write them with their index
+    to out_dir (None: the package's shipped folder).
+
+    progress: True prints a progress bar to stderr and the summary table to stdout;
+    a callable is called as progress(done, total, gait) after each gait; False is
+    silent. Returns the gaits, flat first, then up and down by increasing rise.
+    """
+    rises = sorted({float(h) for h in (HEIGHTS if heights is None else heights)})
+    bad = [h for h in rises if not (np.isfinite(h) and h > 0)]
+    if bad:
+        raise ConfigError(f"library heights must be rises > 0 [m]; got {bad}")
+    walker = walker if walker is not None else default_walker()
+    problem = gait_problem(walker, options or GaitOptions())
+    total = 1 + 2 * len(rises)
+    report = _progress_bar if progress is True else (progress or None)
+    t_start = time.perf_counter()
+
+    gaits: list[Gait] = []
+    flat = _solve_step(problem, 0.0, None, [0.0])
+    gaits.append(flat)
+    if report:
+        report(len(gaits), total, flat)
+    for sign in (1.0, -1.0):
+        previous = flat
+        for rise in rises:
+            height = sign * rise
+            chain = continuation_chain(height, rises)
+            previous = _solve_step(problem, height, previous, chain)
+            gaits.append(previous)
+            if report:
+                report(len(gaits), total, previous)
+
+    write_library(gaits, shipped_gait_dir() if out_dir is None else out_dir)
+    if progress is True:
+        sys.stderr.write(f"\n{total} gaits in {time.perf_counter() - t_start:.1f} s\n")
+        print(format_table(gaits))
+    return gaits
+
+
+def _solve_transition(walker, before: Gait, after: Gait, key: str) -> Gait:
+    gait = optimize_transition(walker, before, after)
+    gait.meta["key"] = key
+    return gait
+
+
+def build_transitions(
+    library: GaitLibrary,
+    out_dir: str | Path | None = None,
+    progress: bool = True,
+    *,
+    walker=None,
+) -> dict[tuple[float, float], Gait]:
+    """The transition step between every ordered pair of different gaits of `library`,
+    written to out_dir (None: the library's own transitions folder) with an index.json
+    of their figures. A pair whose optimization fails is listed in the index with its
+    IPOPT status and left out. Returns {(before, after): gait}."""
+    walker = walker if walker is not None else default_walker()
+    folder = Path(out_dir) if out_dir is not None else Path(library.path) / TRANSITION_DIR
+    gaits = list(library)
+    pairs = [(a, b) for a in gaits for b in gaits if a is not b]
+    done: dict[tuple[float, float], Gait] = {}
+    rows, t_start = [], time.perf_counter()
+    for i, (a, b) in enumerate(pairs, 1):
+        row = {
+            "from_m": a.height,
+            "to_m": b.height,
+            "file": transition_file_name(a.height, b.height),
+        }
+        try:
+            gait = _solve_transition(walker, a, b, transition_key(a, b))
+        except GaitError as exc:
+            row.update(status=str(exc), file=None)
+        else:
+            save_gait(gait, folder / row["file"])
+            done[(a.height, b.height)] = gait
+            m = gait.meta
+            row.update(
+                status=m["status"],
+                iterations=m["iterations"],
+                solve_s=round(m["solve_s"], 3),
+                cost=m["cost"],
+                max_abs_u=m["max_abs_u"],
+                reset_error=m["reset_error"],
+            )
+        rows.append(row)
+        if progress:
+            sys.stderr.write(
+                f"\r{i:3d}/{len(pairs)} transitions  {a.height:+.3f} -> {b.height:+.3f} m  "
+                f"{row['status'][:40]:<40}"
+            )
+            sys.stderr.flush()
+    index = {
+        "description": "transition steps T(a -> b) between the library's gaits",
+        "transitions": rows,
+    }
+    write_index(folder, index)
+    if progress:
+        failed = sum(r["file"] is None for r in rows)
+        sys.stderr.write(
+            f"\n{len(done)} transitions in {time.perf_counter() - t_start:.1f} s, {failed} failed\n"
+        )
+    return done
+
+
+def _progress_bar(done: int, total: int, gait: Gait) -> None:
+    width = 30
+    filled = round(width * done / total)
+    bar = "#" * filled + "-" * (width - filled)
+    label = f"{gait.height:+.3f} m {gait.direction}"
+    solve_s = gait.meta.get("solve_s", float("nan"))
+    sys.stderr.write(f"\r[{bar}] {done:2d}/{total}  {label:<14} {solve_s:5.2f} s")
+    sys.stderr.flush()
+
+
+def frost_comparison(index_path: str | Path | None = None) -> dict[float, dict] | None:
+    """FROST reference figures by signed stair height [m] (ascend > 0, descend < 0)
+    from its index.json (default: the reference folder beside this checkout), or None
+    when that file does not exist. Each value holds ipopt_iter, ipopt_cpu_s, umax,
+    step_length, duration."""
+    path = FROST_INDEX if index_path is None else Path(index_path)
+    if not path.is_file():
+        return None
+    out = {}
+    for row in json.loads(path.read_text()):
+        sign = 1.0 if row["direction"].startswith("asc") else -1.0
+        out[sign * float(row["stair_height"])] = {
+            key: row.get(key)
+            for key in ("ipopt_iter", "ipopt_cpu_s", "umax", "step_length", "duration")
+        }
+    return out
+
+
+def _frost_row(frost: dict[float, dict], height: float) -> dict | None:
+    for h, row in frost.items():
+        if abs(h - height) <= MATCH_TOL:
+            return row
+    return None
+
+
+def _range_cell(bounds) -> str:
+    if not bounds:
+        return "–"
+    return f"{bounds[0]:+.3f} to {bounds[1]:+.3f}"
+
+
+def format_table(gaits: Iterable[Gait], frost_index: str | Path | None = None) -> str:
+    """Markdown table of the gaits' figures (solve, cost, torque, step, posture and
+    contact margins at the nodes and midpoints); with the FROST reference's umax, IPOPT
+    iterations and CPU seconds beside them when its index.json exists."""
+    frost = frost_comparison(frost_index)
+    head = [
+        "height [m]",
+        "direction",
+        "status",
+        "iterations",
+        "solve [s]",
+        "cost",
+        "max \\|u\\| [N m]",
+        "step [m]",
+        "duration [s]",
+        "pitch [rad]",
+        "knee [rad]",
+        "hip z max [m]",
+        "max \\|lam_x\\|/lam_z",
+        "min lam_z [N]",
+    ]
+    if frost is not None:
+        head += ["FROST max \\|u\\|", "FROST iterations", "FROST cpu [s]"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for gait in gaits:
+        m = gait.meta
+        cells = [
+            f"{abs(gait.height):.3f}",
+            gait.direction,
+            str(m.get("status", "")),
+            str(m.get("iterations", "")),
+            f"{m.get('solve_s', float('nan')):.2f}",
+            f"{m.get('cost', float('nan')):.4f}",
+            f"{m.get('max_abs_u', float('nan')):.3f}",
+            f"{m.get('step_length_m', float('nan')):.3f}",
+            f"{m.get('duration_s', float('nan')):.2f}",
+            _range_cell(m.get("pitch_range_rad")),
+            _range_cell(m.get("knee_range_rad")),
+            f"{m.get('hip_z_max_m', float('nan')):.3f}",
+            f"{m.get('max_friction_ratio', float('nan')):.3f}",
+            f"{m.get('min_normal_force_N', float('nan')):.1f}",
+        ]
+        if frost is not None:
+            ref = _frost_row(frost, gait.height)
+            if ref is None:
+                cells += ["–", "–", "–"]
+            else:
+                cells += [f"{ref['umax']:.3f}", str(ref["ipopt_iter"]), f"{ref['ipopt_cpu_s']:.2f}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)

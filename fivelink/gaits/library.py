@@ -1,0 +1,309 @@
+"""The gait library: gaits by stair rise, and the steps between them, computed on demand.
+
+:class:`GaitLibrary` holds one periodic gait per rise (the shipped library: flat
+ground and the study's rises up and down) and looks up or computes, memoized in the
+process and cached on disk by content key: the gait of any rise in its range, the
+transition step T(a -> b), the step planned from a measured state, the late-reveal step.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Callable, Iterable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from .. import limits
+from ..errors import GaitLibraryError, StateError
+from ..robot.coordinates import NX
+from ..robot.model import default_walker
+from .gait import Gait, GaitOptions
+from .problems import (
+    PLAN_HELD_TORQUE,
+    REVEAL_RESET_WEIGHT,
+    gait_problem,
+    optimize_reveal,
+    optimize_transition,
+    plan_options,
+    reveal_node,
+)
+from .storage import (
+    INDEX_NAME,
+    REVEAL_DIR,
+    TRANSITION_DIR,
+    cached,
+    gait_file_name,
+    gait_key,
+    load_gait,
+    reveal_key,
+    shipped_gait_dir,
+    state_transition_key,
+    store,
+    transition_file_name,
+    transition_key,
+    user_cache,
+)
+
+__all__ = ["GaitLibrary", "DIRECTIONS", "default_library"]
+
+DIRECTIONS = ("up", "down", "flat")
+MATCH_TOL = limits.HEIGHT_TOL
+
+
+def _finite_state(x, what: str) -> np.ndarray:
+    x = np.ascontiguousarray(x, dtype=float)
+    if x.shape != (NX,) or not np.all(np.isfinite(x)):
+        raise StateError(f"{what} needs a finite start state ({NX},), got {x}")
+    return x
+
+
+class GaitLibrary:
+    """Gaits by stair rise and direction, loaded from a folder with index.json."""
+
+    def __init__(self, gaits: Iterable[Gait], path: Path | None = None):
+        self.path = path
+        """folder the gaits were loaded from (None if built in memory)"""
+        self._gaits: list[Gait] = sorted(gaits, key=_gait_order)
+        self._computed: dict[str, Gait] = {}  # gaits and transitions by their key
+
+    @classmethod
+    def load(cls, path: str | Path | None = None) -> GaitLibrary:
+        """The library in folder `path` (None: the gaits shipped with the package)."""
+        folder = shipped_gait_dir() if path is None else Path(path)
+        index_path = folder / INDEX_NAME
+        if not index_path.is_file():
+            raise GaitLibraryError(
+                f"no gait library at '{folder}': {INDEX_NAME} not found "
+                f"(build one with `fivelink gaits build --out DIR`)"
+            )
+        index = json.loads(index_path.read_text())
+        gaits = [load_gait(folder / row["file"]) for row in index["gaits"]]
+        return cls(gaits, folder)
+
+    @property
+    def heights(self) -> list[float]:
+        """Stair rises available [m], sorted (> 0; flat ground is get(0.0))."""
+        rises = sorted({abs(g.height) for g in self._gaits if g.direction != "flat"})
+        return rises
+
+    def available(self) -> list[tuple[float, str]]:
+        """(rise [m], direction) of every gait, flat first, then up, then down."""
+        return [(abs(g.height), g.direction) for g in self._gaits]
+
+    def get(self, height: float, direction: str | None = None) -> Gait:
+        """The gait of stair rise `height` [m] going `direction`.
+
+        direction "up" or "down": height > 0 is the rise (a signed height that agrees
+        with the direction is accepted too); "flat" or height 0: flat ground;
+        None: the sign of height decides (> 0 up, < 0 down, 0 flat).
+        Raises GaitLibraryError naming the bad value and listing what is available.
+        """
+        signed = self._signed_height(height, direction)
+        for gait in self._gaits:
+            if abs(gait.height - signed) <= MATCH_TOL:
+                return gait
+        want = "flat" if signed == 0 else ("up" if signed > 0 else "down")
+        rises = [abs(g.height) for g in self._gaits if g.direction == want]
+        listing = ", ".join(f"{r:g}" for r in rises) or "none"
+        raise GaitLibraryError(
+            f"no {want} gait for stair height {abs(signed):g} m; {want} heights available: "
+            f"{listing} m (all heights: {', '.join(f'{h:g}' for h in self.heights)} m, "
+            f"directions: {', '.join(self._directions())})"
+        )
+
+    def gait_at(self, height: float, walker=None) -> Gait:
+        """The periodic gait of any signed rise `height` [m] within the library's
+        range: the library's own, else optimized (about 1 s) from the nearest library
+        gait and cached by :func:`~fivelink.gaits.storage.gait_key`. Raises
+        GaitLibraryError for a rise outside the range, GaitError when the optimization
+        fails."""
+        signed = self._signed_height(height, None)
+        for gait in self._gaits:
+            if abs(gait.height - signed) <= MATCH_TOL:
+                return gait
+        levels = [g.height for g in self._gaits]
+        if not min(levels) - MATCH_TOL <= signed <= max(levels) + MATCH_TOL:
+            raise GaitLibraryError(
+                f"stair height {signed:+g} m is outside the gait library's range "
+                f"[{min(levels):+g}, {max(levels):+g}] m"
+            )
+        start = min(self._gaits, key=lambda g: abs(g.height - signed))
+        key = gait_key(start, signed)
+        path = user_cache("gaits") / f"{gait_file_name(signed)[:-4]}_{key[:16]}.npz"
+
+        def solve() -> Gait:
+            options = GaitOptions(**start.meta.get("options", {}))
+            problem = gait_problem(walker or default_walker(), options)
+            gait = problem.solve(signed, start)
+            gait.meta["solved_from"] = start.height
+            return gait
+
+        return self._memoized(key, [path], solve)
+
+    def transition(self, before: float, after: float, walker=None) -> Gait:
+        """The transition step T(a -> b) from the gait of signed rise `before` to that
+        of `after` [m]: starts where the gait of a starts, lands on the stair of b, and
+        its impact leads to the start of the gait of b (the periodic gait when a = b).
+        Looked up in this library's transitions folder, then in the user cache (keyed by
+        :func:`~fivelink.gaits.storage.transition_key`, so a rebuilt gait never meets a
+        stale transition), else computed (about 1 s) and cached. Raises GaitLibraryError
+        for a rise outside the range, GaitError when the optimization fails."""
+        a, b = self.gait_at(before, walker), self.gait_at(after, walker)
+        if a is b:
+            return b
+        key = transition_key(a, b)
+        name = transition_file_name(a.height, b.height)
+        candidates = [self.path / TRANSITION_DIR / name] if self.path else []
+        candidates.append(user_cache(TRANSITION_DIR) / f"{name[:-4]}_{key[:16]}.npz")
+        return self._memoized(
+            key, candidates, lambda: optimize_transition(walker or default_walker(), a, b)
+        )
+
+    def transition_from(
+        self, start: np.ndarray, before: float, after: float, shift: float = 0.0, walker=None
+    ) -> Gait:
+        """The step from the state `start` (14,, stance frame) where a step on a
+        stair of rise `before` [m] left the walker, with its stance toe `shift` [m] past
+        its planned landing point, onto the stair of `after`: it lands on the planned
+        point and its impact leads near the start of the gait of `after` (the reset
+        error weighted in the cost: landing elsewhere than a step length ahead changes
+        the posture at the impact), with the plan margins
+        (:func:`~fivelink.gaits.problems.plan_options`). Computed (about 1 s) and cached
+        by its key. Raises StateError for a non-finite start or shift, GaitLibraryError
+        for a rise outside the range, GaitError when the optimization fails."""
+        a, b = self.gait_at(before, walker), self.gait_at(after, walker)
+        start = _finite_state(start, "a transition")
+        if not np.isfinite(shift):
+            raise StateError(f"a transition needs a finite shift [m], got {shift}")
+        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT)
+        path = user_cache(TRANSITION_DIR) / f"state_{key[:16]}_to_{gait_file_name(b.height)}"
+
+        def solve() -> Gait:
+            return optimize_transition(
+                walker or default_walker(),
+                a,
+                b,
+                options=plan_options(b),
+                start=start,
+                shift=shift,
+                reset_weight=REVEAL_RESET_WEIGHT,
+                held_torque=PLAN_HELD_TORQUE,
+            )
+
+        return self._memoized(key, [path], solve)
+
+    def reveal(
+        self,
+        before: float | Gait,
+        after: float,
+        preview_s: float,
+        walker=None,
+        reset_weight: float | None = REVEAL_RESET_WEIGHT,
+        start: np.ndarray | None = None,
+    ) -> Gait:
+        """The late-reveal step: the gait of signed rise `before` (or the step
+        `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
+        before the planned touchdown, then onto the stair of `after`, its impact leading
+        near the start of its gait (to ``meta["reset_state"]``); from `start` (14,, the
+        walker's own state at the reveal, stance frame) when given. The walked step
+        itself when it already lands on `after`. Computed (about 0.1 s) and cached by
+        :func:`~fivelink.gaits.storage.reveal_key`. Raises ConfigError for a preview
+        that is not a late reveal, GaitLibraryError for a rise outside the range,
+        GaitError when the optimization fails."""
+        a = before if isinstance(before, Gait) else self.gait_at(before, walker)
+        b = self.gait_at(after, walker)
+        if abs(a.height - b.height) <= MATCH_TOL:
+            return a
+        options = plan_options(b)
+        node = reveal_node(preview_s, options)
+        if start is not None:
+            start = _finite_state(start, "a reveal")
+        key = reveal_key(a, b, node, reset_weight, start)
+        t_r = options.duration * node / (options.nodes - 1)
+        name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
+
+        def solve() -> Gait:
+            return optimize_reveal(
+                walker or default_walker(),
+                a,
+                b,
+                preview_s,
+                options=options,
+                reset_weight=reset_weight,
+                start=start,
+                held_torque=PLAN_HELD_TORQUE,
+            )
+
+        return self._memoized(key, [user_cache(REVEAL_DIR) / name], solve)
+
+    def _memoized(self, key: str, paths: list[Path], solve: Callable[[], Gait]) -> Gait:
+        """The gait of this key: computed earlier in this process, else stored under
+        its key at one of `paths`, else solve(), keyed and stored at the last of `paths`
+        (solve's errors propagate)."""
+        if key in self._computed:
+            return self._computed[key]
+        for path in paths:
+            gait = cached(path, key)
+            if gait is not None:
+                break
+        else:
+            gait = solve()
+            gait.meta["key"] = key
+            store(gait, paths[-1])
+        self._computed[key] = gait
+        return gait
+
+    def _directions(self) -> list[str]:
+        present = {g.direction for g in self._gaits}
+        return [d for d in DIRECTIONS if d in present]
+
+    def _signed_height(self, height: float, direction: str | None) -> float:
+        try:
+            h = float(height)
+        except (TypeError, ValueError):
+            raise GaitLibraryError(f"stair height must be a number, got {height!r}") from None
+        if not np.isfinite(h):
+            raise GaitLibraryError(f"stair height must be finite, got {height!r}")
+        if direction is None:
+            return h
+        if direction not in DIRECTIONS:
+            raise GaitLibraryError(
+                f"unknown direction {direction!r}; directions: {', '.join(DIRECTIONS)} "
+                f"(available in this library: {', '.join(self._directions())})"
+            )
+        if direction == "flat" or abs(h) <= MATCH_TOL:
+            if abs(h) > MATCH_TOL:
+                raise GaitLibraryError(
+                    f"direction 'flat' needs height 0, got {h:g} m; heights for 'up' and "
+                    f"'down': {', '.join(f'{r:g}' for r in self.heights)} m"
+                )
+            return 0.0
+        sign = 1.0 if direction == "up" else -1.0
+        if h < 0 and direction == "up":
+            raise GaitLibraryError(
+                f"stair height {h:g} m is negative but direction is 'up': give the rise "
+                f"(> 0) with 'up' or 'down'; heights: {', '.join(f'{r:g}' for r in self.heights)}"
+            )
+        return sign * abs(h)
+
+    def __len__(self) -> int:
+        return len(self._gaits)
+
+    def __iter__(self) -> Iterator[Gait]:
+        return iter(self._gaits)
+
+    def __repr__(self) -> str:
+        where = f" from '{self.path}'" if self.path else ""
+        return f"GaitLibrary({len(self)} gaits{where}; rises {self.heights} m up and down)"
+
+
+def _gait_order(gait: Gait) -> tuple[int, float]:
+    return (DIRECTIONS.index(gait.direction) if gait.direction != "flat" else -1, abs(gait.height))
+
+
+@functools.cache
+def default_library() -> GaitLibrary:
+    """The shipped library, loaded once per process."""
+    return GaitLibrary.load()

@@ -1,0 +1,469 @@
+"""The gait NLPs: the periodic gait, the transition step T(a -> b), the late-reveal step.
+
+Each is :class:`~fivelink.gaits.collocation.StepNLP` with its own parameters and
+boundary conditions, built once per walker and options (about 1 s) and solved many
+times (the problem objects are kept for the life of the process):
+
+- :class:`GaitProblem`: the periodic step of a stair rise (a parameter); its impact,
+  relabel and re-basing lead back to its own start.
+- :class:`TransitionProblem`: from the start x_0(a) of one gait (or a given state) onto
+  the stair of rise b, its impact leading to x_0(b) (exactly, or with the reset error
+  weighted in the cost).
+- :class:`RevealProblem`: the transition with everything before the reveal fixed to
+  the walked past and a free remaining duration (perception preview).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import casadi as ca
+import numpy as np
+
+from .. import limits
+from ..errors import ConfigError, StateError
+from ..robot.coordinates import NQ, NU, NX, reset_map
+from .bezier import fit_bezier
+from .collocation import Rows, StepNLP
+from .gait import Gait, GaitOptions, blend_gaits
+
+__all__ = [
+    "GaitProblem",
+    "TransitionProblem",
+    "RevealProblem",
+    "gait_problem",
+    "transition_problem",
+    "reveal_problem",
+    "optimize_gait",
+    "optimize_transition",
+    "optimize_reveal",
+    "transition_options",
+    "plan_options",
+    "transition_guess",
+    "reveal_node",
+    "cold_start_guess",
+    "REVEAL_RESET_WEIGHT",
+    "REVEAL_TAIL_SCALE",
+    "TRANSITION_EXTRA_DEGREE",
+    "PLAN_HELD_TORQUE",
+]
+
+# ------------------------------------------------------------------ cold start
+# Start of a 0.75 m step on flat ground: torso pitch, stance hip and knee, swing hip and
+# knee [rad] (stance leg ahead of the hip, swing leg behind).
+_START_ANGLES = np.array([0.12, 2.17, 0.50, 3.09, 0.71])
+_SWING_KNEE_LIFT = 0.6  # extra swing-knee bend at mid-step in the guess [rad]
+
+
+def _pose_on_toe(walker, angles: np.ndarray) -> np.ndarray:
+    """q (7,) with the given pitch and joint angles (5,) and the stance toe at the origin."""
+    q = np.concatenate([[0.0, 0.0], angles])
+    q[:2] -= np.array(walker.p_stance(q)).ravel()
+    return q
+
+
+def cold_start_guess(walker, height: float = 0.0, options: GaitOptions | None = None) -> Gait:
+    """An initial guess that needs no stored gait: the actuated joints move linearly
+    from a start pose to its mirror image (legs swapped), the swing knee bends by up to
+    0.6 rad more at mid-step, the pitch stays constant, the base follows from the pinned
+    stance toe; velocities and accelerations by differentiation, torques zero."""
+    opt = options or GaitOptions()
+    nodes, T = opt.nodes, opt.duration
+    s_all = np.linspace(0.0, 1.0, 2 * nodes - 1)  # nodes and midpoints
+    start = _START_ANGLES[1:]
+    end = start[[2, 3, 0, 1]]
+    joints = start[:, None] * (1 - s_all) + end[:, None] * s_all
+    joints[3] += _SWING_KNEE_LIFT * np.sin(np.pi * s_all)
+    pitch = _START_ANGLES[0]
+    q = np.array([_pose_on_toe(walker, np.r_[pitch, j]) for j in joints.T]).T
+    t_all = s_all * T
+    dq = np.gradient(q, t_all, axis=1)
+    ddq = np.gradient(dq, t_all, axis=1)
+    x_all = np.vstack([q, dq])
+    return Gait(
+        height=height,
+        t=t_all[::2],
+        x=x_all[:, ::2],
+        u=np.zeros((NU, nodes)),
+        x_mid=x_all[:, 1::2],
+        u_mid=np.zeros((NU, nodes - 1)),
+        dx=np.vstack([dq, ddq])[:, ::2],
+        lam=np.zeros((2, nodes)),
+        bezier=fit_bezier(joints, s_all, opt.bezier_degree),
+        meta={"status": "cold start guess"},
+    )
+
+
+class GaitProblem(StepNLP):
+    """The periodic gait NLP for one walker and one set of options, built once;
+    :meth:`solve` takes the stair height as a parameter (the rise behind the stance
+    stair and the rise ahead are both the height, and the reset map must send the
+    touchdown state to the step's own start state)."""
+
+    _name = "gait"
+
+    def _parameters(self, v: dict) -> tuple:
+        height = ca.SX.sym("h")
+        return height, height, height, v["x"][:, 0], 0.0
+
+    def _start_rows(self, X, rows: Rows) -> None:
+        q0, dq0 = X[:NQ, 0], X[NQ:, 0]
+        rows.equal(self.walker.p_stance(q0))
+        rows.equal(ca.mtimes(self.walker.J(q0), dq0))
+
+    def solve(self, height: float, initial: Gait | None = None) -> Gait:
+        """Optimal gait for stair rise `height` [m] from the initial guess `initial`
+        (None: :func:`cold_start_guess`). Raises GaitError when IPOPT fails."""
+        height = float(height)
+        if not math.isfinite(height):
+            raise StateError(f"stair height must be finite, got {height}")
+        if initial is None:
+            initial = cold_start_guess(self.walker, height, self.options)
+        w, meta = self._run(
+            self.initial_vector(initial),
+            height,
+            (self._lbw, self._ubw),
+            f"gait optimization for stair height {height:+.3f} m",
+        )
+        return self._gait(height, w, meta)
+
+
+class TransitionProblem(StepNLP):
+    """The NLP of a transition step T(a -> b) for one walker and one set of options,
+    built once; :meth:`solve` takes the periodic gaits of the rises a and b.
+
+    The step starts at x_0(a), the start state of the periodic gait of rise a: the
+    first node is fixed by its variable bounds (IPOPT takes fixed variables out of the
+    problem, so it starts there exactly; the stance toe is then pinned by x_0(a)
+    itself). The swing toe starts at (-L, -a), the stair behind the stance stair has
+    its top at -a, the next stair at b, and the swing toe lands on it at (L, b). The
+    touchdown state, through the impact, the relabel and the re-basing, must equal
+    x_0(b), the start state of the periodic gait of rise b. Every other row is the
+    periodic gait's. NLP parameters: [a, b, x_0(b) (14)]; for a = b the periodic gait of
+    a is feasible and optimal (the periodic NLP with its start fixed at its optimum).
+    """
+
+    _name = "transition"
+    _what = "transition gait"
+
+    def __init__(
+        self,
+        walker,
+        options: GaitOptions | None = None,
+        reset_weight: float | None = None,
+        held_torque: bool = False,
+    ):
+        if reset_weight is not None and not reset_weight > 0:
+            raise ConfigError(f"reset weight must be > 0 or None, got {reset_weight}")
+        self._reset_weight = reset_weight
+        self._held_torque = bool(held_torque)
+        super().__init__(walker, options)
+
+    def _guess(self, before: Gait, after: Gait) -> Gait:
+        return transition_guess(before, after)
+
+    def _parameters(self, v: dict) -> tuple:
+        params = ca.SX.sym("p", 3 + NX)
+        return params, params[0], params[1], params[3:], params[2]
+
+    def _start_rows(self, X, rows: Rows) -> None:
+        """None: the bounds fix the whole initial node."""
+
+    def solve(
+        self,
+        before: Gait,
+        after: Gait,
+        initial: Gait | None = None,
+        start: np.ndarray | None = None,
+        shift: float = 0.0,
+    ) -> Gait:
+        """The transition from the gait `before` (rise a; this step starts at its start
+        state, or at `start` (14,) when given, e.g. the walker's own state after an
+        impact) to the periodic gait `after` (rise b; this step's impact leads to its
+        start state), from the initial guess `initial` (None: :func:`transition_guess`).
+        `shift` [m]: how far the stance toe stands past its planned landing point (the
+        step then lands at L - shift, on the planned point). The result has height b,
+        meta["from_height"] = a, meta["to_height"] = b, meta["shift_m"] = shift.
+        Raises GaitError when IPOPT fails."""
+        if not (math.isfinite(shift) and abs(shift) < self.options.nose_setback):
+            raise StateError(
+                f"shift {shift} m: the stance toe must stand within the nose setback "
+                f"({self.options.nose_setback} m) of its planned landing point"
+            )
+        if "from_height" in after.meta:
+            raise StateError(
+                f"after must be a periodic gait; got the step "
+                f"{after.meta['from_height']:+.3f} -> {after.meta['to_height']:+.3f} m"
+            )
+        a, b = before.height, after.height
+        x_target = after.x[:, 0]
+        if initial is None:
+            initial = self._guess(before, after)
+        lbw, ubw = self._fixed_bounds(before)
+        first = self._blocks["x"][0] + NX * self._free  # the first free node's state
+        if start is not None:
+            start = np.asarray(start, dtype=float)
+            if start.shape != (NX,) or not np.all(np.isfinite(start)):
+                raise StateError(f"start must be a finite state of shape ({NX},), got {start}")
+            lbw[first : first + NX] = ubw[first : first + NX] = start
+        x_start = lbw[first : first + NX].copy()
+        w, meta = self._run(
+            self.initial_vector(initial),
+            np.r_[a, b, shift, x_target],
+            (lbw, ubw),
+            f"{self._what} from stair height {a:+.3f} m to {b:+.3f} m",
+        )
+        meta.update(from_height=a, to_height=b, shift_m=float(shift))
+        gait = self._gait(b, w, meta, target=x_target)
+        gait.meta["start_error"] = float(np.abs(gait.x[:, self._free] - x_start).max())
+        gait.meta["reset_state"] = reset_map(self.walker, gait.x[:, -1])[0].tolist()
+        return gait
+
+
+REVEAL_RESET_WEIGHT = 100.0
+"""Weight of the squared reset error (rad, rad/s) in a late-reveal step's cost."""
+REVEAL_TAIL_SCALE = (0.5, 2.0)
+"""Bounds of a late-reveal step's duration after the reveal, in multiples of the
+assumed gait's rest of the step (0.15-0.6 s for a reveal 0.3 s before touchdown)."""
+
+
+class RevealProblem(TransitionProblem):
+    """The NLP of a late-reveal step: the walker has walked the periodic gait of rise a
+    up to node `node` (time t_r = node T / K) when it learns that the stair it steps
+    onto has rise b. Everything up to t_r is fixed to the gait of a by the variable
+    bounds (nodes before `node` with their torques, accelerations and forces, the
+    intervals before it, and the state at `node`); from t_r on it is the transition
+    step's NLP: its rows at the free nodes and intervals, the swing toe over the
+    stairs of rises a (behind) and b (ahead), touchdown on b, and the impact leading to
+    x_0(b). The joints follow Bezier polynomials in the phase s = (t - t_r) / (T - t_r)
+    of the free part (``meta["bezier_start_s"] = t_r``); the cost is the whole step's
+    (the fixed part adds a constant). The free part's duration is a decision variable
+    (:data:`REVEAL_TAIL_SCALE`): a walker that learns late of a lower stair may take
+    longer to come down to it, so the step ends at t_r plus that duration and its node
+    times are not uniform.
+
+    With the reveal 0.3 s before touchdown, the exact reset onto x_0(b) is infeasible
+    for 15 of the 20 ordered pairs of rises in {0, +-0.075, +-0.15} m (IPOPT:
+    infeasible), so by default (`reset_weight`) the reset error enters the cost with
+    that weight instead, and the walker starts its next step near, not at, x_0(b);
+    ``meta["reset_error"]`` says how near. ``reset_weight=None``: the exact reset."""
+
+    _name = "reveal"
+    _what = "late-reveal step"
+
+    def __init__(
+        self,
+        walker,
+        options: GaitOptions | None = None,
+        node: int = 1,
+        reset_weight: float | None = REVEAL_RESET_WEIGHT,
+        held_torque: bool = False,
+    ):
+        K = (options or GaitOptions()).nodes - 1
+        if not 1 <= node <= K - 2:
+            raise ConfigError(f"reveal node must be in [1, {K - 2}] (K = {K}), got {node}")
+        self._free = int(node)
+        rest = (options or GaitOptions()).duration * (K - node) / K
+        self._tail_range = (REVEAL_TAIL_SCALE[0] * rest, REVEAL_TAIL_SCALE[1] * rest)
+        super().__init__(walker, options, reset_weight, held_torque)
+
+    def _guess(self, before: Gait, after: Gait) -> Gait:
+        """The gait of a up to the reveal, then moving linearly in the phase onto the
+        gait of b at touchdown."""
+        s_r = self._free / (self.options.nodes - 1)
+        return blend_gaits(before, after, lambda s: np.clip((s - s_r) / (1 - s_r), 0.0, 1.0))
+
+    def solve(
+        self,
+        before: Gait,
+        after: Gait,
+        initial: Gait | None = None,
+        start: np.ndarray | None = None,
+    ) -> Gait:
+        """The late-reveal step from the gait `before` (rise a, walked up to the reveal;
+        any step on this problem's grid) onto the periodic gait `after` (rise b), its
+        impact leading to meta["reset_state"]. `start` (14,): the state at the reveal
+        (the walker's own, measured) instead of before's; the step then goes on from
+        there, and before only fills in the past. The result has height b,
+        meta["from_height"] = a, meta["to_height"] = b, meta["reveal_s"] = t_r and
+        meta["past_error"], the largest deviation from `before` before the reveal.
+        Raises GaitError when IPOPT fails."""
+        shift = before.meta.get("shift_m", 0.0)
+        gait = super().solve(before, after, initial, start=start, shift=shift)
+        f = self._free
+        past = np.abs(gait.x[:, :f] - before.x[:, :f]).max()
+        gait.meta.update(reveal_s=self._bezier_start(), past_error=float(past))
+        return gait
+
+
+_PROBLEMS: dict = {}
+
+
+def _problem(cls, walker, options: GaitOptions | None, *args):
+    options = options or GaitOptions()
+    key = (cls, id(walker), options, *args)
+    problem = _PROBLEMS.get(key)
+    if problem is None or problem.walker is not walker:
+        problem = _PROBLEMS[key] = cls(walker, options, *args)
+    return problem
+
+
+def gait_problem(walker, options: GaitOptions | None = None) -> GaitProblem:
+    """The :class:`GaitProblem` of this walker and these options, built on first use
+    and kept for the life of the process."""
+    return _problem(GaitProblem, walker, options)
+
+
+def transition_problem(
+    walker,
+    options: GaitOptions | None = None,
+    reset_weight: float | None = None,
+    held_torque: bool = False,
+) -> TransitionProblem:
+    """The :class:`TransitionProblem` of this walker, these options, this reset weight
+    (None: exact reset) and held-torque rows, built on first use and kept for the life
+    of the process."""
+    return _problem(TransitionProblem, walker, options, reset_weight, bool(held_torque))
+
+
+def optimize_gait(
+    walker,
+    height: float,
+    *,
+    nodes: int = 21,
+    duration: float = 1.0,
+    bezier_degree: int = 5,
+    initial: Gait | None = None,
+    **options,
+) -> Gait:
+    """Optimal periodic step for stair rise `height` [m] (> 0 up, < 0 down, 0 flat).
+
+    `initial`: the initial guess (a Gait on any grid, e.g. the solution for a nearby
+    height), None for :func:`cold_start_guess`. Further keyword arguments are
+    :class:`GaitOptions` fields. Raises :class:`~fivelink.errors.GaitError` with
+    IPOPT's status when the optimization fails.
+    """
+    opts = GaitOptions(nodes=nodes, duration=duration, bezier_degree=bezier_degree, **options)
+    return gait_problem(walker, opts).solve(height, initial)
+
+
+TRANSITION_EXTRA_DEGREE = 2
+"""Bezier degree a transition step adds to its periodic gaits'. A periodic step chooses
+its start; a transition's start is fixed (positions and rates), which takes two of
+each joint polynomial's coefficients, and its end is fixed by the next gait's start
+through the impact, which takes two more: with degree 5 the up-to-landing transitions
+(0.10 -> 0 m, 0.10 -> -0.05 m) are infeasible, with degree 7 every pair tried solves."""
+
+
+PLAN_HELD_TORQUE = True
+"""Steps planned during a climb keep the new stance toe's force in the design cone
+under the touchdown torque held through the impact (see :class:`TransitionProblem`)."""
+
+
+def plan_options(after: Gait) -> GaitOptions:
+    """Options of a step planned during a climb towards the gait `after`: its
+    transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
+    :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`), against the model's errors."""
+    return replace(
+        transition_options(after),
+        mu_design=limits.MU_PLAN,
+        normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
+    )
+
+
+def transition_options(gait: Gait) -> GaitOptions:
+    """The options of a transition step between gaits built like `gait`: its own
+    options with :data:`TRANSITION_EXTRA_DEGREE` more Bezier degree."""
+    known = {f for f in GaitOptions.__dataclass_fields__}
+    stored = {k: v for k, v in gait.meta.get("options", {}).items() if k in known}
+    base = GaitOptions(**stored)
+    return replace(base, bezier_degree=base.bezier_degree + TRANSITION_EXTRA_DEGREE)
+
+
+def optimize_transition(
+    walker,
+    before: Gait,
+    after: Gait,
+    *,
+    initial: Gait | None = None,
+    options: GaitOptions | None = None,
+    start: np.ndarray | None = None,
+    shift: float = 0.0,
+    reset_weight: float | None = None,
+    held_torque: bool = False,
+) -> Gait:
+    """Optimal transition step T(a -> b) from the periodic gait `before` (rise a) to the
+    periodic gait `after` (rise b): starts at before's start state (or at the state
+    `start`, with the stance toe `shift` [m] past its planned landing point), lands on
+    the stair of rise b, and its impact leads to after's start state (see
+    :class:`TransitionProblem`). A shift changes the step length, which the joint
+    angles of after's start fix: such a step needs a `reset_weight` (the reset error
+    in the cost) to be feasible. `initial`: the initial guess, None for
+    :func:`transition_guess`; `options`: None for :func:`transition_options` of
+    `after`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's status when the
+    optimization fails."""
+    options = options or transition_options(after)
+    problem = transition_problem(walker, options, reset_weight, held_torque)
+    return problem.solve(before, after, initial, start, shift)
+
+
+def transition_guess(before: Gait, after: Gait) -> Gait:
+    """The initial guess of a transition T(a -> b): the gait of rise a at its start,
+    moving linearly in the phase onto the gait of rise b at touchdown."""
+    return blend_gaits(before, after, lambda s: s)
+
+
+def reveal_node(preview_s: float, options: GaitOptions) -> int:
+    """The node of a late-reveal step whose rise becomes known `preview_s` [s] before
+    the step's planned end: the last node at or before T - preview_s (the walker has
+    followed the assumed gait at least that far). Raises ConfigError when that leaves
+    fewer than two intervals after it or no node before it (preview >= T is not a late
+    reveal: the rise is known at the start, a transition step)."""
+    K, T = options.nodes - 1, options.duration
+    node = math.floor((T - preview_s) / (T / K) + 1e-9)
+    if not 1 <= node <= K - 2:
+        raise ConfigError(
+            f"a preview of {preview_s:g} s puts the reveal at node {node}; a late reveal "
+            f"needs a preview in [{2 * T / K:g}, {T - T / K:g}] s for {K} intervals of "
+            f"{T / K:g} s"
+        )
+    return node
+
+
+def reveal_problem(
+    walker,
+    options: GaitOptions,
+    node: int,
+    reset_weight: float | None = REVEAL_RESET_WEIGHT,
+    held_torque: bool = False,
+) -> RevealProblem:
+    """The :class:`RevealProblem` of this walker, these options, this reveal node,
+    reset weight and held-torque rows, built on first use and kept for the life of the
+    process."""
+    return _problem(RevealProblem, walker, options, int(node), reset_weight, bool(held_torque))
+
+
+def optimize_reveal(
+    walker,
+    before: Gait,
+    after: Gait,
+    preview_s: float,
+    *,
+    initial: Gait | None = None,
+    options: GaitOptions | None = None,
+    reset_weight: float | None = REVEAL_RESET_WEIGHT,
+    start: np.ndarray | None = None,
+    held_torque: bool = False,
+) -> Gait:
+    """Optimal late-reveal step (see :class:`RevealProblem`): the periodic gait
+    `before` (rise a) walked until the rise b of `after` becomes known, `preview_s` [s]
+    before the planned touchdown (at :func:`reveal_node`), then onto the stair of rise b
+    with the impact leading to the start of `after`. `options`: None for
+    :func:`transition_options` of `after`. `start`: the state at the reveal when it is
+    not before's (the walker's own). Raises GaitError when IPOPT fails, ConfigError for
+    a preview that is not a late reveal."""
+    options = options or transition_options(after)
+    node = reveal_node(preview_s, options)
+    problem = reveal_problem(walker, options, node, reset_weight, held_torque)
+    return problem.solve(before, after, initial, start)

@@ -1,0 +1,234 @@
+"""Gaits as files: one ``.npz`` per gait (arrays, height, metadata as JSON) and an
+``index.json`` per folder; file names; the content keys that tell a stored step from a
+stale one; the user cache of steps computed on demand."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+import sys
+from collections.abc import Sequence
+from dataclasses import asdict
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .. import limits
+from ..fileio import atomic_write, cache_dir, json_default, write_text
+from .gait import Gait
+from .problems import PLAN_HELD_TORQUE, REVEAL_TAIL_SCALE, plan_options, transition_options
+
+__all__ = [
+    "INDEX_NAME",
+    "TRANSITION_DIR",
+    "REVEAL_DIR",
+    "shipped_gait_dir",
+    "gait_file_name",
+    "transition_file_name",
+    "save_gait",
+    "load_gait",
+    "write_library",
+    "write_index",
+    "transition_key",
+    "state_transition_key",
+    "reveal_key",
+    "gait_key",
+    "user_cache",
+    "cached",
+    "store",
+]
+
+INDEX_NAME = "index.json"
+TRANSITION_DIR = "transitions"
+"""subfolder of a library (and of the user cache) with its transition steps"""
+REVEAL_DIR = "reveals"
+"""subfolder of the user cache with the late-reveal steps"""
+_ARRAYS = ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier")
+_GAIT_FILE = re.compile(r"^(flat|(up|down)_\d+\.\d{3})\.npz$")
+
+
+def shipped_gait_dir() -> Path:
+    """The folder of the gaits shipped with the package."""
+    return Path(str(resources.files("fivelink") / "data" / "gaits"))
+
+
+def gait_file_name(height: float) -> str:
+    """File name of the gait of signed rise `height` [m]: flat.npz, up_0.050.npz, ..."""
+    if abs(height) < limits.HEIGHT_TOL:
+        return "flat.npz"
+    return f"{'up' if height > 0 else 'down'}_{abs(height):.3f}.npz"
+
+
+def transition_file_name(before: float, after: float) -> str:
+    """File name of the transition from rise `before` to rise `after` [m]:
+    up_0.100_to_flat.npz, ..."""
+    return f"{gait_file_name(before)[:-4]}_to_{gait_file_name(after)}"
+
+
+# ------------------------------------------------------------------ files
+def save_gait(gait: Gait, path: str | Path) -> None:
+    """Write a gait as .npz (arrays, height, metadata as JSON), atomically."""
+    arrays = {name: getattr(gait, name) for name in _ARRAYS}
+    meta = json.dumps(gait.meta, default=json_default)
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, height=np.array(gait.height), meta=np.array(meta), **arrays)
+
+    atomic_write(path, write)
+
+
+def load_gait(path: str | Path) -> Gait:
+    """Read a gait written by :func:`save_gait`."""
+    with np.load(Path(path), allow_pickle=False) as data:
+        arrays = {name: data[name] for name in _ARRAYS}
+        height = float(data["height"])
+        meta = json.loads(str(data["meta"]))
+    return Gait(height=height, meta=meta, **arrays)
+
+
+_INDEX_KEYS = (
+    "status",
+    "iterations",
+    "solve_s",
+    "cost",
+    "max_abs_u",
+    "step_length_m",
+    "duration_s",
+    "touchdown_z_m",
+    "max_toe_drift_m",
+    "reset_error",
+    "min_normal_force_N",
+    "max_friction_ratio",
+    "impulse_friction_ratio",
+    "pitch_range_rad",
+    "knee_range_rad",
+    "hip_z_max_m",
+    "continuation",
+)
+
+
+def _index_row(gait: Gait) -> dict:
+    row = {"file": gait_file_name(gait.height), "height": gait.height, "direction": gait.direction}
+    row.update({key: gait.meta.get(key) for key in _INDEX_KEYS})
+    return row
+
+
+def write_index(folder: str | Path, index: dict) -> Path:
+    """Write a folder's index.json atomically."""
+    text = json.dumps(index, indent=1, default=json_default) + "\n"
+    return write_text(Path(folder) / INDEX_NAME, text)
+
+
+def write_library(gaits: Sequence[Gait], out_dir: str | Path) -> Path:
+    """Write the gaits and their index.json into out_dir (atomically, file by file);
+    remove gait files of earlier builds that this one does not hold. Returns the index."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = set()
+    for gait in gaits:
+        name = gait_file_name(gait.height)
+        save_gait(gait, out_dir / name)
+        names.add(name)
+    index = {
+        "description": "RABBIT stair gaits: one impact-consistent step per stair rise",
+        "heights_m": sorted({round(abs(g.height), 12) for g in gaits if g.height != 0}),
+        "options": gaits[0].meta.get("options", {}) if gaits else {},
+        "gaits": [_index_row(g) for g in gaits],
+    }
+    index_path = write_index(out_dir, index)
+    for stale in out_dir.iterdir():
+        if _GAIT_FILE.match(stale.name) and stale.name not in names:
+            stale.unlink()
+    return index_path
+
+
+# ------------------------------------------------------------------ keys
+def _digest_gait(digest, gait: Gait) -> None:
+    for name in _ARRAYS:
+        digest.update(np.ascontiguousarray(getattr(gait, name), dtype=float).tobytes())
+
+
+def transition_key(before: Gait, after: Gait) -> str:
+    """SHA-256 of what a transition step depends on: the two gaits' arrays and the
+    transition options. A stored transition whose key differs from its gaits' is stale."""
+    digest = hashlib.sha256()
+    _digest_gait(digest, before)
+    _digest_gait(digest, after)
+    digest.update(json.dumps(asdict(transition_options(after)), sort_keys=True).encode())
+    return digest.hexdigest()
+
+
+def _plan_digest(digest, after: Gait) -> None:
+    """Add what a step planned during a climb towards `after` is built with."""
+    digest.update(json.dumps(asdict(plan_options(after)), sort_keys=True).encode())
+    digest.update(repr(PLAN_HELD_TORQUE).encode())
+
+
+def state_transition_key(
+    before: Gait, after: Gait, start: np.ndarray, shift: float, reset_weight: float
+) -> str:
+    """SHA-256 of a step planned from the state `start` (its bytes), with the stance toe
+    `shift` [m] past its landing point, towards `after` with that reset weight."""
+    digest = hashlib.sha256(transition_key(before, after).encode())
+    digest.update(np.ascontiguousarray(start, dtype=float).tobytes())
+    digest.update(repr((float(shift), reset_weight)).encode())
+    _plan_digest(digest, after)
+    return digest.hexdigest()
+
+
+def reveal_key(
+    before: Gait,
+    after: Gait,
+    node: int,
+    reset_weight: float | None,
+    start: np.ndarray | None = None,
+) -> str:
+    """SHA-256 of what a late-reveal step depends on: its transition key, its options
+    (:func:`~fivelink.gaits.problems.plan_options`), the reveal node, the reset weight,
+    and the walker's state at the reveal when the step starts from it."""
+    digest = hashlib.sha256(transition_key(before, after).encode())
+    _plan_digest(digest, after)
+    shift = before.meta.get("shift_m", 0.0)
+    digest.update(json.dumps([int(node), reset_weight, REVEAL_TAIL_SCALE, shift]).encode())
+    key = digest.hexdigest()
+    if start is None:
+        return key
+    start = np.ascontiguousarray(start, dtype=float)
+    return hashlib.sha256((key + start.tobytes().hex()).encode()).hexdigest()
+
+
+def gait_key(start: Gait, height: float) -> str:
+    """SHA-256 of what a gait computed on demand depends on: the library gait it is
+    solved from (arrays and options) and its rise."""
+    digest = hashlib.sha256()
+    _digest_gait(digest, start)
+    digest.update(json.dumps(start.meta.get("options", {}), sort_keys=True).encode())
+    digest.update(repr(float(height)).encode())
+    return digest.hexdigest()
+
+
+# ------------------------------------------------------------------ user cache
+def user_cache(kind: str) -> Path:
+    """Where steps computed on demand are kept: subfolder `kind` of the package's
+    private cache folder (:func:`fivelink.fileio.cache_dir`)."""
+    return cache_dir() / kind
+
+
+def cached(path: Path, key: str) -> Gait | None:
+    """The gait stored at path when its key matches, else None."""
+    if path.is_file():
+        stored = load_gait(path)
+        if stored.meta.get("key") == key:
+            return stored
+    return None
+
+
+def store(gait: Gait, path: Path) -> None:
+    """Save a computed gait; a read-only cache keeps it in memory only, with a note."""
+    try:
+        save_gait(gait, path)
+    except OSError as exc:
+        sys.stderr.write(f"gait not cached at '{path}' ({exc})\n")

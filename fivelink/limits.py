@@ -1,0 +1,108 @@
+"""Every physical bound and margin of the package, in one place, SI units.
+
+Three friction cones nest inside the ground's: the gaits are designed with MU_GAIT, the
+controller plans with MU_CONTROL, the steps planned during a climb with MU_PLAN; each
+gap to GROUND_FRICTION is the closed loop's slip margin against its model's errors.
+Why each value is what it is: docs/decisions.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "GROUND_FRICTION",
+    "NO_SLIP",
+    "MU_GAIT",
+    "MU_CONTROL",
+    "MU_PLAN",
+    "NORMAL_FORCE_MIN_GAIT",
+    "NORMAL_FORCE_MIN_CONTROL",
+    "NORMAL_FORCE_MIN_PLAN",
+    "DT",
+    "U_MAX",
+    "X_MAX",
+    "RISE_MAX",
+    "HEIGHT_TOL",
+    "GAIT_TORQUE_MAX",
+    "GAIT_PITCH_RANGE",
+    "GAIT_KNEE_RANGE",
+    "SWING_CLEARANCE",
+    "RISER_CLEARANCE",
+    "EDGE_MARGIN",
+    "EDGE_RAMP",
+    "TOUCHDOWN_VZ_MAX",
+    "IMPULSE_MIN",
+    "MAX_TOE_DRIFT",
+    "PLANT_MAX_PITCH",
+    "PLANT_MIN_NORMAL_FORCE",
+    "PENETRATION_TOL",
+    "TREAD_TOL",
+    "TOE_SPEED_TOL",
+]
+
+# ----------------------------------------------------------------- ground and contact
+GROUND_FRICTION = 0.6
+"""friction coefficient of the plant's ground (stance toe and impact impulse)"""
+NO_SLIP = 1e6
+"""a ground friction coefficient no force reaches: the study's plant, whose toe never slips"""
+MU_GAIT = 0.5
+"""friction cone the library gaits are designed with (stance force and impact impulse)"""
+MU_CONTROL = 0.5
+"""friction cone the tracking controller keeps the predicted stance force in"""
+MU_PLAN = 0.35
+"""friction cone of the steps planned during a climb (from a measured state, a reveal)"""
+NORMAL_FORCE_MIN_GAIT = 20.0
+"""[N] least stance normal force of the library gaits"""
+NORMAL_FORCE_MIN_CONTROL = 10.0
+"""[N] least predicted stance normal force of the tracking controller"""
+NORMAL_FORCE_MIN_PLAN = 100.0
+"""[N] least stance normal force of the steps planned during a climb (a third of the
+walker's weight)"""
+
+# ----------------------------------------------------------------- the study's bounds
+DT = 0.005
+"""[s] control period (the study's sampling time)"""
+U_MAX = 10.0
+"""[N m] motor-side torque bound of the controller and the plant (eq 14)"""
+X_MAX = np.array([10.0, 2.0, 1.3, 5.3, 2.3, 5.3, 2.3] + [20.0] * 7)
+"""(14,) state bounds |x| <= X_MAX of eq 14 [m, rad, m/s, rad/s]"""
+X_MAX.flags.writeable = False
+
+# ----------------------------------------------------------------- the gait library
+RISE_MAX = 0.20
+"""[m] largest |stair rise| the gait library covers (the study's range)"""
+HEIGHT_TOL = 1e-9
+"""[m] two stair heights closer than this are the same stair"""
+GAIT_TORQUE_MAX = 100.0
+"""[N m] motor torque bound of the gait NLP (wide: the controller's U_MAX binds)"""
+GAIT_PITCH_RANGE = (-0.1, 0.45)
+"""[rad] torso pitch of the gaits: upright, some forward lean (> 0)"""
+GAIT_KNEE_RANGE = (0.1, 2.0)
+"""[rad] both knees of the gaits: no hyperextension, away from the straight leg"""
+SWING_CLEARANCE = 0.10
+"""[m] swing-toe height above the stance toe at mid-step"""
+RISER_CLEARANCE = 0.03
+"""[m] height the swing toe keeps above the higher tread over each riser"""
+EDGE_MARGIN = 0.02
+"""[m] how far the gaits' stair bound carries each tread past its edge"""
+EDGE_RAMP = 0.02
+"""[m] width of the ramp that takes that bound down to the lower tread"""
+TOUCHDOWN_VZ_MAX = -0.05
+"""[m/s] largest vertical swing-toe velocity at touchdown (it must come down)"""
+IMPULSE_MIN = 1.0
+"""[N s] least normal impact impulse of a gait"""
+MAX_TOE_DRIFT = 1e-3
+"""[m] bound on the collocation drift of the pinned stance toe (a safety, inactive)"""
+
+# ----------------------------------------------------------------- plant failures
+PLANT_MAX_PITCH = 1.5
+"""[rad] largest |torso pitch| before the plant reports a fall"""
+PLANT_MIN_NORMAL_FORCE = 0.0
+"""[N] the stance normal force must stay above this (else: lift-off)"""
+PENETRATION_TOL = 1e-3
+"""[m] how far the swing toe may be below its tread before a touchdown is armed"""
+TREAD_TOL = 1e-3
+"""[m] a touchdown farther than this from the step's tread height is on a wrong tread"""
+TOE_SPEED_TOL = 1e-6
+"""[m/s] largest speed of the new stance toe right after an impact"""

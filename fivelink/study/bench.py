@@ -1,0 +1,330 @@
+"""The problems ``fivelink bench`` measures, in one run.
+
+- Solve rows: the five-link TT-NMPC tracking the 0.05 m up gait (ΔT = 5 ms, the study's
+  formulation: Q = Q_term = I, R = I, eq 14 bounds, no contact constraints) over one
+  whole step against the true walker, for every back end in process, N = 10, 30, 50,
+  100; generated as C: the RTI at every N, the whole-NLP solvers (ipopt, fatrop, sqp)
+  at N = 10 only (beyond, their C takes too long to compile; ``--quick``: the RTI
+  only, N = 10 only); the default controller of the commands (Gauss-Newton RTI,
+  generated, with the friction-cone constraints); the cart-pole R-NMPC of Table I
+  (N = 200; generated: the RTI). Per-step solve time (median, p95, max, from Python),
+  iterations, the closed loop's tracking error (a faster but worse controller shows as such), C size
+  and compile time, and the time of one call of the generated solver measured by the
+  C harness (no Python overhead).
+- Eval rows: one evaluation of f(x, u) (stance-constrained dynamics) and of its
+  Jacobian: generated C (C harness), CasADi's virtual machine (mapped, so without the
+  per-call Python overhead), and Pinocchio's numerical algorithms from Python
+  (forward dynamics with the contact KKT solve; ABA and its analytical derivatives).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import warnings
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+import nmpc
+from codegen.bench import PERIOD_MS, format_rows, time_casadi_vm, time_generated, time_python
+from codegen.harness import time_in_c
+
+from ..gaits.library import default_library
+from ..robot.model import default_walker
+from . import cartpole as cps
+from .track import TrackConfig, track
+
+__all__ = ["run", "BACKEND_CASES"]
+
+NLPSOL_CODEGEN_N_MAX = 10  # largest horizon whose whole-NLP solvers the full run generates
+
+# name in the rows -> (back end, solver options)
+BACKEND_CASES = {
+    "rti": ("rti", {}),
+    "sqp-rti": ("sqp", {"rti": True}),
+    "sqp": ("sqp", {}),
+    "fatrop": ("fatrop", {}),
+    "ipopt": ("ipopt", {}),
+}
+SOLVE_KEYS = [
+    "kind",
+    "system",
+    "N",
+    "backend",
+    "generated",
+    "default",
+    "solve_ms_median",
+    "solve_ms_p95",
+    "solve_ms_max",
+    "c_harness_us_median",
+    "iters_median",
+    "pos_err_rms",
+    "failed_solves",
+    "compile_s",
+    "c_bytes",
+    "period_ratio",
+    "speedup_vs_ipopt",
+]
+EVAL_KEYS = ["kind", "function", "backend", "eval_us_median", "eval_us_p95"]
+
+
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _compile_figures(ctl) -> dict:
+    info = ctl.backend.compile_info
+    if not info:
+        return {"compile_s": None, "c_bytes": None}
+    return {
+        "compile_s": float(sum(c.compile_s for c in info)),
+        "c_bytes": int(sum(c.source_bytes for c in info)),
+    }
+
+
+def _harness_us(ctl, x, k: int) -> float | None:
+    """One call of the generated solver at (x, k), timed from C."""
+    if not ctl.generated:
+        return None
+    data = ctl.problem_data(x, k)
+    compiled = ctl.backend.compile_info[0]
+    args = [data.w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg]
+    if ctl.backend_name != "rti":  # a whole nlpsol: x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0
+        zeros_x, zeros_g = np.zeros(ctl.ocp.n_w), np.zeros(ctl.ocp.n_g)
+        args += [
+            zeros_x if data.lam_x0 is None else data.lam_x0,
+            zeros_g if data.lam_g0 is None else data.lam_g0,
+        ]
+        args = [np.where(np.isinf(a), np.sign(a) * 1e20, a) for a in args]
+    timing = time_in_c(compiled, args, warmup=5, repeats=50)
+    if timing["flag"] != 0:  # the generated code reported an error: no figure
+        flag = timing["flag"]
+        warnings.warn(f"the generated {ctl.backend_name} solver returned flag {flag}", stacklevel=2)
+        return None
+    return timing["us_median"]
+
+
+def _walker_row(N: int, name: str, generated: bool, default: bool = False) -> dict:
+    backend, options = BACKEND_CASES[name]
+    cfg = TrackConfig(
+        height=0.05,
+        direction="up",
+        N=N,
+        backend=backend,
+        codegen=generated,
+        contact_constraints=default,
+        solver_options=options,
+    )
+    t0 = time.perf_counter()
+    result = track(cfg)
+    ctl, m = result.controller, result.metrics
+    row = {
+        "kind": "solve",
+        "system": "fivelink",
+        "N": N,
+        "backend": name,
+        "generated": ctl.generated,
+        "default": default,
+        "formulation": "default" if default else "study",
+        **{
+            k: m[k]
+            for k in (
+                "solve_ms_median",
+                "solve_ms_p95",
+                "solve_ms_max",
+                "iters_median",
+                "pos_err_rms",
+                "vel_err_rms",
+                "failed_solves",
+                "touchdown_error_m",
+            )
+        },
+        **_compile_figures(ctl),
+        "wall_s": time.perf_counter() - t0,
+    }
+    k_mid = result.u_ref.shape[1] // 2
+    row["c_harness_us_median"] = _harness_us(ctl, result.sim.x[:, k_mid], k_mid)
+    return row
+
+
+def _cartpole_row(name: str, generated: bool, steps: int) -> dict:
+    backend, options = BACKEND_CASES[name]
+    p = cps.TABLE_I
+    ex_ = cps.EXAMPLES[1]
+    t0 = time.perf_counter()
+    ctl = cps.regulator(1, backend, generated, "rk4", p["N"], options)
+    plant = cps.plant()
+    sim = nmpc.simulate(ctl, plant, ex_["x0"], steps)
+    ref = np.repeat(ex_["x_set"][:, None], sim.x.shape[1], axis=1)
+    m = nmpc.tracking_metrics(sim, ref, {"pos": slice(0, 2)}).as_dict()
+    row = {
+        "kind": "solve",
+        "system": "cartpole",
+        "N": p["N"],
+        "backend": name,
+        "generated": ctl.generated,
+        "default": name == "rti" and generated,
+        **{
+            k: m[k]
+            for k in (
+                "solve_ms_median",
+                "solve_ms_p95",
+                "solve_ms_max",
+                "iters_median",
+                "pos_err_rms",
+                "failed_solves",
+            )
+        },
+        **_compile_figures(ctl),
+        "wall_s": time.perf_counter() - t0,
+    }
+    row["c_harness_us_median"] = _harness_us(ctl, sim.x[:, min(200, steps - 1)], 0)
+    return row
+
+
+def eval_rows(walker) -> list[dict]:
+    """One evaluation of f and of its Jacobian: generated C, CasADi VM, Pinocchio."""
+    gait = default_library().get(0.05, "up")
+    x, u = gait.x[:, 5], gait.u[:, 5]
+    xs, us = ca.SX.sym("x", 14), ca.SX.sym("u", 4)
+    f = ca.Function("f_eval", [xs, us], [walker.f(xs, us)])
+    jac_f = ca.Function("jac_f_eval", [xs, us], [ca.jacobian(walker.f(xs, us), ca.vertcat(xs, us))])
+    rows = []
+    for name, fun in (("f", f), ("jac_f", jac_f)):
+        gen, _ = time_generated(fun, [x, u], repeats=5000)
+        vm = time_casadi_vm(fun, [x, u])
+        rows.append(
+            {
+                "kind": "eval",
+                "function": name,
+                "backend": "generated",
+                "eval_us_median": gen["us_median"],
+                "eval_us_p95": gen["us_p95"],
+            }
+        )
+        rows.append(
+            {
+                "kind": "eval",
+                "function": name,
+                "backend": "casadi",
+                "eval_us_median": vm["us_median"],
+                "eval_us_p95": vm["us_p95"],
+            }
+        )
+    model, data = walker.pin_model, walker.pin_model.createData()
+    q_pin, v_pin = np.zeros(7), np.zeros(7)
+    q_pin[walker.perm], v_pin[walker.perm] = x[:7], x[7:]
+    tau = np.zeros(7)
+    tau[walker.perm] = walker.B @ u
+    fid = model.getFrameId(walker.stance_frame)
+
+    def constrained():
+        pin.computeJointJacobians(model, data, q_pin)
+        pin.forwardKinematics(model, data, q_pin, v_pin, np.zeros(7))
+        J = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)[[0, 2]]
+        drift = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear[
+            [0, 2]
+        ]
+        return pin.forwardDynamics(model, data, q_pin, v_pin, tau, J, drift)
+
+    for name, fn, fun_name in (
+        ("pinocchio (contact KKT)", constrained, "f"),
+        ("pinocchio (aba, no contact)", lambda: pin.aba(model, data, q_pin, v_pin, tau), "f"),
+        (
+            "pinocchio (aba derivatives, no contact)",
+            lambda: pin.computeABADerivatives(model, data, q_pin, v_pin, tau),
+            "jac_f",
+        ),
+    ):
+        t = time_python(fn)
+        rows.append(
+            {
+                "kind": "eval",
+                "function": fun_name,
+                "backend": name,
+                "eval_us_median": t["us_median"],
+                "eval_us_p95": t["us_p95"],
+            }
+        )
+    return rows
+
+
+def run(quick: bool = False) -> tuple[list[dict], dict]:
+    """All rows, and the headline figures."""
+    walker = default_walker()
+    rows = []
+    horizons = (10,) if quick else (10, 30, 50, 100)
+    for N in horizons:
+        for name in BACKEND_CASES:
+            for generated in (False, True):
+                if generated and name != "rti" and (quick or N > NLPSOL_CODEGEN_N_MAX):
+                    # a whole generated nlpsol compiles for minutes at N = 10 and does
+                    # not finish in reasonable time beyond (N = 30 sqp-rti: > 3 min and
+                    # 3 GB of compiler memory at -O1); only the RTI is generated there
+                    continue
+                _log(f"five-link N = {N}: {name}{' (generated C)' if generated else ''}")
+                rows.append(_walker_row(N, name, generated))
+    _log("five-link N = 10: the default controller")
+    rows.append(_walker_row(10, "rti", None, default=True))
+    steps = 400 if quick else 2000
+    for name in BACKEND_CASES:
+        for generated in (False, True):
+            if generated and name != "rti":
+                continue  # N = 200: see NLPSOL_CODEGEN_N_MAX
+            _log(f"cart-pole N = 200: {name}{' (generated C)' if generated else ''}")
+            rows.append(_cartpole_row(name, generated, steps))
+    _log("evaluations of f and its Jacobian")
+    rows += eval_rows(walker)
+    base = {
+        (r["system"], r["N"]): r["solve_ms_median"]
+        for r in rows
+        if r["kind"] == "solve" and r["backend"] == "ipopt" and not r["generated"]
+    }
+    for r in rows:
+        if r["kind"] == "solve":
+            r["period_ratio"] = r["solve_ms_median"] / PERIOD_MS
+            b = base.get((r["system"], r["N"]))
+            r["speedup_vs_ipopt"] = b / r["solve_ms_median"] if b else None
+    metrics = _headline(rows)
+    return rows, metrics
+
+
+def _headline(rows: list[dict]) -> dict:
+    walker = [r for r in rows if r["kind"] == "solve" and r["system"] == "fivelink"]
+    default = next(r for r in walker if r["default"])
+    n10 = [r for r in walker if r["N"] == 10 and not r["default"]]
+    fastest = min(n10, key=lambda r: r["solve_ms_median"])
+    out = {
+        "default_solve_ms_median": default["solve_ms_median"],
+        "default_c_harness_us_median": default["c_harness_us_median"],
+        "fastest_backend_N10": f"{fastest['backend']}{' (C)' if fastest['generated'] else ''}",
+        "fastest_solve_ms_median_N10": fastest["solve_ms_median"],
+    }
+    n100 = [r for r in walker if r["N"] == 100]
+    if n100:
+        best = min(n100, key=lambda r: r["solve_ms_median"])
+        out["best_solve_ms_median_N100"] = best["solve_ms_median"]
+        out["best_backend_N100"] = best["backend"]
+    evals = {
+        (r["function"], r["backend"]): r["eval_us_median"] for r in rows if r["kind"] == "eval"
+    }
+    for fn in ("f", "jac_f"):
+        out[f"{fn}_generated_vs_casadi"] = evals[(fn, "casadi")] / evals[(fn, "generated")]
+    out["f_generated_vs_pinocchio_kkt"] = (
+        evals[("f", "generated")] / evals[("f", "pinocchio (contact KKT)")]
+    )
+    out["jac_f_generated_vs_pinocchio_aba_derivatives"] = (
+        evals[("jac_f", "generated")] / evals[("jac_f", "pinocchio (aba derivatives, no contact)")]
+    )
+    return out
+
+
+def print_tables(rows: list[dict], metrics: dict) -> None:
+    print(format_rows([r for r in rows if r["kind"] == "solve"], SOLVE_KEYS))
+    print()
+    print(format_rows([r for r in rows if r["kind"] == "eval"], EVAL_KEYS))
+    print()
+    for k, v in metrics.items():
+        print(f"{k}: {v:.4g}" if isinstance(v, float) else f"{k}: {v}")

@@ -1,0 +1,193 @@
+"""Generated C: same answers as in process, a content-hash cache that is reused,
+checked and rebuilt, a private cache folder, and a fallback without a compiler."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import codegen
+import nmpc
+from codegen.compile import DEFAULT_ENV, cache_dir, compile_solver
+
+pytestmark = pytest.mark.skipif(
+    os.environ.get("FIVELINK_NO_CC") == "1", reason="FIVELINK_NO_CC=1: no compiler wanted"
+)
+
+
+def pendulum() -> ca.Function:
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 1)
+    return ca.Function("f", [x, u], [ca.vertcat(x[1], -9.81 * ca.sin(x[0]) - 0.1 * x[1] + u)])
+
+
+def _controller(backend, codegen_flag, **kw):
+    return nmpc.RegulatorNMPC(
+        pendulum(),
+        2,
+        1,
+        0.05,
+        12,
+        Q=[10.0, 1.0],
+        R=0.1,
+        x_set=[0, 0],
+        u_set=[0],
+        u_min=-4,
+        u_max=4,
+        x_min=[-np.inf, -3],
+        x_max=[np.inf, 3],
+        backend=backend,
+        codegen=codegen_flag,
+        **kw,
+    )
+
+
+@pytest.fixture
+def private_cache(tmp_path, monkeypatch):
+    path = tmp_path / "cache"
+    monkeypatch.setenv(DEFAULT_ENV, str(path))
+    return path
+
+
+@pytest.mark.parametrize("backend", ["rti", "sqp", "ipopt", "fatrop"])
+def test_generated_solver_equals_in_process(backend, private_cache):
+    """Same inputs, same solution within 1e-8: the generated code runs the same
+    algorithm in the same arithmetic (only summation order may differ)."""
+    inproc = _controller(backend, False)
+    gen = _controller(backend, True)
+    assert gen.generated and not inproc.generated
+    x = np.array([1.0, 0.0])
+    for k in range(5):  # warm starts too
+        a, b = inproc.step(x, k), gen.step(x, k)
+        assert a.success and b.success, (a.status, b.status)
+        np.testing.assert_allclose(b.X, a.X, atol=1e-8)
+        np.testing.assert_allclose(b.U, a.U, atol=1e-8)
+        x = a.X[:, 1]
+
+
+def _small_function(scale: float = 2.0) -> ca.Function:
+    x = ca.SX.sym("x", 3)
+    return ca.Function("small_fn", [x], [scale * ca.sin(x) + ca.dot(x, x)])
+
+
+def test_second_build_is_a_cache_hit(private_cache):
+    first = compile_solver(_small_function())
+    second = compile_solver(_small_function())
+    assert not first.cache_hit and first.compile_s > 0
+    assert second.cache_hit and second.compile_s == 0.0
+    assert second.library == first.library
+    x = [0.1, 0.2, 0.3]
+    np.testing.assert_allclose(
+        np.array(second.function(x)), np.array(_small_function()(x)), atol=1e-14
+    )
+    other = compile_solver(_small_function(3.0))  # other source, other entry
+    assert not other.cache_hit and other.library != first.library
+
+
+def _build_small_in_child(cache: str, queue) -> None:
+    os.environ[DEFAULT_ENV] = cache
+    queue.put(str(compile_solver(_small_function()).library))
+
+
+def test_corrupt_entry_is_rebuilt(private_cache):
+    # built by another process: this one must not have the library mapped while it
+    # is damaged (that would take this process down, whatever the cache does)
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    child = ctx.Process(target=_build_small_in_child, args=(str(private_cache), queue))
+    child.start()
+    child.join(120)
+    library = Path(queue.get(timeout=5))
+    good = library.read_bytes()
+    library.write_bytes(good[: len(good) // 2])  # a truncated library
+    again = compile_solver(_small_function())
+    assert not again.cache_hit and again.compile_s > 0
+    assert len(again.library.read_bytes()) == len(good)
+    np.testing.assert_allclose(
+        np.array(again.function([0.1, 0.2, 0.3])),
+        np.array(_small_function()([0.1, 0.2, 0.3])),
+        atol=1e-14,
+    )
+
+
+def test_cache_folder_is_private(private_cache, tmp_path, monkeypatch):
+    path = cache_dir()
+    assert (path.stat().st_mode & 0o777) == 0o700
+    shared = tmp_path / "shared_cache"
+    shared.mkdir()
+    shared.chmod(0o777)
+    monkeypatch.setenv(DEFAULT_ENV, str(shared))
+    with pytest.raises(codegen.CodegenError, match="writable by others"):
+        cache_dir()
+
+
+def _build_in_child(cache: str, queue) -> None:
+    os.environ[DEFAULT_ENV] = cache
+    result = compile_solver(_small_function(5.0))
+    queue.put((str(result.library), float(np.array(result.function([1.0, 2.0, 3.0]))[0, 0])))
+
+
+def test_two_processes_building_one_entry(private_cache):
+    ctx = multiprocessing.get_context("spawn")
+    queue = ctx.Queue()
+    procs = [
+        ctx.Process(target=_build_in_child, args=(str(private_cache), queue)) for _ in range(2)
+    ]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(120)
+    results = [queue.get(timeout=5) for _ in procs]
+    assert all(p.exitcode == 0 for p in procs)
+    assert results[0] == results[1]
+    entries = [e for e in private_cache.iterdir() if not e.name.startswith(".")]
+    assert len(entries) == 1 and not [
+        e for e in private_cache.iterdir() if e.name.startswith(".build")
+    ]
+
+
+def test_no_compiler_warns_and_solves_in_process(private_cache, monkeypatch, tmp_path):
+    empty = tmp_path / "empty_bin"
+    empty.mkdir()
+    monkeypatch.setenv("PATH", str(empty))
+    monkeypatch.delenv("CC", raising=False)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ctl = _controller("rti", True)
+    assert not ctl.generated
+    assert any("no C compiler found" in str(w.message) for w in caught)
+    ref = _controller("rti", False)
+    a, b = ctl.step([1.0, 0.0]), ref.step([1.0, 0.0])
+    assert a.success
+    np.testing.assert_allclose(a.U, b.U, atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["rti", "sqp"])
+def test_c_harness_runs_the_generated_solver(backend, private_cache):
+    """The benchmark's C harness calls the generated solver with the inputs the
+    controller hands its back end (flag 0, a finite positive time per call). Its
+    timing is reported by the benchmark, never asserted here."""
+    from fivelink.study.bench import _harness_us
+
+    gen = _controller(backend, True)
+    x = np.array([1.0, 0.0])
+    gen.step(x, 0)
+    us = _harness_us(gen, x, 0)
+    assert us is not None and np.isfinite(us) and us > 0
+
+
+def test_cache_folder_is_named_by_its_caller(tmp_path, monkeypatch):
+    """The caller names its application and its environment variable; neither is
+    codegen's own."""
+    monkeypatch.delenv("APP_CACHE", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_dir("someapp", "APP_CACHE") == tmp_path / "xdg" / "someapp"
+    monkeypatch.setenv("APP_CACHE", str(tmp_path / "mine"))
+    assert cache_dir("someapp", "APP_CACHE") == tmp_path / "mine"
+    assert cache_dir("someapp", None) == tmp_path / "xdg" / "someapp"

@@ -1,0 +1,260 @@
+"""Transition steps T(a -> b) between the library's periodic gaits.
+
+What must hold for a step that takes a walker from the gait of rise a onto the gait
+of rise b: it starts at the start state of gait a (exactly: the first node is fixed),
+it obeys the stance dynamics (Hermite–Simpson defects recomputed with walker.f), its
+swing toe leaves the stair behind (top -a) and lands on the stair ahead (top b), it
+stays out of the stair boxes between, and the impact map sends its touchdown state
+to the start state of gait b. Each check recomputes its quantity from the stored
+arrays with the walker's own functions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from fivelink import GaitLibrary
+from fivelink.errors import ConfigError, GaitError, GaitLibraryError, StateError
+from fivelink.gaits.gait import GaitOptions
+from fivelink.gaits.problems import (
+    REVEAL_TAIL_SCALE,
+    TransitionProblem,
+    optimize_reveal,
+    reveal_node,
+    transition_options,
+)
+from fivelink.gaits.storage import TRANSITION_DIR, shipped_gait_dir, transition_key
+from fivelink.robot.coordinates import reset_map
+from fivelink.world.staircase import step_profile as stair_profile
+
+LIBRARY = GaitLibrary.load()
+OPTIONS = GaitOptions()
+L = OPTIONS.step_length
+PAIRS = [(0.10, 0.0), (0.0, -0.05), (0.10, -0.05), (-0.20, 0.20)]
+
+
+@pytest.fixture(scope="module", params=PAIRS, ids=[f"{a:+g}->{b:+g}" for a, b in PAIRS])
+def pair(request):
+    a, b = request.param
+    return LIBRARY.get(a), LIBRARY.get(b), LIBRARY.transition(a, b)
+
+
+def test_every_pair_is_shipped_and_current():
+    """The shipped transitions folder holds one solved step for each ordered pair of
+    the 15 gaits (210), each keyed by the gaits it was solved from: a rebuilt gait
+    whose transitions were not rebuilt fails here."""
+    folder = shipped_gait_dir() / TRANSITION_DIR
+    rows = json.loads((folder / "index.json").read_text())["transitions"]
+    assert len(rows) == 15 * 14
+    failed = [(r["from_m"], r["to_m"], r["status"]) for r in rows if r["file"] is None]
+    assert not failed
+    stale = []
+    for row in rows:
+        a, b = LIBRARY.get(row["from_m"]), LIBRARY.get(row["to_m"])
+        with np.load(folder / row["file"]) as data:
+            if json.loads(str(data["meta"]))["key"] != transition_key(a, b):
+                stale.append(row["file"])
+    assert not stale
+
+
+def test_starts_at_the_first_gait_and_resets_to_the_second(walker, pair):
+    """reset(x_T) = x_0(b) in all 14 rows (the NLP imposes 10; base position and rate
+    follow from the pinned toe): IPOPT's 1e-10, times the impact map's conditioning."""
+    before, after, step = pair
+    np.testing.assert_array_equal(step.x[:, 0], before.x[:, 0])
+    x_reset, impulse, v_trailing = reset_map(walker, step.x[:, -1])
+    assert np.abs(x_reset - after.x[:, 0]).max() < 1e-7
+    assert impulse[1] >= OPTIONS.impulse_min - 1e-9
+    assert abs(impulse[0]) <= OPTIONS.mu_design * impulse[1] + 1e-9
+    assert v_trailing[1] >= -1e-9
+
+
+def test_dynamics_defects(walker, pair):
+    """Hermite–Simpson defects with walker.f, as for the periodic gaits (1e-6: IPOPT's
+    1e-10 on the implicit equations times the contact KKT conditioning)."""
+    _, _, step = pair
+    f = walker.f.map(step.x.shape[1])
+    f_nodes = np.array(f(step.x, step.u))
+    f_mid = np.array(walker.f.map(step.x_mid.shape[1])(step.x_mid, step.u_mid))
+    dt = np.diff(step.t)
+    defect = (
+        step.x[:, 1:] - step.x[:, :-1] - dt / 6 * (f_nodes[:, :-1] + 4 * f_mid + f_nodes[:, 1:])
+    )
+    assert np.abs(defect).max() < 1e-6
+
+
+def test_swing_toe_from_the_stair_behind_onto_the_stair_ahead(walker, pair):
+    """Starts on the stair of rise a behind (-L, -a), lands at (L, b), and on a 1 ms
+    grid stays above the stair boxes with the stair behind at -a and the one ahead at
+    b (1 mm: the interpolant between checked points, as for the periodic gaits)."""
+    before, after, step = pair
+    a, b = before.height, after.height
+    start = np.array(walker.p_swing(step.x[:7, 0])).ravel()
+    end = np.array(walker.p_swing(step.x[:7, -1])).ravel()
+    np.testing.assert_allclose(start, [-L, -a], atol=1e-3)
+    np.testing.assert_allclose(end, [L, b], atol=1e-6)
+    t = np.linspace(0.0, step.duration, 1001)
+    toe = np.array(walker.p_swing.map(t.size)(step.state_at(t)[:7]))
+    top = stair_profile(toe[0], b, L, OPTIONS.nose_setback, from_height=a)
+    assert np.min(toe[1] - top) >= -1e-3
+
+
+def test_same_rise_gives_the_periodic_gait(walker):
+    """T(a -> a) is solved by the periodic gait of a: every step that starts and resets
+    at x_0(a) is a periodic step, so with the periodic gait's own options the optimum
+    is the periodic gait's cost (to IPOPT's 1e-10 relative tolerance, 1e-8 here)."""
+    gait = LIBRARY.get(0.05)
+    assert LIBRARY.transition(0.05, 0.05) is gait
+    options = dataclasses.replace(transition_options(gait), bezier_degree=OPTIONS.bezier_degree)
+    step = TransitionProblem(walker, options).solve(gait, gait, initial=gait)
+    assert abs(step.meta["cost"] - gait.meta["cost"]) < 1e-8 * gait.meta["cost"] + 1e-10
+
+
+def test_computed_once_then_cached(tmp_path, monkeypatch, walker):
+    """A library without shipped transitions computes one on demand, writes it to the
+    user cache under its key, and a fresh library reads it back; a cached file whose
+    key does not match its gaits is not used."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    gaits = [LIBRARY.get(0.0), LIBRARY.get(0.04)]
+    first = GaitLibrary(gaits).transition(0.0, 0.04, walker=walker)
+    cached = list((tmp_path / TRANSITION_DIR).glob("flat_to_up_0.040_*.npz"))
+    assert len(cached) == 1
+    again = GaitLibrary(gaits).transition(0.0, 0.04, walker=walker)
+    np.testing.assert_array_equal(again.x, first.x)
+    assert again.meta["key"] == transition_key(*gaits)
+    other = dataclasses.replace(gaits[1], u=gaits[1].u * (1 + 1e-9))
+    assert transition_key(gaits[0], other) != transition_key(*gaits)
+
+
+def test_rise_outside_the_library_is_refused():
+    with pytest.raises(GaitLibraryError, match=r"0\.33 m is outside .*\[-0\.2, \+0\.2\]"):
+        LIBRARY.transition(0.10, 0.33)
+
+
+def test_gait_between_library_rises(tmp_path, monkeypatch, walker):
+    """A rise the library does not hold gets its own periodic gait: impact-consistent
+    (reset error at IPOPT's tolerance), landing on its stair, cached by key."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    gait = GaitLibrary.load().gait_at(0.083, walker=walker)
+    assert gait.height == pytest.approx(0.083)
+    assert gait.meta["solved_from"] == pytest.approx(0.075)
+    x_reset, _, _ = reset_map(walker, gait.x[:, -1])
+    assert np.abs(x_reset - gait.x[:, 0]).max() < 1e-7
+    end = np.array(walker.p_swing(gait.x[:7, -1])).ravel()
+    np.testing.assert_allclose(end, [L, 0.083], atol=1e-6)
+    assert len(list((tmp_path / "gaits").glob("up_0.083_*.npz"))) == 1
+
+
+# --------------------------------------------------------------- late-reveal steps
+REVEAL_PAIRS = [(0.10, -0.05), (-0.05, 0.10), (0.0, -0.15)]
+PREVIEW_S = 0.3  # the rise becomes known 0.3 s before the planned touchdown: node 14
+
+
+@pytest.fixture(
+    scope="module", params=REVEAL_PAIRS, ids=[f"{a:+g}->{b:+g}" for a, b in REVEAL_PAIRS]
+)
+def reveal(request):
+    a, b = request.param
+    return LIBRARY.get(a), LIBRARY.get(b), LIBRARY.reveal(a, b, PREVIEW_S)
+
+
+def _defects(walker, step):
+    f_nodes = np.array(walker.f.map(step.x.shape[1])(step.x, step.u))
+    f_mid = np.array(walker.f.map(step.x_mid.shape[1])(step.x_mid, step.u_mid))
+    dt = np.diff(step.t)
+    return step.x[:, 1:] - step.x[:, :-1] - dt / 6 * (f_nodes[:, :-1] + 4 * f_mid + f_nodes[:, 1:])
+
+
+def test_reveal_keeps_the_walked_past(reveal):
+    """Up to the reveal (node 14, t = 0.7 s) the step is the assumed gait, exactly: the
+    walker has already walked it (fixed by the variable bounds)."""
+    before, _, step = reveal
+    node = reveal_node(PREVIEW_S, OPTIONS)
+    assert node == 14 and step.t[node] == pytest.approx(0.7)
+    assert step.meta["reveal_s"] == pytest.approx(0.7)
+    np.testing.assert_array_equal(step.x[:, : node + 1], before.x[:, : node + 1])
+    np.testing.assert_array_equal(step.u[:, :node], before.u[:, :node])
+    np.testing.assert_array_equal(step.x_mid[:, :node], before.x_mid[:, :node])
+
+
+def test_reveal_obeys_the_dynamics_after_the_reveal(walker, reveal):
+    """Hermite–Simpson defects with walker.f on the free intervals (their length is the
+    free part's duration over 6; 1e-6 as for the transitions), and that duration inside
+    its bounds."""
+    _, _, step = reveal
+    node = reveal_node(PREVIEW_S, OPTIONS)
+    assert np.abs(_defects(walker, step)[:, node:]).max() < 1e-6
+    rest = 1.0 - 0.7
+    tail = step.duration - 0.7
+    assert REVEAL_TAIL_SCALE[0] * rest - 1e-9 <= tail <= REVEAL_TAIL_SCALE[1] * rest + 1e-9
+    assert np.allclose(np.diff(step.t[node:]), tail / (len(step.t) - 1 - node))
+
+
+def test_reveal_lands_on_the_revealed_stair(walker, reveal):
+    """Lands at (L, b) moving down, clears the stair boxes of a behind and b ahead on a
+    1 ms grid (1 mm, as for the periodic gaits), with a physical impact; the reset state
+    it reports is the impact map's, and its distance from x_0(b) is the reported
+    reset error."""
+    before, after, step = reveal
+    a, b = before.height, after.height
+    end = np.array(walker.p_swing(step.x[:7, -1])).ravel()
+    np.testing.assert_allclose(end, [L, b], atol=1e-6)
+    t = np.linspace(0.0, step.duration, 1001)
+    toe = np.array(walker.p_swing.map(t.size)(step.state_at(t)[:7]))
+    top = stair_profile(toe[0], b, L, OPTIONS.nose_setback, from_height=a)
+    assert np.min(toe[1] - top) >= -1e-3
+    x_reset, impulse, v_trailing = reset_map(walker, step.x[:, -1])
+    np.testing.assert_allclose(step.meta["reset_state"], x_reset, atol=1e-12)
+    assert step.meta["reset_error"] == pytest.approx(np.abs(x_reset - after.x[:, 0]).max())
+    assert impulse[1] >= OPTIONS.impulse_min - 1e-9
+    assert abs(impulse[0]) <= OPTIONS.mu_design * impulse[1] + 1e-9
+    assert v_trailing[1] >= -1e-9
+
+
+def test_reveal_of_the_assumed_rise_is_the_walked_step():
+    gait = LIBRARY.get(0.05)
+    assert LIBRARY.reveal(0.05, 0.05, PREVIEW_S) is gait
+
+
+def test_exact_reset_after_a_late_reveal_is_infeasible(walker):
+    """Why the reveal's reset is weighted: from flat ground with 0.15 m up revealed
+    0.3 s before touchdown, no step lands with the impact exactly onto x_0(+0.15)
+    (IPOPT: infeasible); with the reset weighted it solves, within 0.1 (rad, rad/s)."""
+    before, after = LIBRARY.get(0.0), LIBRARY.get(0.15, "up")
+    with pytest.raises(GaitError, match="Infeasible"):
+        optimize_reveal(walker, before, after, PREVIEW_S, reset_weight=None)
+    step = optimize_reveal(walker, before, after, PREVIEW_S)
+    assert 0 < step.meta["reset_error"] < 0.1
+
+
+@pytest.mark.parametrize("preview_s", [0.05, 1.0, 1.5])
+def test_preview_that_is_not_a_late_reveal_is_refused(preview_s):
+    with pytest.raises(ConfigError, match="late reveal needs a preview in"):
+        reveal_node(preview_s, OPTIONS)
+    with pytest.raises(ConfigError, match="late reveal"):
+        LIBRARY.reveal(0.0, 0.05, preview_s)
+
+
+def test_transition_from_a_state_lands_on_the_planned_point(walker):
+    """A step planned from the walker's own state with its stance toe 8 mm past the
+    planned landing point lands 8 mm short of a step length, on the planned point; it
+    starts at that state exactly and obeys the dynamics."""
+    before = LIBRARY.get(0.10, "up")
+    start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]  # rates off
+    step = LIBRARY.transition_from(start, 0.10, 0.05, shift=0.008)
+    np.testing.assert_array_equal(step.x[:, 0], start)
+    end = np.array(walker.p_swing(step.x[:7, -1])).ravel()
+    np.testing.assert_allclose(end, [L - 0.008, 0.05], atol=1e-6)
+    assert np.abs(_defects(walker, step)).max() < 1e-6
+    assert step.meta["shift_m"] == 0.008
+
+
+def test_transition_from_a_bad_state_is_refused():
+    with pytest.raises(StateError, match="finite start state"):
+        LIBRARY.transition_from(np.full(14, np.nan), 0.10, 0.05)
+    with pytest.raises(StateError, match="nose setback"):
+        LIBRARY.transition_from(LIBRARY.get(0.1, "up").x[:, 0], 0.10, 0.05, shift=0.2)
