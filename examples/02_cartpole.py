@@ -27,8 +27,9 @@ def main(argv: list[str] | None = None) -> int:
 
     lines = []
     for example in (1, 2):
-        regulated = cps.regulate(example, duration=args.duration, N=args.N)
-        tracked = cps.track(example, N=args.N, reference=regulated)
+        setting = cps.CartPoleSetting(example=example, duration=args.duration, N=args.N)
+        regulated = cps.regulate(setting)
+        tracked = cps.track(setting, reference=regulated)
         for run, fig in ((regulated, "fig2"), (tracked, "fig3")):
             path = args.out / f"02_cartpole_{fig}_{run.mode}_example{example}.png"
             cps.plot_run(run, path)

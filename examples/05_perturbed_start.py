@@ -15,23 +15,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
-
 from fivelink.study.robustness import convergence, robustness_configs
-from fivelink.study.track import TrackConfig, TrackResult, reference, track
-from fivelink.viz.figures import new_figure, save_figure
+from fivelink.study.track import TrackConfig, reference, track
+from fivelink.viz.figures import label_error_axes, new_figure, save_figure
 
 OUT = Path(__file__).resolve().parent / "out"
-
-
-def error_norms(result: TrackResult, x_gait: np.ndarray):
-    """t (n,), |q - q_gait| (n,), |dq - dq_gait| (n,) up to the touchdown, against the
-    gait's states x_gait (14, T+1) (its last one after its end)."""
-    n = result.pre_impact
-    pad = max(0, n - x_gait.shape[1])
-    ref = np.hstack([x_gait, np.repeat(x_gait[:, -1:], pad, axis=1)])[:, :n]
-    err = result.sim.x[:, :n] - ref
-    return result.sim.t[:n], np.linalg.norm(err[:7], axis=0), np.linalg.norm(err[7:], axis=0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -55,19 +43,14 @@ def main(argv: list[str] | None = None) -> int:
             f"| {label} | {c['initial_error']:.4f} | {c['touchdown_state_error']:.4f} | "
             f"{c['error_ratio']:.3f} | {1e3 * m['touchdown_error_m']:.2f} | {m['failure'] or '-'} |"
         )
-        t, e_q, e_v = error_norms(result, x_gait)
+        t, e_q, e_v = result.error_norms(x_gait)
         name = label if cfg.start_from is None else f"from the {cfg.start_from:g} m gait's start"
         name += ", transition step" if cfg.recover else ""
         axes[0, 0].semilogy(t[1:], e_q[1:], label=name)  # the nominal start's error is 0 at t = 0
         axes[0, 1].semilogy(t[1:], e_v[1:], label=name)
-    axes[0, 0].set_ylabel("|q - q_gait| [m, rad]")
-    axes[0, 1].set_ylabel("|dq - dq_gait| [m/s, rad/s]")
-    for ax in axes[0]:
-        ax.set_xlabel("t [s]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(f"TT-NMPC of the 0.05 m up gait from perturbed starts (N = {args.N})")
-    print(f"wrote {save_figure(fig, args.out / '05_perturbed_start.png')}")
+    label_error_axes(axes, "gait")
+    title = f"TT-NMPC of the 0.05 m up gait from perturbed starts (N = {args.N})"
+    print(f"wrote {save_figure(fig, args.out / '05_perturbed_start.png', title=title)}")
     return 0
 
 

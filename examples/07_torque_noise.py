@@ -19,19 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from fivelink.study.noise import NOISE_KEYS
-from fivelink.study.track import TrackConfig, TrackResult, track
-from fivelink.viz.figures import new_figure, save_figure
+from fivelink.study.track import TrackConfig, track
+from fivelink.viz.figures import label_error_axes, new_figure, save_figure
 
 OUT = Path(__file__).resolve().parent / "out"
-
-
-def error_norms(result: TrackResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """t (n,), |q - q_ref| (n,), |dq - dq_ref| (n,) up to the touchdown."""
-    n = result.pre_impact
-    pad = max(0, n - result.x_ref.shape[1])
-    ref = np.hstack([result.x_ref, np.repeat(result.x_ref[:, -1:], pad, axis=1)])[:, :n]
-    err = result.sim.x[:, :n] - ref
-    return result.sim.t[:n], np.linalg.norm(err[:7], axis=0), np.linalg.norm(err[7:], axis=0)
 
 
 def stacked(series: list[np.ndarray]) -> np.ndarray:
@@ -52,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
 
     base = TrackConfig(N=args.N)
     fig, axes = new_figure(1, 2, size=(12.0, 4.5))
-    t, e_q, e_v = error_norms(track(base))
+    t, e_q, e_v = track(base).error_norms()
     axes[0, 0].semilogy(t[1:], e_q[1:], color="k", lw=1.0, label="no noise")
     axes[0, 1].semilogy(t[1:], e_v[1:], color="k", lw=1.0, label="no noise")
     print("| sigma [N m] | seeds | falls | pos rms | vel rms | abs(z(T) - h) [mm] |")
@@ -68,7 +59,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{m['vel_err_rms'].mean():.4f} ± {m['vel_err_rms'].std():.4f} | "
             f"{1e3 * m['step_end_error_m'].mean():.2f} ± {1e3 * m['step_end_error_m'].std():.2f} |"
         )
-        norms = [error_norms(r) for r in runs]
+        norms = [r.error_norms() for r in runs]
         t = max((n[0] for n in norms), key=len)
         for ax, k in ((axes[0, 0], 1), (axes[0, 1], 2)):
             e = stacked([n[k] for n in norms])
@@ -76,16 +67,9 @@ def main(argv: list[str] | None = None) -> int:
             ax.semilogy(t[1:], mean[1:], color=color, label=f"sigma = {sigma:g} N m, mean ± std")
             low = np.maximum(mean - std, 0.1 * mean)  # a log axis cannot show <= 0
             ax.fill_between(t[1:], low[1:], (mean + std)[1:], color=color, alpha=0.25, lw=0)
-    axes[0, 0].set_ylabel("|q - q_ref| [m, rad]")
-    axes[0, 1].set_ylabel("|dq - dq_ref| [m/s, rad/s]")
-    for ax in axes[0]:
-        ax.set_xlabel("t [s]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(
-        f"TT-NMPC of the 0.05 m up gait with torque noise: mean ± std over {args.seeds} seeds"
-    )
-    print(f"wrote {save_figure(fig, args.out / '07_torque_noise.png')}")
+    label_error_axes(axes)
+    title = f"TT-NMPC of the 0.05 m up gait with torque noise: mean ± std over {args.seeds} seeds"
+    print(f"wrote {save_figure(fig, args.out / '07_torque_noise.png', title=title)}")
     return 0
 
 

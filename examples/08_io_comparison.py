@@ -51,14 +51,6 @@ def track_io(cfg: TrackConfig, walker: Walker, library: GaitLibrary) -> TrackRes
     return result
 
 
-def joint_errors(result: TrackResult) -> tuple[np.ndarray, np.ndarray]:
-    """t (n,) and q_a - q_a,ref (4, n) up to the touchdown or the fall."""
-    n = result.pre_impact
-    pad = max(0, n - result.x_ref.shape[1])
-    ref = np.hstack([result.x_ref, np.repeat(result.x_ref[:, -1:], pad, axis=1)])
-    return result.sim.t[:n], result.sim.x[3:7, :n] - ref[3:7, :n]
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
@@ -80,7 +72,8 @@ def main(argv: list[str] | None = None) -> int:
             "I/O linearization": track_io(cfg, walker, library),
         }
         for col, (name, result) in enumerate(runs.items()):
-            t, err = joint_errors(result)
+            t, err = result.errors()
+            err = err[3:7]  # the actuated joints
             norms = np.linalg.norm(err, axis=0)
             n = result.pre_impact
             viol = nmpc.metrics.bound_violation(result.sim.x[:, :n], -X_MAX, X_MAX)
@@ -106,10 +99,8 @@ def main(argv: list[str] | None = None) -> int:
             ax.set_ylim(lo, hi)
             ax.set_xlim(0.0, t_end)
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle(
-        f"0.05 m up, torques saturated (the gait's reference torque peaks at {u_peak:.2f} N m)"
-    )
-    print(f"wrote {save_figure(fig, args.out / '08_io_comparison.png')}")
+    title = f"0.05 m up, torques saturated (the gait's reference torque peaks at {u_peak:.2f} N m)"
+    print(f"wrote {save_figure(fig, args.out / '08_io_comparison.png', title=title)}")
     return 0
 
 

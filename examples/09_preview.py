@@ -66,9 +66,9 @@ def main(argv: list[str] | None = None) -> int:
         ax.legend(fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle(f"disturbance preview with a swing-toe cost (weight {args.swing_foot_weight:g})")
     print(format_rows(rows, "table4"))
-    print(f"wrote {save_figure(fig, args.out / '09_preview_table4.png')}")
+    title = f"disturbance preview with a swing-toe cost (weight {args.swing_foot_weight:g})"
+    print(f"wrote {save_figure(fig, args.out / '09_preview_table4.png', title=title)}")
     return 0
 
 

@@ -1,15 +1,8 @@
 """The planar five-link walker (RABBIT) as a hybrid system: symbolic dynamics from
 URDF, stair gaits, controllers, the study's experiments, staircase climbs, animation."""
 
-from .errors import (
-    ConfigError,
-    FiveLinkError,
-    GaitError,
-    GaitLibraryError,
-    ModelError,
-    StateError,
-    ViewerError,
-)
+from . import errors
+from .errors import *  # noqa: F403 (every exception class, errors.__all__)
 from .gaits import Gait, GaitLibrary, GaitOptions, optimize_gait
 from .robot import CartPole, Walker
 
@@ -20,11 +13,5 @@ __all__ = [
     "GaitOptions",
     "GaitLibrary",
     "optimize_gait",
-    "FiveLinkError",
-    "ModelError",
-    "StateError",
-    "ConfigError",
-    "GaitError",
-    "GaitLibraryError",
-    "ViewerError",
+    *errors.__all__,
 ]

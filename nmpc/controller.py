@@ -25,6 +25,7 @@ Failures: a solve that fails (status, exception, non-finite point) never raises 
 from __future__ import annotations
 
 import abc
+import inspect
 import time
 from dataclasses import dataclass, field
 
@@ -39,15 +40,6 @@ from .terminal import linearize, lqr_terminal_cost, riccati_sequence
 __all__ = ["SolveResult", "ProblemData", "TrackingNMPC", "RegulatorNMPC", "DEFAULT_BACKEND"]
 
 DEFAULT_BACKEND = "rti"
-_CONTROLLER_OPTIONS = (
-    "backend",
-    "codegen",
-    "solver_options",
-    "codegen_options",
-    "terminal_cost",
-    "terminal_constraint",
-    "dead_weight",
-)
 
 
 @dataclass
@@ -139,7 +131,7 @@ class _RecedingHorizon(abc.ABC):
         if unknown:
             raise ConfigurationError(
                 f"{type(self).__name__}: unknown option(s) {', '.join(unknown)}; valid: "
-                f"{', '.join(sorted(OCP.OPTIONS + _CONTROLLER_OPTIONS))}"
+                f"{', '.join(sorted([*OCP.OPTIONS, *self._own_options()]))}"
             )
         self.ocp = OCP(f, nx, nu, dt, N, Q, R, **ocp_options)
         output = self.ocp.output
@@ -157,6 +149,12 @@ class _RecedingHorizon(abc.ABC):
         self.reset()
 
     # ------------------------------------------------------------------ setup
+    @classmethod
+    def _own_options(cls) -> list[str]:
+        """The keyword options of the controller itself (the rest go to the OCP)."""
+        params = inspect.signature(_RecedingHorizon.__init__).parameters.values()
+        return [p.name for p in params if p.kind is p.KEYWORD_ONLY]
+
     def _check_terminal_cost(self, terminal_cost):
         if terminal_cost is None or (
             isinstance(terminal_cost, str) and terminal_cost in ("lqr", "tvlqr")

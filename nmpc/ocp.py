@@ -31,6 +31,7 @@ predicted F(x_{N-1}, u_{N-1}) + w_{N-1}, which equals x_N.
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 
 import casadi as ca
@@ -164,24 +165,6 @@ class OCP:
             (e.g. a swing-foot position); y_ref is a parameter like x_ref.
     """
 
-    OPTIONS = (
-        "Q_term",
-        "x_min",
-        "x_max",
-        "u_min",
-        "u_max",
-        "integrator",
-        "substeps",
-        "soft_bounds",
-        "slack_weight",
-        "slack_quadratic",
-        "output",
-        "output_weight",
-        "path",
-        "path_min",
-        "path_max",
-    )
-    """the keyword options after (f, nx, nu, dt, N, Q, R), which the controllers pass on"""
 
     def __init__(
         self,
@@ -677,3 +660,7 @@ class OCP:
         X, U, _ = self.unpack(w)
         F = self.F.map(self.N)
         return X[:, 1:] - np.array(F(X[:, :-1], U))
+
+
+OCP.OPTIONS = tuple(list(inspect.signature(OCP.__init__).parameters)[8:])
+"""the keyword options after (f, nx, nu, dt, N, Q, R), which the controllers pass on"""

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..fileio import write_result
-from .common import add_solver_options, positive_int, serve_until_interrupted
+from .common import add_solver_options, positive_int, run_settings, serve_until_interrupted
 
 __all__ = ["register"]
 
@@ -39,17 +39,11 @@ def _config(args: argparse.Namespace):
 
     return ClimbConfig(
         rises=_staircase_rises(args),
-        N=args.N,
-        backend=args.solver,
-        codegen=False if args.no_codegen else None,
         preview_s=args.preview,
-        torque_noise=args.torque_noise,
-        seed=args.seed,
-        mass_scale=args.mass_scale,
         transition_gaits=not args.no_transition_gaits,
-        swing_foot_weight=args.swing_foot_weight,
         replan=args.replan,
         model_error_gain=args.model_error_gain,
+        **run_settings(args),
     )
 
 

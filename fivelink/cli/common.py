@@ -8,6 +8,7 @@ import time
 from nmpc import BACKENDS
 
 __all__ = [
+    "run_settings",
     "print_metrics",
     "positive_int",
     "add_solver_options",
@@ -38,6 +39,20 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {value}")
     return value
+
+
+def run_settings(args: argparse.Namespace) -> dict:
+    """The settings every closed-loop command shares: horizon, back end, generated C,
+    torque noise and its seed, the plant's mass scale, the swing-foot weight."""
+    return dict(
+        N=args.N,
+        backend=args.solver,
+        codegen=False if args.no_codegen else None,
+        torque_noise=args.torque_noise,
+        seed=args.seed,
+        mass_scale=args.mass_scale,
+        swing_foot_weight=args.swing_foot_weight,
+    )
 
 
 def add_solver_options(p: argparse.ArgumentParser) -> None:

@@ -71,15 +71,15 @@ def cmd_info(args: argparse.Namespace) -> int:
 def cmd_cartpole(args: argparse.Namespace) -> int:
     from ..study import cartpole as cps
 
-    common = dict(
+    setting = cps.CartPoleSetting(
+        example=args.example,
         duration=args.duration,
         backend=args.solver,
         codegen=False if args.no_codegen else None,
         integrator=args.integrator,
         N=args.N,
-        progress=not args.quiet,
     )
-    run = (cps.regulate if args.mode == "regulate" else cps.track)(args.example, **common)
+    run = (cps.regulate if args.mode == "regulate" else cps.track)(setting, progress=not args.quiet)
     m = run.metrics
     m["generated"] = run.generated
     title = (

@@ -10,31 +10,15 @@ import numpy as np
 
 from .. import limits
 from ..fileio import write_result
-from .common import add_output_options, add_solver_options, positive_int, print_metrics
+from .common import (
+    add_output_options,
+    add_solver_options,
+    positive_int,
+    print_metrics,
+    run_settings,
+)
 
 __all__ = ["register"]
-
-TRACK_KEYS = [
-    "touchdown",
-    "touchdown_error_m",
-    "touchdown_x_m",
-    "swing_z_at_T_m",
-    "step_end_error_m",
-    "pos_err_rms",
-    "pos_err_max",
-    "vel_err_rms",
-    "vel_err_max",
-    "pos_err_spectral",
-    "vel_err_spectral",
-    "max_bound_violation",
-    "min_normal_force_N",
-    "max_friction_ratio",
-    "solve_ms_median",
-    "solve_ms_p95",
-    "failed_solves",
-    "failure",
-    "generated",
-]
 
 
 def _track_config(args: argparse.Namespace, **overrides):
@@ -43,19 +27,13 @@ def _track_config(args: argparse.Namespace, **overrides):
     cfg = dict(
         height=getattr(args, "height", 0.05),
         direction=getattr(args, "direction", "up"),
-        N=args.N,
-        backend=args.solver,
-        codegen=False if args.no_codegen else None,
-        mass_scale=args.mass_scale,
         input_scale=args.input_scale,
-        torque_noise=args.torque_noise,
-        seed=args.seed,
         start_from=getattr(args, "start_from", None),
         torque_limit=args.torque_limit,
         slack=args.slack,
-        swing_foot_weight=args.swing_foot_weight,
         contact_constraints=not args.no_contact_constraints,
         ground_friction=args.ground_friction,
+        **run_settings(args),
     )
     if getattr(args, "recover", False):
         from ..study.robustness import RECOVER_WEIGHTS
@@ -69,7 +47,7 @@ def _track_config(args: argparse.Namespace, **overrides):
 
 def cmd_track(args: argparse.Namespace) -> int:
     from ..robot.model import default_walker
-    from ..study.track import config_params, padded_reference, track
+    from ..study.track import TRACK_KEYS, config_params, padded_reference, track
     from ..viz.figures import plot_track
 
     cfg = _track_config(args)

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import limits
 from ..control.offset_free import ModelErrorEstimate
-from ..control.stance_nmpc import StanceTrackingNMPC, tracking_controller
+from ..control.stance_nmpc import StanceTrackingNMPC, controller_for
 from ..gaits.library import GaitLibrary, default_library
 from ..plant.hybrid import HybridPlant
 from ..robot.coordinates import NQ, NU, physical_labels, stance_frame
@@ -60,37 +60,11 @@ def apply_reference(ctl: StanceTrackingNMPC, ref: StepReference) -> None:
         ctl.reset()
 
 
-def _plant(config: ClimbConfig, walker: Walker, stairs: Staircase) -> HybridPlant:
-    return HybridPlant(
-        walker,
-        config.dt,
-        stairs,
-        u_min=-limits.U_MAX,
-        u_max=limits.U_MAX,
-        input_noise=config.torque_noise,
-        seed=config.seed,
-        mass_scale=config.mass_scale,
-        input_scale=config.input_scale,
-    )
-
-
 def _controller(config: ClimbConfig, walker: Walker, planner: StepPlanner) -> StanceTrackingNMPC:
     """TT-NMPC in the stance coordinates (base x, the one unbounded coordinate on a
     staircase, is not among them), built on the first rise's gait."""
     x_ref, u_ref = planner.first_gait.sample(config.dt)
-    return tracking_controller(
-        walker,
-        x_ref,
-        u_ref,
-        N=config.N,
-        dt=config.dt,
-        position_weight=config.position_weight,
-        velocity_weight=config.velocity_weight,
-        swing_foot_weight=config.swing_foot_weight,
-        backend=config.backend,
-        codegen=config.codegen,
-        terminal_cost=config.terminal_cost,
-    )
+    return controller_for(walker, x_ref, u_ref, config)
 
 
 class _Climb:
@@ -99,7 +73,7 @@ class _Climb:
     def __init__(self, config: ClimbConfig, walker: Walker, library: GaitLibrary):
         self.config = config
         self.stairs = Staircase.from_rises(list(config.rises), tread=config.tread)
-        self.plant = _plant(config, walker, self.stairs)
+        self.plant = HybridPlant.perturbed(walker, self.stairs, config, limits.U_MAX)
         self.planner = StepPlanner(config, library)
         self.ctl = _controller(config, walker, self.planner)
         self.model_error = ModelErrorEstimate(self.ctl, config.model_error_gain)

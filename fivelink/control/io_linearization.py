@@ -57,6 +57,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .. import limits
 from ..errors import ConfigError, StateError
 from ..gaits.bezier import bezier
 from ..gaits.gait import Gait
@@ -258,7 +259,7 @@ class IOController:
         Kp=DEFAULT_KP,
         Kd=DEFAULT_KD,
         torque_limit: float | None = None,
-        dt: float = 0.005,
+        dt: float = limits.DT,
         max_condition: float = MAX_CONDITION,
     ):
         _check_pair(walker, gait)

@@ -19,7 +19,13 @@ from ..fileio import codegen_options
 from ..robot.coordinates import NU, NX, REDUCED, stance_functions
 from ..robot.model import Walker
 
-__all__ = ["StanceTrackingNMPC", "friction_cone", "tracking_weights", "tracking_controller"]
+__all__ = [
+    "StanceTrackingNMPC",
+    "friction_cone",
+    "tracking_weights",
+    "tracking_controller",
+    "controller_for",
+]
 
 
 def _reduce(v):
@@ -176,3 +182,23 @@ def tracking_controller(
         swing_foot_weight=swing_foot_weight,
         **options,
     )
+
+
+_SETTINGS = (
+    "N",
+    "dt",
+    "position_weight",
+    "velocity_weight",
+    "swing_foot_weight",
+    "backend",
+    "codegen",
+    "terminal_cost",
+)
+
+
+def controller_for(walker: Walker, x_ref, u_ref, settings, **options) -> StanceTrackingNMPC:
+    """:func:`tracking_controller` with the settings of an experiment: ``settings`` has
+    the attributes N, dt [s], position_weight, velocity_weight, swing_foot_weight,
+    backend, codegen and terminal_cost; ``options`` the rest."""
+    chosen = {name: getattr(settings, name) for name in _SETTINGS}
+    return tracking_controller(walker, x_ref, u_ref, **chosen, **options)

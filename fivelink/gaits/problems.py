@@ -176,16 +176,17 @@ class TransitionProblem(StepNLP):
         after: Gait,
         initial: Gait | None = None,
         start: np.ndarray | None = None,
-        shift: float = 0.0,
+        shift: float | None = None,
     ) -> Gait:
-        """The transition from the gait `before` (rise a; this step starts at its start
-        state, or at `start` (14,) when given, e.g. the walker's own state after an
-        impact) to the periodic gait `after` (rise b; this step's impact leads to its
-        start state), from the initial guess `initial` (None: :func:`transition_guess`).
-        `shift` [m]: how far the stance toe stands past its planned landing point (the
-        step then lands at L - shift, on the planned point). The result has height b,
+        """The step from the gait `before` (rise a; this step starts at its start state,
+        or at `start` (14,) when given, e.g. the walker's own state after an impact) to
+        the periodic gait `after` (rise b; this step's impact leads to its start state),
+        from the initial guess `initial` (None: :meth:`_guess`). `shift` [m]: how far
+        the stance toe stands past its planned landing point (the step then lands at
+        L - shift, on the planned point; None: :meth:`_shift`). The result has height b,
         meta["from_height"] = a, meta["to_height"] = b, meta["shift_m"] = shift.
         Raises GaitError when IPOPT fails."""
+        shift = self._shift(before) if shift is None else float(shift)
         if not (math.isfinite(shift) and abs(shift) < self.options.nose_setback):
             raise StateError(
                 f"shift {shift} m: the stance toe must stand within the nose setback "
@@ -218,7 +219,16 @@ class TransitionProblem(StepNLP):
         gait = self._gait(b, w, meta, target=x_target)
         gait.meta["start_error"] = float(np.abs(gait.x[:, self._free] - x_start).max())
         gait.meta["reset_state"] = reset_map(self.walker, gait.x[:, -1])[0].tolist()
+        self._finish(gait, before)
         return gait
+
+    def _shift(self, before: Gait) -> float:
+        """The stance toe's offset [m] when none is given: a transition starts on its
+        planned landing point."""
+        return 0.0
+
+    def _finish(self, gait: Gait, before: Gait) -> None:
+        """Figures of the solved step that only this kind of step has."""
 
 
 REVEAL_RESET_WEIGHT = 100.0
@@ -274,27 +284,16 @@ class RevealProblem(TransitionProblem):
         s_r = self._free / (self.options.nodes - 1)
         return blend_gaits(before, after, lambda s: np.clip((s - s_r) / (1 - s_r), 0.0, 1.0))
 
-    def solve(
-        self,
-        before: Gait,
-        after: Gait,
-        initial: Gait | None = None,
-        start: np.ndarray | None = None,
-    ) -> Gait:
-        """The late-reveal step from the gait `before` (rise a, walked up to the reveal;
-        any step on this problem's grid) onto the periodic gait `after` (rise b), its
-        impact leading to meta["reset_state"]. `start` (14,): the state at the reveal
-        (the walker's own, measured) instead of before's; the step then goes on from
-        there, and before only fills in the past. The result has height b,
-        meta["from_height"] = a, meta["to_height"] = b, meta["reveal_s"] = t_r and
-        meta["past_error"], the largest deviation from `before` before the reveal.
-        Raises GaitError when IPOPT fails."""
-        shift = before.meta.get("shift_m", 0.0)
-        gait = super().solve(before, after, initial, start=start, shift=shift)
+    def _shift(self, before: Gait) -> float:
+        """A late-reveal step goes on from the walked step, with its shift."""
+        return before.meta.get("shift_m", 0.0)
+
+    def _finish(self, gait: Gait, before: Gait) -> None:
+        """meta["reveal_s"] = t_r, and meta["past_error"], the largest deviation from
+        `before` before the reveal (the walked past is fixed: 0 up to round-off)."""
         f = self._free
         past = np.abs(gait.x[:, :f] - before.x[:, :f]).max()
         gait.meta.update(reveal_s=self._bezier_start(), past_error=float(past))
-        return gait
 
 
 _PROBLEMS: dict = {}

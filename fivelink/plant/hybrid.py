@@ -153,6 +153,26 @@ class HybridPlant:
         self._stance_min_lam = math.inf
         self._stance_max_ratio = 0.0
 
+    @classmethod
+    def perturbed(
+        cls, walker, staircase: Staircase, settings, u_max: float, limits=None
+    ) -> HybridPlant:
+        """The plant of an experiment: ``settings`` gives its period ``dt`` [s], torque
+        noise ``torque_noise`` [N m] and its ``seed``, and the model mismatch
+        ``mass_scale``, ``input_scale``; torques saturate at +-u_max [N m]."""
+        return cls(
+            walker,
+            settings.dt,
+            staircase,
+            u_min=-u_max,
+            u_max=u_max,
+            input_noise=settings.torque_noise,
+            seed=settings.seed,
+            mass_scale=settings.mass_scale,
+            input_scale=settings.input_scale,
+            limits=limits,
+        )
+
     def _bounds(self, u_min, u_max) -> tuple[np.ndarray, np.ndarray]:
         def vector(value, default: float, name: str) -> np.ndarray:
             if value is None:

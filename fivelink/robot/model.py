@@ -188,6 +188,19 @@ class _Robot:
             )
         return parents
 
+    def check_state(self, x, name: str = "x") -> np.ndarray:
+        """x as a float array (nx,); StateError for a wrong shape or a non-finite entry."""
+        return _check_vector(x, self.state_names, name)
+
+    def masses(self) -> dict[str, float]:
+        """Link name -> mass [kg]."""
+        return self._masses()
+
+    @property
+    def total_mass(self) -> float:
+        """[kg] the sum of the link masses."""
+        return float(sum(self._masses().values()))
+
     def _masses(self) -> dict[str, float]:
         model = self.pin_model
         out = {}
@@ -291,93 +304,84 @@ class Walker(_Robot):
     def _build(self) -> None:
         sym = self.symbolic
         nv = self.nv
-        q = ca.SX.sym("q", nv)
-        dq = ca.SX.sym("dq", nv)
-        u = ca.SX.sym("u", self.nu)
-        ddq = ca.SX.sym("ddq", nv)
-        lam = ca.SX.sym("lam", 2)
-        h_stair = ca.SX.sym("h")
-        x = ca.vertcat(q, dq)
+        q, dq = ca.SX.sym("q", nv), ca.SX.sym("dq", nv)
+        u, ddq, lam = ca.SX.sym("u", self.nu), ca.SX.sym("ddq", nv), ca.SX.sym("lam", 2)
         qp, dqp = self._to_pin(q), self._to_pin(dq)
-
         kin = sym.kinematics(qp, dqp)  # a = 0: accelerations are the drift
         D = self._from_pin_mat(sym.mass_matrix(kin))
-        C = self._from_pin_mat(sym.coriolis_matrix(kin))
         h = self._from_pin_vec(sym.rnea(kin))
-        G = self._from_pin_vec(sym.gravity_vector(qp))
-
-        def toe(frame):
-            _, p = sym.frame_placement(kin, frame)
-            J6 = sym.frame_jacobian(kin, frame)
-            drift = sym.frame_classical_acceleration(kin, frame)
-            return p[[0, 2]], J6[[0, 2], :][:, self.perm], drift[[0, 2]]
-
-        p_st, J_st, drift_st = toe(self.stance_frame)
-        p_sw, J_sw, drift_sw = toe(self.swing_frame)
-
+        p_st, J_st, drift_st = self._toe(kin, self.stance_frame)
+        p_sw, J_sw, drift_sw = self._toe(kin, self.swing_frame)
         parents = self._our_parents(sym)
-        L, d = ltdl(D, parents)
         tau = ca.mtimes(ca.DM(self.B), u) - h
-        Y = ltdl_solve(L, d, parents, ca.horzcat(tau, J_st.T))
-        Dinv_tau, Dinv_Jt = Y[:, 0], Y[:, 1:]
-        lam_sol = solve_spd(ca.mtimes(J_st, Dinv_Jt), -drift_st - ca.mtimes(J_st, Dinv_tau))
-        ddq_sol = Dinv_tau + ca.mtimes(Dinv_Jt, lam_sol)
-
+        ddq_sol, lam_sol, factor = _constrained_dynamics(D, parents, tau, J_st, drift_st)
         kin_a = sym.kinematics(qp, dqp, self._to_pin(ddq))
         r_dyn = self._from_pin_vec(sym.rnea(kin_a)) - ca.mtimes(ca.DM(self.B), u)
         r_dyn = r_dyn - ca.mtimes(J_st.T, lam)
         r_con = ca.mtimes(J_st, ddq) + drift_st
-
-        # Rigid impact of the swing toe (eqs 10-11): D (dq+ - dq-) = J_sw^T Lambda,
-        # J_sw dq+ = 0; the stance toe is free to leave the ground.
-        Z = ltdl_solve(L, d, parents, J_sw.T)
-        impulse = solve_spd(ca.mtimes(J_sw, Z), -ca.mtimes(J_sw, dq))
-        dq_plus = dq + ca.mtimes(Z, impulse)
-        v_trailing = ca.mtimes(J_st, dq_plus)  # old stance toe, right after impact
-        Rm = ca.DM(self.relabel_matrix)
-        x_plus = ca.vertcat(ca.mtimes(Rm, q), ca.mtimes(Rm, dq_plus))
-
+        impact = _rigid_impact(factor, parents, J_sw, J_st, q, dq, self.relabel_matrix)
         com = self._from_pin_com(sym, kin)
-        total_mass = sum(self._masses().values())
         g = float(-self.pin_model.gravity.linear[2])
-        energy = 0.5 * ca.mtimes([dq.T, D, dq]) + total_mass * g * com[1]
-
-        qn, xn, un = self.q_names, self.state_names, self.input_names
-        self.D = _checked("D", [q], [D], ["q"], ["D"], [qn])
-        self.C = _checked("C", [q, dq], [C], ["q", "dq"], ["C"], [qn, qn])
-        self.G = _checked("G", [q], [G], ["q"], ["G"], [qn])
-        self.h = _checked("h", [q, dq], [h], ["q", "dq"], ["h"], [qn, qn])
-        self.J = _checked("J", [q], [J_st], ["q"], ["J"], [qn])
-        self.dJdq = _checked("dJdq", [q, dq], [drift_st], ["q", "dq"], ["dJdq"], [qn, qn])
-        self.J_swing = _checked("J_swing", [q], [J_sw], ["q"], ["J_swing"], [qn])
-        self.dJdq_swing = _checked(
-            "dJdq_swing", [q, dq], [drift_sw], ["q", "dq"], ["dJdq_swing"], [qn, qn]
+        energy = 0.5 * ca.mtimes([dq.T, D, dq]) + self.total_mass * g * com[1]
+        expr = dict(
+            D=D,
+            C=self._from_pin_mat(sym.coriolis_matrix(kin)),
+            G=self._from_pin_vec(sym.gravity_vector(qp)),
+            h=h,
+            J=J_st,
+            dJdq=drift_st,
+            J_swing=J_sw,
+            dJdq_swing=drift_sw,
+            p_stance=p_st,
+            p_swing=p_sw,
+            dx=ca.vertcat(dq, ddq_sol),
+            lam=lam_sol,
+            residual=ca.vertcat(r_dyn, r_con),
+            impact=impact,
+            energy=energy,
+            com=com,
         )
-        self.p_stance = _checked("p_stance", [q], [p_st], ["q"], ["p"], [qn])
-        self.p_swing = _checked("p_swing", [q], [p_sw], ["q"], ["p"], [qn])
-        self.f = _checked("f", [x, u], [ca.vertcat(dq, ddq_sol)], ["x", "u"], ["dx"], [xn, un])
-        self.grf = _checked("grf", [x, u], [lam_sol], ["x", "u"], ["lam"], [xn, un])
+        self._register(q, dq, u, ddq, lam, expr)
+
+    def _toe(self, kin, frame: str):
+        """(position (2,), Jacobian (2, 7), drift (2,)) of a toe frame: x, z rows."""
+        sym = self.symbolic
+        _, p = sym.frame_placement(kin, frame)
+        J6 = sym.frame_jacobian(kin, frame)
+        drift = sym.frame_classical_acceleration(kin, frame)
+        return p[[0, 2]], J6[[0, 2], :][:, self.perm], drift[[0, 2]]
+
+    def _register(self, q, dq, u, ddq, lam, e: dict) -> None:
+        """The checked casadi.Functions of the expressions ``e``."""
+        x, h_stair = ca.vertcat(q, dq), ca.SX.sym("h")
+        qn, xn, un = self.q_names, self.state_names, self.input_names
+        self.D = _checked("D", [q], [e["D"]], ["q"], ["D"], [qn])
+        self.C = _checked("C", [q, dq], [e["C"]], ["q", "dq"], ["C"], [qn, qn])
+        self.G = _checked("G", [q], [e["G"]], ["q"], ["G"], [qn])
+        self.h = _checked("h", [q, dq], [e["h"]], ["q", "dq"], ["h"], [qn, qn])
+        self.J = _checked("J", [q], [e["J"]], ["q"], ["J"], [qn])
+        self.dJdq = _checked("dJdq", [q, dq], [e["dJdq"]], ["q", "dq"], ["dJdq"], [qn, qn])
+        self.J_swing = _checked("J_swing", [q], [e["J_swing"]], ["q"], ["J_swing"], [qn])
+        self.dJdq_swing = _checked(
+            "dJdq_swing", [q, dq], [e["dJdq_swing"]], ["q", "dq"], ["dJdq_swing"], [qn, qn]
+        )
+        self.p_stance = _checked("p_stance", [q], [e["p_stance"]], ["q"], ["p"], [qn])
+        self.p_swing = _checked("p_swing", [q], [e["p_swing"]], ["q"], ["p"], [qn])
+        self.f = _checked("f", [x, u], [e["dx"]], ["x", "u"], ["dx"], [xn, un])
+        self.grf = _checked("grf", [x, u], [e["lam"]], ["x", "u"], ["lam"], [xn, un])
         self.residual = _checked(
             "residual",
             [x, u, ddq, lam],
-            [ca.vertcat(r_dyn, r_con)],
+            [e["residual"]],
             ["x", "u", "ddq", "lam"],
             ["r"],
             [xn, un, qn, ("lam_x", "lam_z")],
         )
-        self.impact = _checked(
-            "impact",
-            [x],
-            [x_plus, impulse, v_trailing],
-            ["x"],
-            ["x_plus", "impulse", "v_trailing"],
-            [xn],
-        )
-        self.guard = _checked(
-            "guard", [x, h_stair], [p_sw[1] - h_stair], ["x", "h"], ["g"], [xn, ("h",)]
-        )
-        self.energy = _checked("energy", [x], [energy], ["x"], ["E"], [xn])
-        self.com = _checked("com", [q], [com], ["q"], ["com"], [qn])
+        self.impact = _impact_function("impact", x, e["impact"], xn)
+        guard = e["p_swing"][1] - h_stair
+        self.guard = _checked("guard", [x, h_stair], [guard], ["x", "h"], ["g"], [xn, ("h",)])
+        self.energy = _checked("energy", [x], [e["energy"]], ["x"], ["E"], [xn])
+        self.com = _checked("com", [q], [e["com"]], ["q"], ["com"], [qn])
 
     def _from_pin_com(self, sym: SymbolicModel, kin) -> ca.SX:
         c = sym.center_of_mass(kin)
@@ -405,31 +409,15 @@ class Walker(_Robot):
         x = ca.vertcat(q, dq)
         D = mass_scale * self.D(q)
         J, drift = self.J(q), self.dJdq(q, dq)
-        J_sw = self.J_swing(q)
         parents = self._our_parents(self.symbolic)
-        L, d = ltdl(D, parents)
         tau = input_scale * ca.mtimes(ca.DM(self.B), u) - self.h(q, dq)
-        Y = ltdl_solve(L, d, parents, ca.horzcat(tau, J.T))
-        lam = solve_spd(ca.mtimes(J, Y[:, 1:]), -drift - ca.mtimes(J, Y[:, 0]))
-        ddq = Y[:, 0] + ca.mtimes(Y[:, 1:], lam)
-        Z = ltdl_solve(L, d, parents, J_sw.T)
-        impulse = solve_spd(ca.mtimes(J_sw, Z), -ca.mtimes(J_sw, dq))
-        dq_plus = dq + ca.mtimes(Z, impulse)
-        Rm = ca.DM(self.relabel_matrix)
-        x_plus = ca.vertcat(ca.mtimes(Rm, q), ca.mtimes(Rm, dq_plus))
+        ddq, lam, factor = _constrained_dynamics(D, parents, tau, J, drift)
+        impact = _rigid_impact(factor, parents, self.J_swing(q), J, q, dq, self.relabel_matrix)
         xn, un = self.state_names, self.input_names
         tag = f"_m{mass_scale:g}_b{input_scale:g}".replace(".", "p")
         f = _checked("f" + tag, [x, u], [ca.vertcat(dq, ddq)], ["x", "u"], ["dx"], [xn, un])
         grf = _checked("grf" + tag, [x, u], [lam], ["x", "u"], ["lam"], [xn, un])
-        impact = _checked(
-            "impact" + tag,
-            [x],
-            [x_plus, impulse, ca.mtimes(J, dq_plus)],
-            ["x"],
-            ["x_plus", "impulse", "v_trailing"],
-            [xn],
-        )
-        return f, grf, impact
+        return f, grf, _impact_function("impact" + tag, x, impact, xn)
 
     def relabel(self, x: np.ndarray) -> np.ndarray:
         """Eq 9 on a state (14,): swap the legs."""
@@ -437,17 +425,6 @@ class Walker(_Robot):
         R = self.relabel_matrix
         return np.concatenate([R @ x[: self.nv], R @ x[self.nv :]])
 
-    def check_state(self, x, name: str = "x") -> np.ndarray:
-        """x as a float array (14,); StateError for a wrong shape or a non-finite entry."""
-        return _check_vector(x, self.state_names, name)
-
-    def masses(self) -> dict[str, float]:
-        """Link name -> mass [kg]."""
-        return self._masses()
-
-    @property
-    def total_mass(self) -> float:
-        return float(sum(self._masses().values()))
 
     def node_counts(self) -> dict[str, int]:
         """SX instruction counts of the main expression graphs."""
@@ -514,17 +491,42 @@ class CartPole(_Robot):
             "f", [x, u], [ca.vertcat(dq, ddq)], ["x", "u"], ["dx"], [xn, self.input_names]
         )
 
-    def check_state(self, x, name: str = "x") -> np.ndarray:
-        return _check_vector(x, self.state_names, name)
-
-    def masses(self) -> dict[str, float]:
-        return self._masses()
 
     @property
     def pole_length(self) -> float:
         """Distance [m] from the pole joint to the pole's point mass."""
         jid = self.pin_model.getJointId("pole")
         return float(np.linalg.norm(self.pin_model.inertias[jid].lever))
+
+
+def _constrained_dynamics(D, parents: list[int], tau, J, drift):
+    """(ddq, lam, (L, d)) of D ddq = tau + J^T lam with J ddq + drift = 0, by the
+    tree-sparse L^T diag L factor of D (never an inverse)."""
+    L, d = ltdl(D, parents)
+    Y = ltdl_solve(L, d, parents, ca.horzcat(tau, J.T))
+    Dinv_tau, Dinv_Jt = Y[:, 0], Y[:, 1:]
+    lam = solve_spd(ca.mtimes(J, Dinv_Jt), -drift - ca.mtimes(J, Dinv_tau))
+    return Dinv_tau + ca.mtimes(Dinv_Jt, lam), lam, (L, d)
+
+
+def _rigid_impact(factor, parents: list[int], J_sw, J_st, q, dq, relabel: np.ndarray):
+    """Rigid impact of the swing toe, then the leg relabel (eqs 9-11):
+    D (dq+ - dq-) = J_sw^T Lambda, J_sw dq+ = 0, the stance toe free to leave the ground.
+    Returns (x_plus, impulse Lambda [N s], velocity of the old stance toe [m/s])."""
+    L, d = factor
+    Z = ltdl_solve(L, d, parents, J_sw.T)
+    impulse = solve_spd(ca.mtimes(J_sw, Z), -ca.mtimes(J_sw, dq))
+    dq_plus = dq + ca.mtimes(Z, impulse)
+    v_trailing = ca.mtimes(J_st, dq_plus)
+    Rm = ca.DM(relabel)
+    x_plus = ca.vertcat(ca.mtimes(Rm, q), ca.mtimes(Rm, dq_plus))
+    return x_plus, impulse, v_trailing
+
+
+def _impact_function(name: str, x, outputs, state_names) -> CheckedFunction:
+    return _checked(
+        name, [x], list(outputs), ["x"], ["x_plus", "impulse", "v_trailing"], [state_names]
+    )
 
 
 def _check_vector(x, names: Sequence[str], label: str) -> np.ndarray:

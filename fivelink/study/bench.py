@@ -67,6 +67,15 @@ SOLVE_KEYS = [
     "period_ratio",
     "speedup_vs_ipopt",
 ]
+_RUN_KEYS = (
+    "solve_ms_median",
+    "solve_ms_p95",
+    "solve_ms_max",
+    "iters_median",
+    "pos_err_rms",
+    "failed_solves",
+)
+"""the closed loop's figures every solve row carries"""
 EVAL_KEYS = ["kind", "function", "backend", "eval_us_median", "eval_us_p95"]
 
 
@@ -128,19 +137,7 @@ def _walker_row(N: int, name: str, generated: bool, default: bool = False) -> di
         "generated": ctl.generated,
         "default": default,
         "formulation": "default" if default else "study",
-        **{
-            k: m[k]
-            for k in (
-                "solve_ms_median",
-                "solve_ms_p95",
-                "solve_ms_max",
-                "iters_median",
-                "pos_err_rms",
-                "vel_err_rms",
-                "failed_solves",
-                "touchdown_error_m",
-            )
-        },
+        **{k: m[k] for k in (*_RUN_KEYS, "vel_err_rms", "touchdown_error_m")},
         **_compile_figures(ctl),
         "wall_s": time.perf_counter() - t0,
     }
@@ -154,7 +151,8 @@ def _cartpole_row(name: str, generated: bool, steps: int) -> dict:
     p = cps.TABLE_I
     ex_ = cps.EXAMPLES[1]
     t0 = time.perf_counter()
-    ctl = cps.regulator(1, backend, generated, "rk4", p["N"], options)
+    setting = cps.CartPoleSetting(backend=backend, codegen=generated, solver_options=options)
+    ctl = cps.regulator(setting)
     plant = cps.plant()
     sim = nmpc.simulate(ctl, plant, ex_["x0"], steps)
     ref = np.repeat(ex_["x_set"][:, None], sim.x.shape[1], axis=1)
@@ -166,17 +164,7 @@ def _cartpole_row(name: str, generated: bool, steps: int) -> dict:
         "backend": name,
         "generated": ctl.generated,
         "default": name == "rti" and generated,
-        **{
-            k: m[k]
-            for k in (
-                "solve_ms_median",
-                "solve_ms_p95",
-                "solve_ms_max",
-                "iters_median",
-                "pos_err_rms",
-                "failed_solves",
-            )
-        },
+        **{k: m[k] for k in _RUN_KEYS},
         **_compile_figures(ctl),
         "wall_s": time.perf_counter() - t0,
     }

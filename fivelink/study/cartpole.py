@@ -18,6 +18,7 @@ import numpy as np
 
 import nmpc
 
+from .. import limits
 from ..errors import ConfigError
 from ..fileio import codegen_options
 from ..robot.model import CartPole
@@ -26,6 +27,7 @@ __all__ = [
     "TABLE_I",
     "EXAMPLES",
     "PERTURBATION",
+    "CartPoleSetting",
     "CartPoleRun",
     "regulator",
     "plant",
@@ -35,7 +37,7 @@ __all__ = [
 ]
 
 TABLE_I = {
-    "dt": 0.005,  # [s]
+    "dt": limits.DT,  # [s]
     "N": 200,
     "Q": np.diag([10.0, 1.0, 0.01, 0.01]),
     "R": np.array([[0.1]]),
@@ -57,6 +59,46 @@ PERTURBATION = np.array([0.1, -0.05, 0.0, 0.0])
 SATURATION_TOL = 1e-3  # a signal within this of its bound counts as saturated
 
 
+@dataclass(frozen=True)
+class CartPoleSetting:
+    """How a cart-pole run is set up (Table I's by default)."""
+
+    example: int = 1
+    """1 or 2 (Table I)"""
+    duration: float = 10.0
+    """[s] simulated time of the regulation (tracking runs as long as its reference)"""
+    backend: str | None = None
+    """NMPC back end (None: the default)"""
+    codegen: bool | None = None
+    """generated C (None: where it pays)"""
+    integrator: str = "rk4"
+    """the controller's discretization: "rk4", or "euler" (the study's)"""
+    N: int = 200
+    """horizon (Table I: 200)"""
+    solver_options: dict | None = None
+    """options of the back end (see nmpc.solvers)"""
+
+    def controller_options(self) -> dict:
+        """The options of the controller of Table I with this setting."""
+        p = TABLE_I
+        return dict(
+            Q_term=p["Q"],
+            x_min=p["x_min"],
+            x_max=p["x_max"],
+            u_min=p["u_min"],
+            u_max=p["u_max"],
+            backend=self.backend or nmpc.DEFAULT_BACKEND,
+            codegen=self.codegen,
+            integrator=self.integrator,
+            N=self.N,
+            solver_options=self.solver_options,
+            codegen_options=codegen_options(),
+        )
+
+
+TABLE_I_SETTING = CartPoleSetting()
+
+
 @dataclass
 class CartPoleRun:
     """One closed-loop cart-pole run."""
@@ -70,33 +112,9 @@ class CartPoleRun:
     generated: bool = False
 
 
-def _controller_kwargs(backend, codegen, integrator, N, solver_options=None):
-    p = TABLE_I
-    return dict(
-        Q_term=p["Q"],
-        x_min=p["x_min"],
-        x_max=p["x_max"],
-        u_min=p["u_min"],
-        u_max=p["u_max"],
-        backend=backend or nmpc.DEFAULT_BACKEND,
-        codegen=codegen,
-        integrator=integrator,
-        N=N,
-        solver_options=solver_options,
-        codegen_options=codegen_options(),
-    )
-
-
-def regulator(
-    example: int = 1,
-    backend: str | None = None,
-    codegen: bool | None = None,
-    integrator: str = "rk4",
-    N: int = TABLE_I["N"],
-    solver_options: dict | None = None,
-) -> nmpc.RegulatorNMPC:
-    """The R-NMPC of Table I for an example, with its set point."""
-    ex = _example(example)
+def regulator(setting: CartPoleSetting = TABLE_I_SETTING) -> nmpc.RegulatorNMPC:
+    """The R-NMPC of Table I for the setting's example, with its set point."""
+    ex = _example(setting.example)
     p = TABLE_I
     return nmpc.RegulatorNMPC(
         CartPole().f,
@@ -107,7 +125,7 @@ def regulator(
         R=p["R"],
         x_set=ex["x_set"],
         u_set=[0.0],
-        **_controller_kwargs(backend, codegen, integrator, N, solver_options),
+        **setting.controller_options(),
     )
 
 
@@ -138,48 +156,33 @@ def _metrics(run: CartPoleRun) -> dict:
     return m
 
 
-def regulate(
-    example: int = 1,
-    duration: float = 10.0,
-    backend: str | None = None,
-    codegen: bool | None = None,
-    integrator: str = "rk4",
-    N: int = TABLE_I["N"],
-    progress: bool = False,
-) -> CartPoleRun:
-    """R-NMPC (eq 3) of an example of Table I for ``duration`` seconds."""
-    ex = _example(example)
-    p = TABLE_I
-    ctl = regulator(example, backend, codegen, integrator, N)
-    plant_ = plant()
-    steps = int(round(duration / p["dt"]))
-    sim = nmpc.simulate(ctl, plant_, ex["x0"], steps, progress=progress)
+def regulate(setting: CartPoleSetting = TABLE_I_SETTING, progress: bool = False) -> CartPoleRun:
+    """R-NMPC (eq 3) of an example of Table I for ``setting.duration`` seconds."""
+    ex = _example(setting.example)
+    ctl = regulator(setting)
+    steps = int(round(setting.duration / TABLE_I["dt"]))
+    sim = nmpc.simulate(ctl, plant(), ex["x0"], steps, progress=progress)
     x_ref = np.repeat(ex["x_set"][:, None], sim.x.shape[1], axis=1)
     u_ref = np.zeros((1, sim.u.shape[1]))
-    run = CartPoleRun("regulate", example, sim, x_ref, u_ref, generated=ctl.generated)
+    run = CartPoleRun("regulate", setting.example, sim, x_ref, u_ref, generated=ctl.generated)
     run.metrics = _metrics(run)
     return run
 
 
 def track(
-    example: int = 1,
-    duration: float = 10.0,
-    backend: str | None = None,
-    codegen: bool | None = None,
-    integrator: str = "rk4",
-    N: int = TABLE_I["N"],
+    setting: CartPoleSetting = TABLE_I_SETTING,
     reference: CartPoleRun | None = None,
     perturbation=PERTURBATION,
     progress: bool = False,
 ) -> CartPoleRun:
-    """TT-NMPC of the R-NMPC closed loop of an example, from a perturbed start."""
+    """TT-NMPC of the R-NMPC closed loop of an example (``reference``, None: run it),
+    from a start perturbed by ``perturbation`` (4,)."""
     if reference is None:
-        reference = regulate(example, duration, backend, codegen, integrator, N, progress)
-    cp = CartPole()
+        reference = regulate(setting, progress)
     p = TABLE_I
     x_ref, u_ref = reference.sim.x, reference.sim.u
     ctl = nmpc.TrackingNMPC(
-        cp.f,
+        CartPole().f,
         4,
         1,
         p["dt"],
@@ -187,11 +190,11 @@ def track(
         R=p["R"],
         x_ref=x_ref,
         u_ref=u_ref,
-        **_controller_kwargs(backend, codegen, integrator, N),
+        **setting.controller_options(),
     )
     x0 = x_ref[:, 0] + np.asarray(perturbation, float)
     sim = nmpc.simulate(ctl, plant(), x0, u_ref.shape[1], progress=progress)
-    run = CartPoleRun("track", example, sim, x_ref, u_ref, generated=ctl.generated)
+    run = CartPoleRun("track", setting.example, sim, x_ref, u_ref, generated=ctl.generated)
     run.metrics = _metrics(run)
     return run
 

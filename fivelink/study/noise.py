@@ -31,14 +31,9 @@ def noise_study(
     """Torque noise N(0, sigma^2) on every applied torque, several seeds, on each
     ground (friction coefficient; NO_SLIP: the study's plant, whose toe never slips):
     mean and standard deviation of the errors and of the friction the stance force
-    needed (max |lam_x| / lam_z), falls counted.
-
-    Why both grounds: the noise acts on the torque within the sample, before any
-    feedback, and the stance force is affine in the torque. On the 0.05 m gait a
-    torque noise of 0.5 N m moves lam_x by 23-34 N and lam_z by 25-65 N (one sigma)
-    against a friction margin 0.6 lam_z - |lam_x| of 40-180 N: 1.0-3.4 sigma, 1.0-1.3 in
-    the last 0.2 s. So on a ground of friction 0.6 the noise alone slips the toe at
-    some sample of nearly every step, whatever the controller does."""
+    needed (max |lam_x| / lam_z), falls counted. Both grounds, because strong noise
+    slips the toe on the finite-friction ground by itself, before any feedback can act
+    (docs/decisions.md, "Torque noise on two grounds")."""
     rows = []
     for ground in grounds:
         for sigma in sigmas:

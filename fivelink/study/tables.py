@@ -13,7 +13,6 @@ __all__ = [
     "STUDY_TABLE_III",
     "STUDY_TABLE_IV",
     "TABLE4_PAIRS",
-    "TABLE_KEYS",
     "run_rows",
     "table2_configs",
     "table3_configs",
@@ -52,29 +51,6 @@ STUDY_TABLE_IV = {
     (0.04, 0.06): (0.0518, 0.012, 0.456),
     (0.04, 0.20): (0.105, 0.012, 3.435),
 }
-
-TABLE_KEYS = (
-    "height",
-    "direction",
-    "N",
-    "touchdown_error_m",
-    "step_end_error_m",
-    "swing_z_at_T_m",
-    "touchdown_x_m",
-    "pos_err_rms",
-    "pos_err_max",
-    "vel_err_rms",
-    "vel_err_max",
-    "pos_err_spectral",
-    "vel_err_spectral",
-    "max_bound_violation",
-    "min_normal_force_N",
-    "max_friction_ratio",
-    "solve_ms_median",
-    "solve_ms_p95",
-    "failed_solves",
-    "failure",
-)
 
 
 def _row(result: TrackResult, **extra) -> dict:

@@ -22,7 +22,7 @@ import numpy as np
 import nmpc
 
 from .. import limits
-from ..control.stance_nmpc import friction_cone, tracking_controller, tracking_weights
+from ..control.stance_nmpc import controller_for, friction_cone, tracking_weights
 from ..errors import ConfigError
 from ..fileio import codegen_options
 from ..gaits.library import GaitLibrary, default_library
@@ -34,6 +34,7 @@ from ..world.staircase import Staircase
 
 __all__ = [
     "EXTRA_SAMPLES",
+    "TRACK_KEYS",
     "TrackConfig",
     "STUDY_SETTING",
     "TrackResult",
@@ -44,6 +45,28 @@ __all__ = [
     "config_params",
 ]
 
+TRACK_KEYS = (
+    "touchdown",
+    "touchdown_error_m",
+    "touchdown_x_m",
+    "swing_z_at_T_m",
+    "step_end_error_m",
+    "pos_err_rms",
+    "pos_err_max",
+    "vel_err_rms",
+    "vel_err_max",
+    "pos_err_spectral",
+    "vel_err_spectral",
+    "max_bound_violation",
+    "min_normal_force_N",
+    "max_friction_ratio",
+    "solve_ms_median",
+    "solve_ms_p95",
+    "failed_solves",
+    "failure",
+    "generated",
+)
+"""the figures of a tracked step that the command prints"""
 EXTRA_SAMPLES = 20
 """samples past the reference end the plant may run to touch down"""
 DT = limits.DT
@@ -129,6 +152,18 @@ class TrackResult:
         """Number of samples before the touchdown (the last sample is post-impact)."""
         return self.sim.x.shape[1] - (1 if self.plant.events else 0)
 
+    def errors(self, x_ref: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(t (n,) [s], x - x_ref (14, n)) up to the touchdown, against the tracked
+        reference (or ``x_ref`` (14, T+1)), its last state held past its end."""
+        n = self.pre_impact
+        ref = padded_reference(self.x_ref if x_ref is None else x_ref, n)[:, :n]
+        return self.sim.t[:n], self.sim.x[:, :n] - ref
+
+    def error_norms(self, x_ref: np.ndarray | None = None):
+        """(t (n,) [s], |q - q_ref| (n,), |dq - dq_ref| (n,)) up to the touchdown."""
+        t, err = self.errors(x_ref)
+        return t, np.linalg.norm(err[:NQ], axis=0), np.linalg.norm(err[NQ:], axis=0)
+
 
 def reference(config: TrackConfig, library: GaitLibrary | None = None):
     """(x_ref (14, T+1), u_ref (4, T)) the controller tracks: the gait of the config's
@@ -155,6 +190,17 @@ def reference(config: TrackConfig, library: GaitLibrary | None = None):
 
 def _controller(config: TrackConfig, walker: Walker, x_ref, u_ref) -> nmpc.TrackingNMPC:
     u_max = limits.U_MAX if config.torque_limit is None else config.torque_limit
+    if config.coordinates == "stance":
+        return controller_for(
+            walker,
+            x_ref,
+            u_ref,
+            config,
+            u_max=u_max,
+            contact=config.contact_constraints,
+            soft_bounds=config.slack,
+            solver_options=config.solver_options,
+        )
     options = dict(
         soft_bounds=config.slack,
         codegen=config.codegen,
@@ -162,20 +208,6 @@ def _controller(config: TrackConfig, walker: Walker, x_ref, u_ref) -> nmpc.Track
         solver_options=config.solver_options,
         backend=config.backend or nmpc.DEFAULT_BACKEND,
     )
-    if config.coordinates == "stance":
-        return tracking_controller(
-            walker,
-            x_ref,
-            u_ref,
-            N=config.N,
-            dt=config.dt,
-            position_weight=config.position_weight,
-            velocity_weight=config.velocity_weight,
-            u_max=u_max,
-            contact=config.contact_constraints,
-            swing_foot_weight=config.swing_foot_weight,
-            **options,
-        )
     return _full_state_controller(config, walker, x_ref, u_ref, u_max, options)
 
 
@@ -233,18 +265,8 @@ def track(
     )
     stairs = Staircase.from_rises([config.signed_height], start_rise=start_rise)
     u_max = limits.U_MAX if config.torque_limit is None else config.torque_limit
-    plant = HybridPlant(
-        walker,
-        config.dt,
-        stairs,
-        u_min=-u_max,
-        u_max=u_max,
-        input_noise=config.torque_noise,
-        seed=config.seed,
-        mass_scale=config.mass_scale,
-        input_scale=config.input_scale,
-        limits=FailureLimits(friction=config.ground_friction),
-    )
+    failure = FailureLimits(friction=config.ground_friction)
+    plant = HybridPlant.perturbed(walker, stairs, config, u_max, failure)
 
     def stop(x, k):
         if plant.last_event is not None:

@@ -18,6 +18,7 @@ from .runs import check_stairs, check_trajectory
 from .scene import LinkVisual, WalkerVisuals, stair_boxes
 
 __all__ = [
+    "label_error_axes",
     "save_figure",
     "new_figure",
     "plot_states_inputs",
@@ -40,9 +41,22 @@ def new_figure(rows: int, cols: int, size=(10.0, 7.0)):
     return fig, axes
 
 
-def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
-    """Write the figure to path (format from the suffix), atomically."""
+def save_figure(fig: Figure, path: str | Path, dpi: int = 120, title: str | None = None) -> Path:
+    """Write the figure to path (format from the suffix), atomically, with the
+    figure title ``title`` when given."""
+    if title:
+        fig.suptitle(title)
     return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi))
+
+
+def label_error_axes(axes, reference: str = "ref") -> None:
+    """The two panels of error norms against time: positions (left), rates (right)."""
+    axes[0, 0].set_ylabel(f"|q - q_{reference}| [m, rad]")
+    axes[0, 1].set_ylabel(f"|dq - dq_{reference}| [m/s, rad/s]")
+    for ax in axes[0]:
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
 
 
 def _bound_lines(ax, t, lo, hi) -> None:

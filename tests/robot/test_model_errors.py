@@ -29,13 +29,21 @@ def test_not_a_robot(tmp_path):
         load_urdf(bad)
 
 
-def test_unsupported_joint_type(tmp_path):
+def _edited_walker(tmp_path, old: str, new: str):
+    """The shipped walker URDF with one text replaced, written under tmp_path."""
     text = shipped_urdf("five_link_walker.urdf").read_text()
-    text = text.replace(
-        '<joint name="base_pitch" type="revolute">', '<joint name="base_pitch" type="floating">'
+    assert old in text
+    path = tmp_path / "edited.urdf"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_unsupported_joint_type(tmp_path):
+    path = _edited_walker(
+        tmp_path,
+        '<joint name="base_pitch" type="revolute">',
+        '<joint name="base_pitch" type="floating">',
     )
-    path = tmp_path / "floating.urdf"
-    path.write_text(text)
     with pytest.raises(
         ModelError, match=r"'base_pitch'.*'floating'.*revolute, continuous, prismatic, fixed"
     ):
@@ -43,12 +51,11 @@ def test_unsupported_joint_type(tmp_path):
 
 
 def test_continuous_joint_is_explained(tmp_path):
-    text = shipped_urdf("five_link_walker.urdf").read_text()
-    text = text.replace(
-        '<joint name="q1_right" type="revolute">', '<joint name="q1_right" type="continuous">'
+    path = _edited_walker(
+        tmp_path,
+        '<joint name="q1_right" type="revolute">',
+        '<joint name="q1_right" type="continuous">',
     )
-    path = tmp_path / "continuous.urdf"
-    path.write_text(text)
     with pytest.raises(ModelError, match=r"nq = 8, nv = 7.*not 'continuous'"):
         Walker.from_urdf(path)
 

@@ -13,7 +13,7 @@ BOUND_TOL = 1e-6  # the issue's bound: predictions are RK4, so the plant stays i
 
 @pytest.fixture(scope="module")
 def regulated():
-    return {ex: cps.regulate(ex) for ex in (1, 2)}
+    return {ex: cps.regulate(cps.CartPoleSetting(example=ex)) for ex in (1, 2)}
 
 
 @pytest.mark.parametrize("example", [1, 2])
@@ -32,7 +32,7 @@ def test_regulator_reaches_the_set_point_with_saturation(regulated, example):
 
 @pytest.mark.parametrize("example", [1, 2])
 def test_tracking_error_shrinks_tenfold(regulated, example):
-    run = cps.track(example, reference=regulated[example])
+    run = cps.track(cps.CartPoleSetting(example=example), reference=regulated[example])
     err = np.linalg.norm(run.sim.x - run.x_ref[:, : run.sim.x.shape[1]], axis=0)
     assert err[0] > 0.1  # the perturbed start
     assert err[-1] <= err[0] / 10
