@@ -50,6 +50,7 @@ def test_default_staircase_up_landing_down():
     _check_climb(result)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("rise", [0.10, -0.05])
 def test_ten_steps_of_one_rise(rise):
     _check_climb(climb(ClimbConfig(rises=(rise,) * 10)))
@@ -62,6 +63,7 @@ def test_model_error_and_torque_noise_on_a_uniform_staircase():
     _check_climb(climb(ClimbConfig(rises=(0.10,) * 6, torque_noise=0.1, mass_scale=1.1)))
 
 
+@pytest.mark.slow
 def test_mixed_staircase_with_gaits_between_the_library_rises(tmp_path, monkeypatch):
     """Eight seeded random rises in [-0.15, 0.15] m (the CLI's --random 8 --seed 0):
     none is a library rise, so each gets its own gait and transitions, optimized on
@@ -74,7 +76,9 @@ def test_mixed_staircase_with_gaits_between_the_library_rises(tmp_path, monkeypa
 PLANT_FRICTION = FailureLimits().friction  # the ground's mu, 0.6
 
 
-@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize(
+    "seed", [0, *(pytest.param(s, marks=pytest.mark.slow) for s in range(1, 5))]
+)
 def test_random_staircase_with_the_rise_known_300_ms_ahead(tmp_path, monkeypatch, seed):
     """Eight seeded random rises in [-0.15, 0.15] m (--random 8 --seed S --preview 0.3):
     each step's rise becomes known 0.3 s before its planned touchdown; until then the
@@ -89,6 +93,7 @@ def test_random_staircase_with_the_rise_known_300_ms_ahead(tmp_path, monkeypatch
     assert all(result.rows[i]["plan_reveal_s"] is not None for i in changed)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("seed", range(5))
 def test_preview_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch, seed):
     """The same staircases with the plant's D scaled 1.1 and torque noise 0.1 N m: no
@@ -101,6 +106,7 @@ def test_preview_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch, se
     _check_climb(climb(config), friction=PLANT_FRICTION)
 
 
+@pytest.mark.slow
 def test_model_error_estimate_with_a_heavier_plant(tmp_path, monkeypatch):
     """D x 1.1 and torque noise 0.1 on the random staircase of seed 3, rises known at
     each step's start: without the model-error estimate the walker does not come down

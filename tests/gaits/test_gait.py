@@ -352,6 +352,7 @@ def test_iteration_limit_raises_gait_error(walker):
     assert err.value.iterations == 3
 
 
+@pytest.mark.slow
 def test_impossible_height_raises_gait_error(walker):
     """A 1.5 m rise puts the toes 1.68 m apart at touchdown, beyond the reach of the two
     0.8 m legs: IPOPT reports the problem infeasible (about 7 s). (0.6 m, by contrast,

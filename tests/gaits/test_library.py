@@ -116,6 +116,7 @@ def test_continuation_chain():
     assert continuation_chain(0.12) == [0.0, 0.04, 0.05, 0.06, 0.075, 0.10, 0.12]
 
 
+@pytest.mark.slow
 def test_rebuild_reproduces_the_shipped_gait(walker):
     """The build procedure of one height (here 0.05 m up: flat from the cold start,
     0.04, 0.05) gives the shipped cost to 1e-6 relative (the same IPOPT runs; the

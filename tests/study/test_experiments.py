@@ -28,8 +28,15 @@ def _check_step(m: dict, touchdown_tol: float) -> None:
     assert m["min_normal_force_N"] > 0 and m["max_friction_ratio"] <= 0.6
 
 
-@pytest.mark.parametrize("height", HEIGHTS)
-@pytest.mark.parametrize("direction", ["up", "down"])
+def _table2_rows():
+    """Every row of Table II; the study's own case (0.05 m up) also in the default run."""
+    for height in HEIGHTS:
+        for direction in ("up", "down"):
+            marks = () if (height, direction) == (0.05, "up") else pytest.mark.slow
+            yield pytest.param(height, direction, marks=marks, id=f"{direction}-{height:g}")
+
+
+@pytest.mark.parametrize(("height", "direction"), list(_table2_rows()))
 def test_table2_row(height, direction):
     """Table II: touchdown on the stair within 2 mm (the study missed by up to 18 mm),
     no bound left by more than 1e-6, no failed solve."""
