@@ -1,51 +1,17 @@
-"""Input–output feedback linearization on the gait's virtual constraints.
+"""Input–output feedback linearization on the gait's virtual constraints (Section VII).
 
-The study's comparison controller (Section VII): the outputs are the four actuated
-joints minus their Bezier references,
+The outputs are the four actuated joints minus their Bezier references,
+y = q_a - b(t), q_a = q[3:7], b(t) = Bezier(alpha, t / T), and the torque makes them obey
+d2y + Kd dy + Kp y = 0 exactly on the stance-constrained model: with
+ddq = a(x) + Bq(x) u (:func:`stance_affine`, exact because f is affine in u),
 
-    y = q_a - b(t),   q_a = q[3:7],   b(t) = Bezier(alpha, s),   s = t / T,
+    u = (L_g L_f y)^-1 (-L_f^2 y + v),   v = -Kp y - Kd dy,
+    L_g L_f y = Bq[3:7, :],   L_f^2 y = a[3:7] - d2b/dt2.
 
-and the torque makes them obey ``d2y + Kd dy + Kp y = 0`` exactly on the
-stance-constrained model.
-
-Derivation. The stance-constrained dynamics (``D ddq + h = B u + J^T lam``,
-``J ddq + dJ dq = 0``) are affine in u: ``ddq = a(x) + Bq(x) u`` with
-``a = f(x, 0)[7:]`` and ``Bq = d f[7:] / du`` (:func:`stance_affine`; f is affine in u,
-so its Jacobian in u is exact). With a time phase, ``dy = dq_a - db/dt`` and
-``d2y = ddq_a - d2b/dt2``, so ``L_g L_f y = Bq[3:7, :]`` (the decoupling matrix) and
-``L_f^2 y = a[3:7] - d2b/dt2``, and
-
-    u = (L_g L_f y)^-1 (-L_f^2 y + v),   v = -Kp y - Kd dy.
-
-Decisions:
-
-- **Phase.** The gaits' virtual constraints are written in the time phase s = t / T
-  (see :mod:`fivelink.gaits.collocation`), so b(t) is known in closed form. The Bezier polynomial is
-  built symbolically in t with the gait's coefficients as constants, and its time
-  derivatives come from CasADi's AD: the whole law is one SX ``casadi.Function``
-  (x, t) -> u (:func:`io_law`, about 1900 instructions, built in ~10 ms, evaluated
-  by CasADi's virtual machine, nothing compiled; ~0.15 ms per step from Python). One
-  Function per (walker, gait, gains). Outside [0, T] the polynomial is extrapolated
-  rather than clipped, so a touchdown that comes late finds a smooth reference
-  instead of a velocity step.
-- **Singularity.** The decoupling matrix is ``50 S^T P S`` with S the actuated
-  columns and ``P = D^-1 - D^-1 J^T (J D^-1 J^T)^-1 J D^-1`` (positive semidefinite,
-  kernel = range(J^T)). Since the toe moves one-for-one with the base,
-  ``J[:, :2] = I``, no nonzero ``J^T lam`` vanishes on the unactuated rows, so the
-  matrix is symmetric positive definite at every state (1-norm condition about 10 on
-  the 0.05 m up step). The controller still checks its condition number at each step
-  and reports it; above ``max_condition`` the step counts as failed.
-- **Fallback.** When the decoupling matrix is ill-conditioned, the state is not
-  finite, or the law returns a non-finite torque, ``u0`` is the gait's feedforward
-  torque at t (clipped to the torque limit): bounded, and on the gait's own states
-  within 0.17 N m of the law's torque (the collocation's accelerations are not
-  exactly those of the Bezier polynomials). ``success`` is False and ``status`` says why.
-- **Saturation** (``torque_limit``) clips u after the law; the result and the
-  controller's counters say how often it happened. The law knows nothing of the
-  limit, so a saturated output error is no longer second order.
-- **Sampling.** The law is continuous-time; under the plant's zero-order hold the
-  outputs leave the ideal response by O(dt) (about 2 mrad over the 0.05 m step at
-  dt = 5 ms, half that at 2.5 ms).
+The whole law is one SX ``casadi.Function`` (x, t) -> u. When the decoupling matrix is
+ill-conditioned, the state is not finite or the torque is not, the step falls back to
+the gait's feedforward torque and says so. Why the phase is time, why the matrix is
+never singular here, and what the sampling costs: docs/decisions.md.
 """
 
 from __future__ import annotations

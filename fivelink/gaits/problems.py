@@ -253,11 +253,10 @@ class RevealProblem(TransitionProblem):
     longer to come down to it, so the step ends at t_r plus that duration and its node
     times are not uniform.
 
-    With the reveal 0.3 s before touchdown, the exact reset onto x_0(b) is infeasible
-    for 15 of the 20 ordered pairs of rises in {0, +-0.075, +-0.15} m (IPOPT:
-    infeasible), so by default (`reset_weight`) the reset error enters the cost with
-    that weight instead, and the walker starts its next step near, not at, x_0(b);
-    ``meta["reset_error"]`` says how near. ``reset_weight=None``: the exact reset."""
+    By default the reset error enters the cost with `reset_weight` (the exact reset is
+    mostly infeasible in the time left: docs/decisions.md), so the walker starts its
+    next step near, not at, x_0(b); ``meta["reset_error"]`` says how near.
+    ``reset_weight=None``: the exact reset."""
 
     _name = "reveal"
     _what = "late-reveal step"
