@@ -28,6 +28,7 @@ import stat
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -90,7 +91,7 @@ def cache_dir(app: str = DEFAULT_APP, env: str | None = DEFAULT_ENV) -> Path:
     else:
         base = os.environ.get("XDG_CACHE_HOME") or (Path.home() / ".cache")
         path = Path(base) / app
-    path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    _make_private(path, env)
     info = path.stat()
     if hasattr(os, "getuid") and info.st_uid != os.getuid():
         raise CodegenError(f"cache folder {path} belongs to another user (uid {info.st_uid})")
@@ -101,6 +102,28 @@ def cache_dir(app: str = DEFAULT_APP, env: str | None = DEFAULT_ENV) -> Path:
             + (f" or set ${env}" if env else "")
         )
     return path
+
+
+def _make_private(path: Path, env: str | None) -> None:
+    """mkdir -p with mode 0700 for every folder it creates (mkdir's parents=True would
+    give the missing parents the umask's mode); CodegenError when a part of the path is
+    a file or cannot be made."""
+    missing = []
+    node = path
+    while not node.exists() and node != node.parent:
+        missing.append(node)
+        node = node.parent
+    hint = f" (set ${env} to a folder)" if env else ""
+    if not node.is_dir():
+        raise CodegenError(f"cache folder {path}: {node} is not a folder{hint}")
+    for folder in reversed(missing):
+        try:
+            folder.mkdir(mode=0o700)
+        except FileExistsError:
+            if not folder.is_dir():
+                raise CodegenError(f"cache folder {path}: {folder} is not a folder{hint}") from None
+        except OSError as err:
+            raise CodegenError(f"cache folder {path} cannot be made: {err}{hint}") from None
 
 
 # Fields of HPIPM's d_ocp_qp_ipm_arg that CasADi 3.7-3.8 does not write into generated
@@ -176,7 +199,7 @@ def compile_solver(
     opt_level: str = "-O2",
     extra_flags: tuple[str, ...] = (),
     timeout_s: float = 900.0,
-    cache: Path | None = None,
+    cache: Path | Callable[[], Path] | None = None,
 ) -> CompiledFunction:
     """Generate, compile (or find in the cache), verify and load ``fun`` as C.
 
@@ -185,7 +208,9 @@ def compile_solver(
     """
     cc = find_compiler()
     cc_version = _compiler_version(cc)
-    root = cache or cache_dir()
+    # a callable is asked only now, so a cache folder that cannot be used is a compile
+    # failure (the caller falls back to the in-process function), not a crash before it
+    root = cache() if callable(cache) else (cache or cache_dir())
     include, libdir = casadi_dirs()
     with tempfile.TemporaryDirectory(dir=root, prefix=".gen-") as tmp:
         src_path = Path(tmp) / f"{fun.name()}.c"

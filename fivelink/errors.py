@@ -10,6 +10,7 @@ __all__ = [
     "GaitError",
     "GaitLibraryError",
     "ViewerError",
+    "StorageError",
 ]
 
 
@@ -53,3 +54,8 @@ class GaitLibraryError(FiveLinkError, KeyError):
 class ViewerError(FiveLinkError, RuntimeError):
     """The browser view could not be shown: the meshcat server did not start, died or
     did not answer, or the scene refused a command."""
+
+
+class StorageError(FiveLinkError, OSError):
+    """A stored file (a gait, a transition, a planned step) that cannot be read or fails
+    its content check: truncated, damaged, or not what its name says."""

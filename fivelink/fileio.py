@@ -18,6 +18,7 @@ __all__ = [
     "write_text",
     "json_default",
     "write_result",
+    "check_output",
     "cache_dir",
     "codegen_options",
     "CACHE_ENV",
@@ -45,6 +46,32 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+    return path
+
+
+def check_output(path: str | Path, what: str = "output") -> Path:
+    """The path of a file to be written later, checked now (before any long work): not
+    a folder, its folder created if missing, and a file can be created there. Raises
+    ConfigError naming the path and the reason."""
+    from .errors import ConfigError
+
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{what} '{path}' is a folder; give a file name")
+    existing = path.parent
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ConfigError(
+            f"{what} '{path}' cannot be written: '{existing}' is a file, not a folder"
+        )
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        probe = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.probe")
+        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+        probe.unlink()
+    except OSError as err:
+        raise ConfigError(f"{what} '{path}' cannot be written: {err.strerror or err}") from None
     return path
 
 
@@ -87,5 +114,7 @@ def cache_dir() -> Path:
 
 
 def codegen_options() -> dict:
-    """``codegen_options`` for the controllers: compile into the package's cache."""
-    return {"cache": cache_dir()}
+    """``codegen_options`` for the controllers: compile into the package's cache (the
+    folder is made when a compile needs it; if it cannot be, the controller warns and
+    solves in process)."""
+    return {"cache": cache_dir}

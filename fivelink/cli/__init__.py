@@ -5,10 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
+from codegen import CodegenError
 from nmpc import NMPCError
 
 from ..errors import FiveLinkError
+from ..fileio import check_output
 from . import climb, gaits, models, study
+
+OUTPUTS = ("json", "html", "png", "run", "plot")
+"""options that name a file a command writes: checked before the command runs"""
 
 __all__ = ["main", "build_parser"]
 
@@ -28,7 +33,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        for name in OUTPUTS:
+            if getattr(args, name, None):
+                check_output(getattr(args, name), f"--{name}")
         return int(args.func(args) or 0)
-    except (FiveLinkError, NMPCError) as err:
+    except (FiveLinkError, NMPCError, CodegenError, OSError) as err:
         print(f"fivelink {args.command}: error: {err}", file=sys.stderr)
         return 2

@@ -6,30 +6,48 @@ import argparse
 
 import numpy as np
 
+from .. import limits
 from ..errors import ConfigError
 from ..fileio import write_result
-from .common import add_solver_options, positive_int, run_settings, serve_until_interrupted
+from .common import (
+    add_solver_options,
+    finite_float,
+    nonnegative_int,
+    positive_int,
+    run_settings,
+    serve_until_interrupted,
+)
 
 __all__ = ["register"]
 
 
 def _staircase_rises(args: argparse.Namespace) -> tuple[float, ...]:
-    from ..climb.config import DEFAULT_RISES
+    from ..climb.config import DEFAULT_RISES, MAX_STEPS
 
     if args.random is not None:
+        if not 0 < args.rise_max <= limits.RISE_MAX:
+            raise ConfigError(
+                f"--rise-max {args.rise_max:g}: valid are rises in (0, {limits.RISE_MAX:g}] m"
+            )
+        if args.random > MAX_STEPS:
+            raise ConfigError(f"--random {args.random}: a climb takes at most {MAX_STEPS} steps")
         rng = np.random.default_rng(args.seed)
         return tuple(float(r) for r in rng.uniform(-args.rise_max, args.rise_max, args.random))
-    if args.staircase:
+    if args.staircase is not None:
         try:
             rises = [float(v) for v in args.staircase.split(",") if v.strip()]
         except ValueError:
+            rises = []
+        if not rises:
             raise ConfigError(
                 f"--staircase {args.staircase!r}: expected rises in m separated by commas, "
                 f"e.g. '0.1,0.1,0,-0.05'"
-            ) from None
+            )
     else:
         rises = list(DEFAULT_RISES)
     if args.steps is not None:
+        if args.steps > MAX_STEPS:
+            raise ConfigError(f"--steps {args.steps}: a climb takes at most {MAX_STEPS} steps")
         rises = [rises[i % len(rises)] for i in range(args.steps)]
     return tuple(rises)
 
@@ -56,6 +74,7 @@ def cmd_climb(args: argparse.Namespace) -> int:
     from ..viz.runs import save_run
 
     config = _config(args)
+    config.check()  # before any work or output
     walker = default_walker()
     rises = ", ".join(f"{r:+.3f}" for r in config.rises)
     print(f"climbing {len(config.rises)} steps, rises [m]: {rises}", flush=True)
@@ -107,10 +126,10 @@ def _add_staircase(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="N steps of random rises in [-rise-max, rise-max] (seeded)",
     )
-    p.add_argument("--rise-max", type=float, default=0.15, help="[m] for --random")
+    p.add_argument("--rise-max", type=finite_float, default=0.15, help="[m] for --random")
     p.add_argument(
         "--preview",
-        type=float,
+        type=finite_float,
         default=None,
         help="[s] a step's rise becomes known this long before its touchdown",
     )
@@ -119,11 +138,11 @@ def _add_staircase(p: argparse.ArgumentParser) -> None:
 def _add_controller(p: argparse.ArgumentParser) -> None:
     p.add_argument("--N", type=positive_int, default=20, help="horizon (20 samples, 0.1 s)")
     add_solver_options(p)
-    p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")
-    p.add_argument("--mass-scale", type=float, default=1.0, help="plant D scaled")
+    p.add_argument("--torque-noise", type=finite_float, default=0.0, help="sigma [N m]")
+    p.add_argument("--mass-scale", type=finite_float, default=1.0, help="plant D scaled")
     p.add_argument(
         "--swing-foot-weight",
-        type=float,
+        type=finite_float,
         default=30.0,
         help="weight of the swing toe's position against its reference path",
     )
@@ -142,11 +161,11 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--model-error-gain",
-        type=float,
+        type=finite_float,
         default=0.0,
         help="per-sample gain of the controller's model-error estimate (offset-free NMPC; 0: off)",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=nonnegative_int, default=0)
 
 
 def _add_outputs(p: argparse.ArgumentParser) -> None:

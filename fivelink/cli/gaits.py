@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 
 from ..fileio import write_result
+from .common import finite_float
 
 __all__ = ["register"]
 
@@ -38,7 +39,9 @@ def register(sub) -> None:
     p = sub.add_parser("gaits", help="the stair gait library")
     gsub = p.add_subparsers(dest="gaits_command", required=True)
     g = gsub.add_parser("build", help="optimize the gaits (direct collocation, IPOPT)")
-    g.add_argument("--heights", type=float, nargs="+", help="rises [m] (default: the study's)")
+    g.add_argument(
+        "--heights", type=finite_float, nargs="+", help="rises [m] (default: the study's)"
+    )
     g.add_argument("--out", help="output folder (default: the package's gait folder)")
     g.add_argument(
         "--no-transitions",

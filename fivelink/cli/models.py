@@ -7,7 +7,13 @@ import argparse
 import numpy as np
 
 from ..fileio import write_result
-from .common import add_output_options, add_solver_options, positive_int, print_metrics
+from .common import (
+    add_output_options,
+    add_solver_options,
+    finite_float,
+    positive_int,
+    print_metrics,
+)
 
 __all__ = ["register"]
 
@@ -117,6 +123,6 @@ def register(sub) -> None:
     add_solver_options(p)
     p.add_argument("--integrator", choices=("euler", "rk4"), default="rk4")
     p.add_argument("--N", type=positive_int, default=200, help="horizon (Table I: 200)")
-    p.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
+    p.add_argument("--duration", type=finite_float, default=10.0, help="simulated time [s]")
     add_output_options(p)
     p.set_defaults(func=cmd_cartpole)

@@ -13,6 +13,8 @@ from ..fileio import write_result
 from .common import (
     add_output_options,
     add_solver_options,
+    finite_float,
+    nonnegative_int,
     positive_int,
     print_metrics,
     run_settings,
@@ -149,12 +151,13 @@ def cmd_regulate(args: argparse.Namespace) -> int:
         perturbation=args.perturbation,
         backend=args.solver,
         codegen=False if args.no_codegen else None,
+        terminal=args.terminal_cost,
         progress=not args.quiet,
     )
     m = res.metrics
     print_metrics(
         f"R-NMPC to a static pose of the {args.height:g} m {args.direction} gait "
-        f"(t = {res.pose_time_s:.3f} s), N = {args.N}, LQR terminal cost",
+        f"(t = {res.pose_time_s:.3f} s), N = {args.N}, terminal cost: {args.terminal_cost}",
         m,
         [
             "initial_error",
@@ -193,6 +196,9 @@ def cmd_regulate(args: argparse.Namespace) -> int:
                 "N": args.N,
                 "duration_s": args.duration,
                 "perturbation_rad": args.perturbation,
+                "terminal_cost": args.terminal_cost,
+                "backend": args.solver or "rti",
+                "codegen": not args.no_codegen,
                 "x_set": res.x_set,
                 "u_set": res.u_set,
             },
@@ -308,11 +314,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
     if single:
-        p.add_argument("--height", type=float, default=0.05, help="stair rise [m]")
+        p.add_argument("--height", type=finite_float, default=0.05, help="stair rise [m]")
         p.add_argument("--direction", choices=("up", "down"), default="up")
         p.add_argument(
             "--start-from",
-            type=float,
+            type=finite_float,
             default=None,
             help="start from the first state of the gait of this rise [m]",
         )
@@ -324,20 +330,23 @@ def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
         )
     p.add_argument("--N", type=positive_int, default=10, help="horizon (study: 10)")
     add_solver_options(p)
-    p.add_argument("--mass-scale", type=float, default=1.0, help="plant D scaled")
-    p.add_argument("--input-scale", type=float, default=1.0, help="plant B scaled")
-    p.add_argument("--torque-noise", type=float, default=0.0, help="sigma [N m]")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--torque-limit", type=float, default=None, help="±limit [N m]")
+    p.add_argument("--mass-scale", type=finite_float, default=1.0, help="plant D scaled")
+    p.add_argument("--input-scale", type=finite_float, default=1.0, help="plant B scaled")
+    p.add_argument("--torque-noise", type=finite_float, default=0.0, help="sigma [N m]")
+    p.add_argument("--seed", type=nonnegative_int, default=0)
+    p.add_argument("--torque-limit", type=finite_float, default=None, help="±limit [N m]")
     p.add_argument(
         "--ground-friction",
-        type=float,
+        type=finite_float,
         default=limits.GROUND_FRICTION,
         help=f"the plant's friction coefficient ({limits.NO_SLIP:g}: the study's ground, no slip)",
     )
     p.add_argument("--slack", action="store_true", help="soft state bounds (L1 slacks)")
     p.add_argument(
-        "--swing-foot-weight", type=float, default=0.0, help="weight of the swing-toe position cost"
+        "--swing-foot-weight",
+        type=finite_float,
+        default=0.0,
+        help="weight of the swing-toe position cost",
     )
     p.add_argument(
         "--no-contact-constraints",
@@ -349,15 +358,21 @@ def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
 
 def _add_regulate(sub) -> None:
     p = sub.add_parser("regulate", help="R-NMPC to a static pose of a gait")
-    p.add_argument("--height", type=float, default=0.05)
+    p.add_argument("--height", type=finite_float, default=0.05)
     p.add_argument("--direction", choices=("up", "down"), default="up")
     p.add_argument("--N", type=positive_int, default=40)
-    p.add_argument("--duration", type=float, default=5.0, help="[s]")
+    p.add_argument("--duration", type=finite_float, default=5.0, help="[s]")
     p.add_argument(
         "--perturbation",
-        type=float,
+        type=finite_float,
         default=0.02,
         help="initial offset of every actuated joint [rad]",
+    )
+    p.add_argument(
+        "--terminal-cost",
+        choices=("lqr", "none"),
+        default="lqr",
+        help="terminal cost: the LQR cost-to-go (default) or none (the study's R-NMPC)",
     )
     add_solver_options(p)
     add_output_options(p)
@@ -383,13 +398,13 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_robustness)
     p = sub.add_parser("noise", help="torque noise, several seeds (VI-C)")
     _add_track_options(p, single=False)
-    p.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.5])
+    p.add_argument("--sigmas", type=finite_float, nargs="+", default=[0.1, 0.5])
     p.add_argument("--seeds", type=positive_int, default=10)
     p.set_defaults(func=cmd_noise)
     p = sub.add_parser("compare-io", help="TT-NMPC vs input-output linearization (VII)")
     _add_track_options(p, single=False)
     p.set_defaults(torque_limit=0.45)
-    p.add_argument("--height", type=float, default=0.05)
+    p.add_argument("--height", type=finite_float, default=0.05)
     p.add_argument("--direction", choices=("up", "down"), default="up")
     p.set_defaults(func=cmd_compare_io)
     p = sub.add_parser("bench", help="solve and evaluation times, generated C vs in process")

@@ -9,6 +9,7 @@ import numpy as np
 import nmpc
 
 from .. import limits
+from ..checks import integer, nonnegative, one_of, positive
 from ..errors import ConfigError
 from ..world.staircase import STEP_LENGTH
 
@@ -18,6 +19,12 @@ DEFAULT_RISES = (0.10,) * 6 + (0.0,) + (-0.05,) * 4
 """the main job: 6 steps up of 0.10 m, a landing, 4 steps down of 0.05 m"""
 TRANSITIONS = ("blend", "switch")
 """how a previewed rise enters when no late-reveal step can be had"""
+MAX_STEPS = 1000
+"""most steps of one climb (the work, the run's arrays and its table grow with them)"""
+MAX_HORIZON = 1000
+"""longest horizon [samples] (the NLP and its generated code grow with it)"""
+MAX_SAMPLES_PAST = 10_000
+"""most samples a step may run past its reference's end"""
 
 
 @dataclass(frozen=True)
@@ -72,25 +79,46 @@ class ClimbConfig:
 
     def check(self) -> None:
         """ConfigError naming the first setting out of its valid range."""
+        self._check_staircase()
+        self._check_controller()
+        self._check_plant()
+        if self.preview_s is not None:
+            positive(self.preview_s, "preview", "s", ConfigError)
+        if not 0 <= self.model_error_gain <= 1:
+            raise ConfigError(f"model error gain must be in [0, 1], got {self.model_error_gain}")
+        one_of(self.transition, "transition", TRANSITIONS, ConfigError)
+        integer(self.failures_in_row, "failures_in_row", 1, error=ConfigError)
+        integer(self.extra_samples, "extra_samples", 0, MAX_SAMPLES_PAST, ConfigError)
+
+    def _check_staircase(self) -> None:
         if not self.rises:
             raise ConfigError("a staircase needs at least one step")
+        if len(self.rises) > MAX_STEPS:
+            raise ConfigError(f"{len(self.rises)} steps; a climb takes at most {MAX_STEPS}")
         bound = limits.RISE_MAX + limits.HEIGHT_TOL
-        bad = [r for r in self.rises if not np.isfinite(r) or abs(r) > bound]
+        rises = [self.rises] if self.start_from is None else [self.rises, [self.start_from]]
+        bad = [r for group in rises for r in group if not np.isfinite(r) or abs(r) > bound]
         if bad:
             raise ConfigError(
                 f"rises {bad} are outside the gait library's range "
                 f"[{-limits.RISE_MAX:+.2f}, {limits.RISE_MAX:+.2f}] m"
             )
-        if self.preview_s is not None and not self.preview_s > 0:
-            raise ConfigError(f"preview must be > 0 s, got {self.preview_s}")
-        if not 0 <= self.model_error_gain <= 1:
-            raise ConfigError(f"model error gain must be in [0, 1], got {self.model_error_gain}")
-        if self.torque_noise < 0:
-            raise ConfigError(f"torque noise sigma must be >= 0, got {self.torque_noise}")
-        if self.transition not in TRANSITIONS:
-            raise ConfigError(
-                f"transition {self.transition!r}: valid are {', '.join(map(repr, TRANSITIONS))}"
-            )
+        positive(self.tread, "tread", "m", ConfigError)
+
+    def _check_controller(self) -> None:
+        integer(self.N, "horizon N", 1, MAX_HORIZON, ConfigError)
+        positive(self.dt, "dt", "s", ConfigError)
+        if self.backend is not None:
+            one_of(self.backend, "backend", nmpc.BACKENDS, ConfigError)
+        one_of(self.terminal_cost, "terminal_cost", (None, "lqr", "tvlqr"), ConfigError)
+        for name in ("swing_foot_weight", "position_weight", "velocity_weight"):
+            nonnegative(getattr(self, name), name, "1", ConfigError)
+
+    def _check_plant(self) -> None:
+        nonnegative(self.torque_noise, "torque noise sigma", "N m", ConfigError)
+        integer(self.seed, "seed", 0, error=ConfigError)
+        positive(self.mass_scale, "mass_scale", "1", ConfigError)
+        positive(self.input_scale, "input_scale", "1", ConfigError)
 
     @property
     def replans(self) -> bool:

@@ -21,7 +21,27 @@ from ..robot.coordinates import NU, NX
 from ..world.staircase import NOSE_SETBACK, STEP_LENGTH
 from .bezier import bezier, fit_bezier, hermite_basis
 
-__all__ = ["Gait", "GaitOptions", "blend_gaits"]
+__all__ = ["Gait", "GaitOptions", "blend_gaits", "MAX_SAMPLES"]
+
+MAX_SAMPLES = 1_000_000
+"""most samples a gait is sampled at (a 1 s step at 1 us)"""
+
+
+def _sample_period(dt, duration: float) -> float:
+    try:
+        value = float(dt)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not (math.isfinite(value) and 0 < value <= duration):
+        raise StateError(
+            f"sample period dt must be in (0, {duration:g}] s (the step's duration), got {dt!r}"
+        )
+    if duration / value > MAX_SAMPLES:
+        raise StateError(
+            f"sample period dt = {dt!r} s would make {duration / value:.3g} samples of a "
+            f"{duration:g} s step; at most {MAX_SAMPLES} (dt >= {duration / MAX_SAMPLES:g} s)"
+        )
+    return value
 
 
 # --------------------------------------------------------------------------- data
@@ -129,9 +149,9 @@ class Gait:
     def sample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """(x_ref (14, n+1), u_ref (4, n)) at period dt [s], n = round(duration / dt):
         states at t = 0, dt, ..., n dt by :meth:`state_at`, torques at
-        t = 0, ..., (n-1) dt by :meth:`input_at`."""
-        if not dt > 0:
-            raise StateError(f"sample period dt must be > 0, got {dt}")
+        t = 0, ..., (n-1) dt by :meth:`input_at`. StateError for a period that is not
+        finite, not in (0, duration], or that would make more than MAX_SAMPLES samples."""
+        dt = _sample_period(dt, self.duration)
         n = max(1, round(self.duration / dt))
         times = np.arange(n + 1) * dt
         return self.state_at(times), self.input_at(times[:-1])

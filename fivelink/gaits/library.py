@@ -131,7 +131,7 @@ class GaitLibrary:
             )
         start = min(self._gaits, key=lambda g: abs(g.height - signed))
         key = gait_key(start, signed)
-        path = user_cache("gaits") / f"{gait_file_name(signed)[:-4]}_{key[:16]}.npz"
+        path = user_cache("gaits", f"{gait_file_name(signed)[:-4]}_{key[:16]}.npz")
 
         def solve() -> Gait:
             options = GaitOptions(**start.meta.get("options", {}))
@@ -156,7 +156,7 @@ class GaitLibrary:
         key = transition_key(a, b)
         name = transition_file_name(a.height, b.height)
         candidates = [self.path / TRANSITION_DIR / name] if self.path else []
-        candidates.append(user_cache(TRANSITION_DIR) / f"{name[:-4]}_{key[:16]}.npz")
+        candidates.append(user_cache(TRANSITION_DIR, f"{name[:-4]}_{key[:16]}.npz"))
         return self._memoized(
             key, candidates, lambda: optimize_transition(walker or default_walker(), a, b)
         )
@@ -178,7 +178,7 @@ class GaitLibrary:
         if not np.isfinite(shift):
             raise StateError(f"a transition needs a finite shift [m], got {shift}")
         key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT)
-        path = user_cache(TRANSITION_DIR) / f"state_{key[:16]}_to_{gait_file_name(b.height)}"
+        path = user_cache(TRANSITION_DIR, f"state_{key[:16]}_to_{gait_file_name(b.height)}")
 
         def solve() -> Gait:
             return optimize_transition(
@@ -236,7 +236,7 @@ class GaitLibrary:
                 held_torque=PLAN_HELD_TORQUE,
             )
 
-        return self._memoized(key, [user_cache(REVEAL_DIR) / name], solve)
+        return self._memoized(key, [user_cache(REVEAL_DIR, name)], solve)
 
     def _memoized(self, key: str, paths: list[Path], solve: Callable[[], Gait]) -> Gait:
         """The gait of this key: computed earlier in this process, else stored under

@@ -8,6 +8,8 @@ import hashlib
 import json
 import re
 import sys
+import warnings
+import zipfile
 from collections.abc import Sequence
 from dataclasses import asdict
 from importlib import resources
@@ -16,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import limits
+from ..errors import FiveLinkError, StorageError
 from ..fileio import atomic_write, cache_dir, json_default, write_text
 from .gait import Gait
 from .problems import PLAN_HELD_TORQUE, REVEAL_TAIL_SCALE, plan_options, transition_options
@@ -68,25 +71,55 @@ def transition_file_name(before: float, after: float) -> str:
 
 
 # ------------------------------------------------------------------ files
+def _file_digest(height, meta: str, arrays: dict) -> str:
+    """SHA-256 of what a gait file holds (recorded at write time, checked at load)."""
+    digest = hashlib.sha256(repr(float(height)).encode())
+    digest.update(meta.encode())
+    for name in _ARRAYS:
+        digest.update(np.ascontiguousarray(arrays[name], dtype=float).tobytes())
+    return digest.hexdigest()
+
+
 def save_gait(gait: Gait, path: str | Path) -> None:
-    """Write a gait as .npz (arrays, height, metadata as JSON), atomically."""
+    """Write a gait as .npz (arrays, height, metadata as JSON, content digest),
+    atomically."""
     arrays = {name: getattr(gait, name) for name in _ARRAYS}
     meta = json.dumps(gait.meta, default=json_default)
+    digest = _file_digest(gait.height, meta, arrays)
 
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as fh:
-            np.savez(fh, height=np.array(gait.height), meta=np.array(meta), **arrays)
+            np.savez(
+                fh,
+                height=np.array(gait.height),
+                meta=np.array(meta),
+                digest=np.array(digest),
+                **arrays,
+            )
 
     atomic_write(path, write)
 
 
-def load_gait(path: str | Path) -> Gait:
-    """Read a gait written by :func:`save_gait`."""
-    with np.load(Path(path), allow_pickle=False) as data:
-        arrays = {name: data[name] for name in _ARRAYS}
-        height = float(data["height"])
-        meta = json.loads(str(data["meta"]))
-    return Gait(height=height, meta=meta, **arrays)
+def load_gait(path: str | Path, require_digest: bool = False) -> Gait:
+    """Read a gait written by :func:`save_gait`. StorageError when the file cannot be
+    read, or its content does not match the digest recorded in it (a file without a
+    digest, as the shipped ones, passes unless ``require_digest``)."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {name: data[name] for name in _ARRAYS}
+            height = float(data["height"])
+            meta_text = str(data["meta"])
+            recorded = str(data["digest"]) if "digest" in data.files else None
+        meta = json.loads(meta_text)
+        gait = Gait(height=height, meta=meta, **arrays)
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, FiveLinkError) as err:
+        raise StorageError(f"gait file '{path}' cannot be read: {err}") from None
+    if recorded is None and require_digest:
+        raise StorageError(f"gait file '{path}' has no content digest")
+    if recorded is not None and recorded != _file_digest(height, meta_text, arrays):
+        raise StorageError(f"gait file '{path}' does not match its content digest")
+    return gait
 
 
 _INDEX_KEYS = (
@@ -211,23 +244,48 @@ def gait_key(start: Gait, height: float) -> str:
 
 
 # ------------------------------------------------------------------ user cache
-def user_cache(kind: str) -> Path:
-    """Where steps computed on demand are kept: subfolder `kind` of the package's
-    private cache folder (:func:`fivelink.fileio.cache_dir`)."""
-    return cache_dir() / kind
+def user_cache(kind: str, name: str) -> Path | None:
+    """Where a step computed on demand is kept: file `name` in subfolder `kind` of the
+    package's private cache folder (:func:`fivelink.fileio.cache_dir`); None, with a
+    warning, when that folder cannot be used (the step is then kept in memory only)."""
+    from codegen import CodegenError
+
+    try:
+        return cache_dir() / kind / name
+    except (CodegenError, OSError) as err:
+        warnings.warn(
+            f"steps computed on demand are not cached on disk: {err}", RuntimeWarning, stacklevel=3
+        )
+        return None
 
 
-def cached(path: Path, key: str) -> Gait | None:
-    """The gait stored at path when its key matches, else None."""
-    if path.is_file():
-        stored = load_gait(path)
-        if stored.meta.get("key") == key:
-            return stored
-    return None
+def cached(path: Path | None, key: str) -> Gait | None:
+    """The gait stored at path when it is sound and its key matches, else None; a
+    damaged file is removed with a warning (it is then computed again)."""
+    if path is None or not path.is_file():
+        return None
+    try:
+        stored = load_gait(path, require_digest=_in_user_cache(path))
+    except StorageError as err:
+        warnings.warn(f"{err}; removed, it will be computed again", RuntimeWarning, stacklevel=3)
+        path.unlink(missing_ok=True)
+        return None
+    return stored if stored.meta.get("key") == key else None
 
 
-def store(gait: Gait, path: Path) -> None:
-    """Save a computed gait; a read-only cache keeps it in memory only, with a note."""
+def _in_user_cache(path: Path) -> bool:
+    """Whether path lies in the package's own cache (where every file has a digest)."""
+    try:
+        return path.resolve().is_relative_to(cache_dir().resolve())
+    except Exception:  # a cache folder that cannot be made: not one of its files
+        return False
+
+
+def store(gait: Gait, path: Path | None) -> None:
+    """Save a computed gait; without a cache file (None) or in a read-only cache it is
+    kept in memory only, with a note."""
+    if path is None:
+        return
     try:
         save_gait(gait, path)
     except OSError as exc:

@@ -27,9 +27,6 @@ from .symbolic import SUPPORTED_URDF_TYPES, SymbolicModel, ltdl, ltdl_solve, sol
 
 __all__ = ["CheckedFunction", "Walker", "CartPole", "load_urdf", "shipped_urdf", "default_walker"]
 
-_NUMERIC = (np.ndarray, list, tuple, float, int, np.floating, np.integer, ca.DM)
-
-
 def shipped_urdf(name: str) -> Path:
     """Path of a URDF shipped inside the package (``five_link_walker.urdf``, ...)."""
     root = resources.files("fivelink") / "urdf"
@@ -60,11 +57,61 @@ def load_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
                 f"joint {joint.get('name')!r} in '{path}' has type {jtype!r}; "
                 f"supported joint types: {', '.join(SUPPORTED_URDF_TYPES)}"
             )
+    for link in root.iter("link"):
+        _check_inertial(link, path)
     try:
         model = pin.buildModelFromUrdf(str(path))
     except Exception as err:  # Pinocchio raises plain RuntimeError / ValueError
         raise ModelError(f"Pinocchio could not build a model from '{path}': {err}") from None
     return model, root
+
+
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _number(element: ET.Element, key: str, what: str, path: Path) -> float:
+    text = element.get(key)
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not np.isfinite(value):
+        raise ModelError(f"{what} in '{path}' has {key}={text!r}; it must be a finite number")
+    return value
+
+
+def _check_inertial(link: ET.Element, path: Path) -> None:
+    """Every inertial value is a finite number, the mass > 0, the inertia symmetric
+    positive semidefinite and, for a body that is not planar, within the triangle
+    inequality (Pinocchio's parser would drop a bad value with a message and go on)."""
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    what = f"link {link.get('name')!r}"
+    mass = inertial.find("mass")
+    if mass is None:
+        raise ModelError(f"{what} in '{path}' has an <inertial> without <mass>")
+    if _number(mass, "value", f"the <mass> of {what}", path) <= 0:
+        raise ModelError(f"{what} in '{path}' has mass {mass.get('value')}; it must be > 0 [kg]")
+    inertia = inertial.find("inertia")
+    if inertia is None:
+        return
+    ixx, ixy, ixz, iyy, iyz, izz = (
+        _number(inertia, k, f"the <inertia> of {what}", path) for k in _INERTIA_KEYS
+    )
+    moments = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    scale = max(1.0, float(np.max(np.abs(moments))))
+    if moments[0] < -1e-12 * scale:
+        raise ModelError(
+            f"{what} in '{path}' has an inertia with principal moment {moments[0]:g} < 0 "
+            f"[kg m^2]; an inertia is positive semidefinite"
+        )
+    planar = np.sum(np.abs(moments) <= 1e-12 * scale) >= 2  # only one moment given
+    if not planar and moments[0] + moments[1] < moments[2] * (1 - 1e-9):
+        raise ModelError(
+            f"{what} in '{path}' has principal moments {np.round(moments, 6).tolist()} "
+            f"[kg m^2] that break the triangle inequality (I1 + I2 >= I3 for any body)"
+        )
 
 
 def _transmissions(root: ET.Element) -> dict[str, tuple[float, float]]:
@@ -88,31 +135,39 @@ def _transmissions(root: ET.Element) -> dict[str, tuple[float, float]]:
 
 
 class CheckedFunction(ca.Function):
-    """A ``casadi.Function`` whose numeric calls are checked for shape and finiteness.
-
-    ``entry_names[i]`` names the entries of input i, for error messages.
-    """
+    """A ``casadi.Function`` whose numeric calls are checked for type, shape and
+    finiteness (StateError naming the input and entry); symbolic calls (SX, MX) go
+    straight to CasADi. ``entry_names[i]`` names the entries of input i."""
 
     def __init__(self, fun: ca.Function, entry_names: Sequence[Sequence[str] | None]):
         super().__init__(fun)
         self._entry_names = list(entry_names)
 
     def __call__(self, *args, **kwargs):
-        for i, arg in enumerate(args):
-            if isinstance(arg, _NUMERIC):
-                self._check(i, arg)
-        for name, arg in kwargs.items():
-            if isinstance(arg, _NUMERIC):
-                self._check(self.index_in(name), arg)
+        args = [self._checked_arg(i, arg) for i, arg in enumerate(args)]
+        kwargs = {name: self._checked_arg(self.index_in(name), a) for name, a in kwargs.items()}
         return super().__call__(*args, **kwargs)
 
-    def _check(self, i: int, arg) -> None:
+    def _checked_arg(self, i: int, arg):
+        """arg as CasADi takes it: a symbol unchanged, numbers as a float column."""
+        if isinstance(arg, (ca.SX, ca.MX)):
+            return arg
+        if i >= self.n_in():
+            raise StateError(f"{self.name()} takes {self.n_in()} inputs, got more")
         name = self.name_in(i)
-        n = self.size1_in(i) * self.size2_in(i)
-        arr = np.asarray(arg, dtype=float)
         names = self._entry_names[i] if i < len(self._entry_names) else None
-        if arr.size != n or (arr.ndim == 2 and 1 not in arr.shape and n > 1):
-            listed = f" [{', '.join(names)}]" if names else ""
+        listed = f" [{', '.join(names)}]" if names else ""
+        n = self.size1_in(i) * self.size2_in(i)
+        if arg is None:
+            raise StateError(f"{self.name()}: input {name!r} is None; expected {n} numbers{listed}")
+        try:
+            arr = np.asarray(arg.full() if isinstance(arg, ca.DM) else arg, dtype=float)
+        except (TypeError, ValueError):
+            raise StateError(
+                f"{self.name()}: input {name!r} is {arg!r}; expected {n} numbers{listed}"
+            ) from None
+        vector = arr.ndim <= 1 or (arr.ndim == 2 and 1 in arr.shape)
+        if arr.size != n or not (vector or self.size2_in(i) > 1 and arr.ndim == 2):
             raise StateError(
                 f"{self.name()}: input {name!r} has shape {arr.shape}; expected {n} entries{listed}"
             )
@@ -124,6 +179,9 @@ class CheckedFunction(ca.Function):
                 f"{self.name()}: input {name!r} entry {k}{label} is "
                 f"{arr.reshape(-1)[k]}; every entry must be finite"
             )
+        if vector:
+            return arr.reshape(self.size1_in(i), self.size2_in(i), order="F")
+        return arr
 
 
 def _checked(name, inputs, outputs, in_names, out_names, entry_names) -> CheckedFunction:

@@ -19,6 +19,7 @@ import numpy as np
 import nmpc
 
 from .. import limits
+from ..checks import integer, one_of, positive
 from ..errors import ConfigError
 from ..fileio import codegen_options
 from ..robot.model import CartPole
@@ -56,6 +57,8 @@ EXAMPLES = {
 # Perturbation of the tracking runs' initial state: 10 cm of cart, 0.05 rad of pole (towards
 # upright: example 2 starts on the dtheta bound, leaning away would be infeasible).
 PERTURBATION = np.array([0.1, -0.05, 0.0, 0.0])
+MAX_DURATION = 3600.0
+"""[s] longest simulated run"""
 SATURATION_TOL = 1e-3  # a signal within this of its bound counts as saturated
 
 
@@ -77,6 +80,16 @@ class CartPoleSetting:
     """horizon (Table I: 200)"""
     solver_options: dict | None = None
     """options of the back end (see nmpc.solvers)"""
+
+    def __post_init__(self) -> None:
+        one_of(self.example, "example", tuple(EXAMPLES), ConfigError)
+        positive(self.duration, "duration", "s", ConfigError)
+        if self.duration > MAX_DURATION:
+            raise ConfigError(f"duration is {self.duration} s; at most {MAX_DURATION:g} s")
+        one_of(self.integrator, "integrator", nmpc.ocp.INTEGRATORS, ConfigError)
+        integer(self.N, "horizon N", 1, 1000, ConfigError)
+        if self.backend is not None:
+            one_of(self.backend, "backend", nmpc.BACKENDS, ConfigError)
 
     def controller_options(self) -> dict:
         """The options of the controller of Table I with this setting."""

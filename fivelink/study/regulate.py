@@ -10,8 +10,9 @@ import numpy as np
 import nmpc
 
 from .. import limits
+from ..checks import finite, integer, one_of, positive
 from ..control.stance_nmpc import friction_cone
-from ..errors import FiveLinkError
+from ..errors import ConfigError, FiveLinkError
 from ..fileio import codegen_options
 from ..gaits.library import default_library
 from ..plant.hybrid import HybridPlant
@@ -22,6 +23,8 @@ from ..world.staircase import Staircase
 __all__ = ["RegulateResult", "equilibrium_pose", "regulate", "settling_time"]
 
 DT = limits.DT
+MAX_DURATION = 3600.0
+"""[s] longest simulated run"""
 U_MAX = limits.U_MAX
 X_MAX = limits.X_MAX
 
@@ -85,6 +88,12 @@ def regulate(
     constrained linearization (the modes of the pinned toe, which no input reaches,
     keep Q). The walker starts at the set point with every actuated joint off by
     ``perturbation`` [rad] and must reach it and hold it for ``duration`` [s]."""
+    integer(N, "horizon N", 1, 1000, ConfigError)
+    positive(duration, "duration", "s", ConfigError)
+    if duration > MAX_DURATION:
+        raise ConfigError(f"duration is {duration} s; at most {MAX_DURATION:g} s")
+    finite(perturbation, "perturbation", "rad", ConfigError)
+    one_of(terminal, "terminal", ("lqr", "none"), ConfigError)
     walker, lib = default_walker(), default_library()
     gait = lib.get(height, direction)
     x_set, u_set, t_pose = equilibrium_pose(walker, gait)

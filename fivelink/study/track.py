@@ -22,6 +22,7 @@ import numpy as np
 import nmpc
 
 from .. import limits
+from ..checks import finite, integer, nonnegative, one_of, positive
 from ..control.stance_nmpc import controller_for, friction_cone, tracking_weights
 from ..errors import ConfigError
 from ..fileio import codegen_options
@@ -124,6 +125,26 @@ class TrackConfig:
             raise ConfigError(
                 "recover tracks the transition from start_from's gait: give start_from"
             )
+        self._check_ranges()
+
+    def _check_ranges(self) -> None:
+        """The settings added to the study's: each in its valid range."""
+        if self.N > 1000:
+            raise ConfigError(f"N must be an integer in [1, 1000], got {self.N!r}")
+        integer(self.seed, "seed", 0, error=ConfigError)
+        positive(self.dt, "dt", "s", ConfigError)
+        nonnegative(self.t_d, "t_d", "s", ConfigError)
+        if self.backend is not None:
+            one_of(self.backend, "backend", nmpc.BACKENDS, ConfigError)
+        one_of(self.terminal_cost, "terminal_cost", (None, "lqr", "tvlqr"), ConfigError)
+        for name in ("position_weight", "velocity_weight"):
+            nonnegative(getattr(self, name), name, "1", ConfigError)
+        for name in ("height", "start_from", "preview_from"):
+            value = getattr(self, name)
+            if value is not None and finite(value, name, "m", ConfigError) < 0:
+                raise ConfigError(
+                    f"{name} is {value!r} m; give the rise (>= 0) and the direction apart"
+                )
 
     @property
     def signed_height(self) -> float:

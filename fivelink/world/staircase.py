@@ -188,13 +188,16 @@ class Staircase:
 
     def risers_between(self, x_a: float, x_b: float) -> list[tuple[float, float]]:
         """(x [m], top [m]) of the risers of non-zero height that a point moving from
-        x_a to x_b crosses, in the order it meets them."""
+        x_a to x_b crosses, in the order it meets them (a binary search: O(log n) for
+        n steps, plus the risers crossed)."""
         lo, hi = min(x_a, x_b), max(x_a, x_b)
+        first = int(np.searchsorted(self._edges, lo, side="right"))
+        last = int(np.searchsorted(self._edges, hi, side="right"))
         out = []
-        for k, edge in enumerate(self._edges):
+        for k in range(first, last):  # the edges with lo < edge <= hi
             before, past = self._levels[k], self._levels[k + 1]
-            if before != past and lo < edge <= hi:
-                out.append((float(edge), float(max(before, past))))
+            if before != past:
+                out.append((float(self._edges[k]), float(max(before, past))))
         return out if x_b >= x_a else out[::-1]
 
     def boxes(self, behind_length: float = 1.5) -> list[tuple[float, float, float]]:
