@@ -18,7 +18,7 @@ import casadi as ca
 from .kinematics import Kinematics
 from .spatial import RigidInertia, force_cross, matTvec, motion_cross
 
-__all__ = ["mass_matrix", "rnea", "coriolis_matrix", "composite_inertias"]
+__all__ = ["mass_matrix", "rnea", "coriolis_matrix", "composite_inertias", "composites"]
 
 
 def _set_block(M: ca.SX, rows: slice, cols: slice, blk: ca.SX, symmetric: bool) -> None:
@@ -89,7 +89,7 @@ def rnea(kin: Kinematics, gravity: bool = True) -> ca.SX:
     return tau
 
 
-def _coriolis_composites(kin: Kinematics):
+def composites(kin: Kinematics):
     """Composite inertia Ic, its rate dIc and the composite momentum hc of each subtree,
     in the subtree root's frame."""
     tree = kin.tree
@@ -117,7 +117,7 @@ def coriolis_matrix(kin: Kinematics) -> ca.SX:
     """
     tree = kin.tree
     kin._need_velocity("coriolis_matrix")
-    Ic, dIc, hc = _coriolis_composites(kin)
+    Ic, dIc, hc = composites(kin)
     dS = [motion_cross(kin.vel[k], kin.S[k]) for k in range(len(tree.bodies))]
     C = ca.SX(tree.nv, tree.nv)
     for k, b in enumerate(tree.bodies):

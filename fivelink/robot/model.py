@@ -1,7 +1,7 @@
 """The robots: ``Walker`` (RABBIT, the planar five-link walker) and ``CartPole``.
 
 Each loads a URDF with Pinocchio, builds its dynamics with
-:mod:`fivelink.symbolic` and exposes them as ``casadi.Function`` objects in the
+:mod:`fivelink.robot.symbolic` and exposes them as ``casadi.Function`` objects in the
 coordinate order of the study (not Pinocchio's own order, which puts the left leg
 first for the shipped walker URDF; the mapping is by joint name).
 
@@ -22,9 +22,14 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelError, StateError
-from .symbolic import SUPPORTED_URDF_TYPES, SymbolicModel, ltdl, ltdl_solve, solve_spd
+from .linalg import ltdl, ltdl_solve, solve_spd
+from .symbolic import SymbolicModel
 
 __all__ = ["CheckedFunction", "Walker", "CartPole", "load_urdf", "shipped_urdf"]
+
+# URDF joint types of the planar robots here (the symbolic layer takes more: floating,
+# planar; the walker and the cart-pole need nq = nv and no floating base).
+ROBOT_URDF_TYPES = ("revolute", "continuous", "prismatic", "fixed")
 
 _NUMERIC = (np.ndarray, list, tuple, float, int, np.floating, np.integer, ca.DM)
 
@@ -54,10 +59,10 @@ def load_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
         if joint.get("type") is None:  # <joint> inside <transmission> has no type
             continue
         jtype = joint.get("type")
-        if jtype not in SUPPORTED_URDF_TYPES:
+        if jtype not in ROBOT_URDF_TYPES:
             raise ModelError(
                 f"joint {joint.get('name')!r} in '{path}' has type {jtype!r}; "
-                f"supported joint types: {', '.join(SUPPORTED_URDF_TYPES)}"
+                f"supported joint types: {', '.join(ROBOT_URDF_TYPES)}"
             )
     try:
         model = pin.buildModelFromUrdf(str(path))
@@ -173,7 +178,8 @@ class _Robot:
         return vec[self.perm]
 
     def _from_pin_mat(self, mat: ca.SX) -> ca.SX:
-        return mat[self.perm, self.perm]
+        """Our order, dense (the symbolic layer leaves the tree's zeros structural)."""
+        return ca.densify(mat[self.perm, self.perm])
 
     def _our_parents(self, sym: SymbolicModel) -> list[int]:
         """Tree of velocity indices in our order (for the L^T diag L solve)."""
@@ -309,7 +315,7 @@ class Walker(_Robot):
             _, p = sym.frame_placement(kin, frame)
             J6 = sym.frame_jacobian(kin, frame)
             drift = sym.frame_classical_acceleration(kin, frame)
-            return p[[0, 2]], J6[[0, 2], :][:, self.perm], drift[[0, 2]]
+            return p[[0, 2]], ca.densify(J6[[0, 2], :][:, self.perm]), drift[[0, 2]]
 
         p_st, J_st, drift_st = toe(self.stance_frame)
         p_sw, J_sw, drift_sw = toe(self.swing_frame)
