@@ -10,6 +10,7 @@ gravity-including accelerations that the RNEA uses are built on first use and ke
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from ..errors import ModelError
 from .spatial import RigidInertia, Transform, const, motion_cross, sym6_transform
@@ -19,8 +20,13 @@ __all__ = ["Kinematics"]
 
 
 def _check(x, n: int, name: str) -> ca.SX:
+    """x as an SX column of n entries (numbers become constants); ModelError otherwise."""
+    if isinstance(x, (ca.DM, np.ndarray, list, tuple, float, int)):
+        x = ca.SX(ca.DM(np.asarray(x, dtype=float).reshape(-1, 1)))
     if not isinstance(x, ca.SX):
-        raise ModelError(f"{name} must be a casadi.SX of {n} entries, got {type(x).__name__}")
+        raise ModelError(
+            f"{name} must be a casadi.SX (or numbers) of {n} entries, got {type(x).__name__}"
+        )
     if x.numel() != n:
         raise ModelError(f"{name} has {x.numel()} entries, expected {n}")
     return ca.reshape(x, n, 1)
