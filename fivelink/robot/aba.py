@@ -15,7 +15,7 @@ import numpy as np
 
 from .kinematics import Kinematics
 from .linalg import ltdl, ltdl_solve
-from .spatial import const, force_cross, lincomb, matTvec, matvec, motion_cross, sym_add
+from .spatial import const, force_cross, lincomb, matTvec, matvec, sym_add
 
 __all__ = ["aba"]
 
@@ -72,10 +72,7 @@ def aba(kin: Kinematics, tau: ca.SX, gravity: bool = True) -> ca.SX:
     tau = ca.reshape(tau, tree.nv, 1)
     Ia = [b.inertia.matrix() for b in tree.bodies]
     pA = [force_cross(kin.vel[k], b.inertia.apply(kin.vel[k])) for k, b in enumerate(tree.bodies)]
-    c = [None] * nb
-    for k, b in enumerate(tree.bodies):
-        if b.parent >= 0:
-            c[k] = motion_cross(kin.down_motion(k, kin.vel[b.parent]), kin.joint_velocity(k))
+    c = [kin.bias(k) for k in range(nb)]
     U, solves, u = [None] * nb, [None] * nb, [None] * nb
     for k in range(nb - 1, -1, -1):
         b = tree.bodies[k]

@@ -36,7 +36,8 @@ class Kinematics:
     """Local-frame kinematics of every body for SX q (nq,), v (nv,), a (nv,).
 
     ``vel[k]`` is body k's spatial velocity in its own frame (6, 1), None without v;
-    ``acc[k]`` its spatial acceleration (gravity excluded, a = 0 when not given, so
+    ``vel_parent[k]`` its parent's velocity in body k's frame; ``acc[k]`` its
+    spatial acceleration (gravity excluded, a = 0 when not given, so
     that it is the velocity-product drift), ``acc_gravity[k]`` the same with the
     universe accelerating by -g (the RNEA's), ``world(k)`` its placement in the world.
     """
@@ -53,6 +54,7 @@ class Kinematics:
         self.joint = [b.joint.transform(self.q[b.iq]) for b in tree.bodies]
         self.S = [const(b.joint.S) for b in tree.bodies]
         self._world: dict[int, Transform] = {}
+        self._vj: list = [None] * len(tree.bodies)
         self._acc: list | None = None
         self._acc_g: list | None = None
         self.vel = None if self.v is None else self._velocities()
@@ -80,15 +82,29 @@ class Kinematics:
 
     def joint_velocity(self, k: int) -> ca.SX:
         """S_k v_k (6, 1): body k's velocity relative to its parent, its frame."""
-        return ca.mtimes(self.S[k], self.v[self.tree.bodies[k].iv])
+        if self._vj[k] is None:
+            self._vj[k] = ca.mtimes(self.S[k], self.v[self.tree.bodies[k].iv])
+        return self._vj[k]
 
     # ----------------------------------------------------------------- passes
     def _velocities(self) -> list:
-        vel = []
+        vel, self.vel_parent = [], []
         for k, b in enumerate(self.tree.bodies):
             vj = self.joint_velocity(k)
-            vel.append(vj if b.parent < 0 else self.down_motion(k, vel[b.parent]) + vj)
+            if b.parent < 0:
+                self.vel_parent.append(None)
+                vel.append(vj)
+            else:
+                self.vel_parent.append(self.down_motion(k, vel[b.parent]))
+                vel.append(self.vel_parent[k] + vj)
         return vel
+
+    def bias(self, k: int) -> ca.SX | None:
+        """(X^-1 v_parent) x S v_j (6, 1): body k's velocity-product acceleration
+        (None at a root, whose parent does not move)."""
+        if self.vel_parent[k] is None:
+            return None
+        return motion_cross(self.vel_parent[k], self.joint_velocity(k))
 
     def _accelerations(self, a_root: ca.SX | None) -> list:
         """a_k = X^-1 a_parent + S a_j + (X^-1 v_parent) x S v_j; universe at a_root."""
@@ -98,9 +114,7 @@ class Kinematics:
             if b.parent < 0:
                 acc.append(aj if a_root is None else self.down_motion(k, a_root) + aj)
                 continue
-            v_par = self.down_motion(k, self.vel[b.parent])
-            drift = motion_cross(v_par, self.joint_velocity(k))
-            acc.append(self.down_motion(k, acc[b.parent]) + aj + drift)
+            acc.append(self.down_motion(k, acc[b.parent]) + aj + self.bias(k))
         return acc
 
     def _need_velocity(self, what: str) -> None:

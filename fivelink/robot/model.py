@@ -131,7 +131,9 @@ class CheckedFunction(ca.Function):
 
 
 def _checked(name, inputs, outputs, in_names, out_names, entry_names) -> CheckedFunction:
-    fun = ca.Function(name, inputs, outputs, in_names, out_names)
+    """A checked Function; common subexpressions of its outputs merged (exact: a merged
+    node computes the same operations on the same operands)."""
+    fun = ca.Function(name, inputs, ca.cse(list(outputs)), in_names, out_names)
     return CheckedFunction(fun, entry_names)
 
 

@@ -375,19 +375,22 @@ class RigidInertia:
     def translated(self, p: ca.SX | None) -> RigidInertia:
         """Origin moved: the old origin sits at p [m] in the new frame (same axes).
 
-        I' = I - m [p]x[p]x - (p h^T + h p^T) + 2 (p . h) 1, h' = h + m p.
+        I' = I - m [p]x[p]x - (p h^T + h p^T) + 2 (p . h) 1, h' = h + m p; on the
+        diagonal the last two terms are 2 sum_{k != i} p_k h_k.
         """
         if p is None:
             return self
         m, h, J = self.m, self.h, self.I
-        pdh = dot(p, h)
+        t = [None if _split(p[k])[0] == 0.0 else 2 * p[k] * h[k] for k in range(3)]
         up = {}
         for i in range(3):
             for j in range(i, 3):
                 pp = m * ((dot(p, p) if i == j else 0.0) - p[i] * p[j])  # -m [p]x[p]x
-                terms = [(J[i, j], None), (-p[i], h[j]), (-h[i], p[j]), (pp, None)]
+                terms = [(J[i, j], None), (pp, None)]
                 if i == j:
-                    terms.append((2.0 * pdh, None))
+                    terms += [(t[k], None) for k in range(3) if k != i and t[k] is not None]
+                else:
+                    terms += [(-p[i], h[j]), (-h[i], p[j])]
                 up[(i, j)] = lincomb(terms)
         h_new = h if m == 0.0 else h + m * p
         return RigidInertia(m, h_new, _sym_from_upper(up))

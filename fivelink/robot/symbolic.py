@@ -95,71 +95,72 @@ class SymbolicModel:
     # --------------------------------------------------------------- dynamics
     def mass_matrix(self, kin: Kinematics) -> ca.SX:
         """M(q) (nv, nv) with armature [kg m^2, kg], symmetric (``pin.crba``)."""
-        return dynamics.mass_matrix(kin)
+        return ca.cse(dynamics.mass_matrix(kin))
 
     def rnea(self, kin: Kinematics, gravity: bool = True) -> ca.SX:
         """tau (nv, 1) = M a + C v + g [N m, N] (``pin.rnea``); a = 0 gives the
         nonlinear effects, ``gravity=False`` leaves g(q) out."""
-        return dynamics.rnea(kin, gravity)
+        return ca.cse(dynamics.rnea(kin, gravity))
 
     def gravity_vector(self, q: ca.SX) -> ca.SX:
         """g(q) (nv, 1): generalized gravity, the RNEA at v = a = 0."""
-        return dynamics.rnea(self.kinematics(q, ca.SX.zeros(self.nv, 1)), gravity=True)
+        return ca.cse(dynamics.rnea(self.kinematics(q, ca.SX.zeros(self.nv, 1))))
 
     def coriolis_matrix(self, kin: Kinematics) -> ca.SX:
         """Christoffel-consistent C(q, v) (nv, nv) (``pin.computeCoriolisMatrix``)."""
-        return dynamics.coriolis_matrix(kin)
+        return ca.cse(dynamics.coriolis_matrix(kin))
 
     def aba(self, kin: Kinematics, tau: ca.SX, gravity: bool = True) -> ca.SX:
         """Forward dynamics a (nv, 1) = M^-1 (tau - C v - g) (``pin.aba``)."""
-        return aba(kin, tau, gravity)
+        return ca.cse(aba(kin, tau, gravity))
 
     # ----------------------------------------------------------------- frames
     def frame_placement(self, kin: Kinematics, frame: str) -> tuple[ca.SX, ca.SX]:
         """World rotation (3, 3) and position (3, 1) [m] of a frame."""
         X = frames.frame_placement(kin, frame)
-        return X.matrix_R(), X.vector_p()
+        R, p = ca.cse([X.matrix_R(), X.vector_p()])
+        return R, p
 
     def frame_velocity(self, kin: Kinematics, frame: str, reference="LOCAL") -> ca.SX:
         """Spatial velocity (6, 1) [m/s; rad/s] of a frame in ``reference``."""
-        return frames.frame_velocity(kin, frame, reference)
+        return ca.cse(frames.frame_velocity(kin, frame, reference))
 
     def frame_acceleration(self, kin: Kinematics, frame: str, reference="LOCAL") -> ca.SX:
         """Spatial acceleration (6, 1) of a frame in ``reference``, gravity excluded."""
-        return frames.frame_acceleration(kin, frame, reference)
+        return ca.cse(frames.frame_acceleration(kin, frame, reference))
 
     def frame_jacobian(self, kin: Kinematics, frame: str, reference="LOCAL_WORLD_ALIGNED") -> ca.SX:
         """Frame Jacobian (6, nv) in ``reference`` (default: [linear; angular]
         velocity of the frame origin in world axes)."""
-        return frames.frame_jacobian(kin, frame, reference)
+        return ca.cse(frames.frame_jacobian(kin, frame, reference))
 
     def frame_classical_acceleration(
         self, kin: Kinematics, frame: str, reference="LOCAL_WORLD_ALIGNED"
     ) -> ca.SX:
         """Classical linear acceleration (3, 1) [m/s^2] of the frame origin; with
         ``kin`` at a = 0 the drift dJ/dt v of the linear frame Jacobian."""
-        return frames.frame_classical_acceleration(kin, frame, reference)
+        return ca.cse(frames.frame_classical_acceleration(kin, frame, reference))
 
     # ------------------------------------------------------------- centroidal
     def center_of_mass(self, kin: Kinematics) -> ca.SX:
         """World position (3, 1) [m] of the centre of mass."""
-        return centroidal.center_of_mass(kin)
+        return ca.cse(centroidal.center_of_mass(kin))
 
     def com_jacobian(self, kin: Kinematics) -> ca.SX:
         """Jacobian (3, nv) of the centre of mass (``pin.jacobianCenterOfMass``)."""
-        return centroidal.com_jacobian(kin)
+        return ca.cse(centroidal.com_jacobian(kin))
 
     def centroidal_map(self, kin: Kinematics) -> ca.SX:
         """Centroidal momentum matrix Ag (6, nv) (``pin.ccrba``)."""
-        return centroidal.centroidal_map(kin)
+        return ca.cse(centroidal.centroidal_map(kin))
 
     def centroidal_momentum(self, kin: Kinematics) -> ca.SX:
         """h_G (6, 1) = Ag v, linear and angular momentum about the COM, world axes."""
-        return centroidal.centroidal_momentum(kin)
+        return ca.cse(centroidal.centroidal_momentum(kin))
 
     def centroidal_map_time_variation(self, kin: Kinematics) -> ca.SX:
         """dAg (6, nv) with d/dt h_G = Ag a + dAg v (``pin.dccrba``)."""
-        return centroidal.centroidal_map_time_variation(kin)
+        return ca.cse(centroidal.centroidal_map_time_variation(kin))
 
     # -------------------------------------------------------------- Lie group
     def integrate(self, q: ca.SX, v: ca.SX) -> ca.SX:
