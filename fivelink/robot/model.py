@@ -304,7 +304,6 @@ class Walker(_Robot):
         ddq = ca.SX.sym("ddq", nv)
         lam = ca.SX.sym("lam", 2)
         h_stair = ca.SX.sym("h")
-        x = ca.vertcat(q, dq)
         qp, dqp = self._to_pin(q), self._to_pin(dq)
 
         kin = sym.kinematics(qp, dqp)  # a = 0: accelerations are the drift
@@ -349,25 +348,37 @@ class Walker(_Robot):
         g = float(-self.pin_model.gravity.linear[2])
         energy = 0.5 * ca.mtimes([dq.T, D, dq]) + total_mass * g * com[1]
 
+        e = {
+            "D": D, "C": C, "G": G, "h": h, "J": J_st, "dJdq": drift_st, "J_swing": J_sw,
+            "dJdq_swing": drift_sw, "p_stance": p_st, "p_swing": p_sw,
+            "dx": ca.vertcat(dq, ddq_sol), "lam": lam_sol, "r": ca.vertcat(r_dyn, r_con),
+            "x_plus": x_plus, "impulse": impulse, "v_trailing": v_trailing,
+            "guard": p_sw[1] - h_stair, "energy": energy, "com": com,
+        }  # fmt: skip
+        self._expose(q, dq, u, ddq, lam, h_stair, e)
+
+    def _expose(self, q, dq, u, ddq, lam, h_stair, e: dict) -> None:
+        """The walker's checked Functions of the expressions e (built in _build)."""
+        x = ca.vertcat(q, dq)
         qn, xn, un = self.q_names, self.state_names, self.input_names
-        self.D = _checked("D", [q], [D], ["q"], ["D"], [qn])
-        self.C = _checked("C", [q, dq], [C], ["q", "dq"], ["C"], [qn, qn])
-        self.G = _checked("G", [q], [G], ["q"], ["G"], [qn])
-        self.h = _checked("h", [q, dq], [h], ["q", "dq"], ["h"], [qn, qn])
-        self.J = _checked("J", [q], [J_st], ["q"], ["J"], [qn])
-        self.dJdq = _checked("dJdq", [q, dq], [drift_st], ["q", "dq"], ["dJdq"], [qn, qn])
-        self.J_swing = _checked("J_swing", [q], [J_sw], ["q"], ["J_swing"], [qn])
+        self.D = _checked("D", [q], [e["D"]], ["q"], ["D"], [qn])
+        self.C = _checked("C", [q, dq], [e["C"]], ["q", "dq"], ["C"], [qn, qn])
+        self.G = _checked("G", [q], [e["G"]], ["q"], ["G"], [qn])
+        self.h = _checked("h", [q, dq], [e["h"]], ["q", "dq"], ["h"], [qn, qn])
+        self.J = _checked("J", [q], [e["J"]], ["q"], ["J"], [qn])
+        self.dJdq = _checked("dJdq", [q, dq], [e["dJdq"]], ["q", "dq"], ["dJdq"], [qn, qn])
+        self.J_swing = _checked("J_swing", [q], [e["J_swing"]], ["q"], ["J_swing"], [qn])
         self.dJdq_swing = _checked(
-            "dJdq_swing", [q, dq], [drift_sw], ["q", "dq"], ["dJdq_swing"], [qn, qn]
+            "dJdq_swing", [q, dq], [e["dJdq_swing"]], ["q", "dq"], ["dJdq_swing"], [qn, qn]
         )
-        self.p_stance = _checked("p_stance", [q], [p_st], ["q"], ["p"], [qn])
-        self.p_swing = _checked("p_swing", [q], [p_sw], ["q"], ["p"], [qn])
-        self.f = _checked("f", [x, u], [ca.vertcat(dq, ddq_sol)], ["x", "u"], ["dx"], [xn, un])
-        self.grf = _checked("grf", [x, u], [lam_sol], ["x", "u"], ["lam"], [xn, un])
+        self.p_stance = _checked("p_stance", [q], [e["p_stance"]], ["q"], ["p"], [qn])
+        self.p_swing = _checked("p_swing", [q], [e["p_swing"]], ["q"], ["p"], [qn])
+        self.f = _checked("f", [x, u], [e["dx"]], ["x", "u"], ["dx"], [xn, un])
+        self.grf = _checked("grf", [x, u], [e["lam"]], ["x", "u"], ["lam"], [xn, un])
         self.residual = _checked(
             "residual",
             [x, u, ddq, lam],
-            [ca.vertcat(r_dyn, r_con)],
+            [e["r"]],
             ["x", "u", "ddq", "lam"],
             ["r"],
             [xn, un, qn, ("lam_x", "lam_z")],
@@ -375,16 +386,14 @@ class Walker(_Robot):
         self.impact = _checked(
             "impact",
             [x],
-            [x_plus, impulse, v_trailing],
+            [e["x_plus"], e["impulse"], e["v_trailing"]],
             ["x"],
             ["x_plus", "impulse", "v_trailing"],
             [xn],
         )
-        self.guard = _checked(
-            "guard", [x, h_stair], [p_sw[1] - h_stair], ["x", "h"], ["g"], [xn, ("h",)]
-        )
-        self.energy = _checked("energy", [x], [energy], ["x"], ["E"], [xn])
-        self.com = _checked("com", [q], [com], ["q"], ["com"], [qn])
+        self.guard = _checked("guard", [x, h_stair], [e["guard"]], ["x", "h"], ["g"], [xn, ("h",)])
+        self.energy = _checked("energy", [x], [e["energy"]], ["x"], ["E"], [xn])
+        self.com = _checked("com", [q], [e["com"]], ["q"], ["com"], [qn])
 
     def _from_pin_com(self, sym: SymbolicModel, kin) -> ca.SX:
         c = sym.center_of_mass(kin)
