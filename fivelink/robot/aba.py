@@ -13,7 +13,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .kinematics import Kinematics
+from .kinematics import Kinematics, sx_vector
 from .linalg import ltdl, ltdl_solve
 from .spatial import const, force_cross, lincomb, matTvec, matvec, sym_add
 
@@ -69,7 +69,7 @@ def aba(kin: Kinematics, tau: ca.SX, gravity: bool = True) -> ca.SX:
     tree = kin.tree
     kin._need_velocity("aba")
     nb = len(tree.bodies)
-    tau = ca.reshape(tau, tree.nv, 1)
+    tau = sx_vector(tau, tree.nv, "tau")
     Ia = [b.inertia.matrix() for b in tree.bodies]
     pA = [force_cross(kin.vel[k], b.inertia.apply(kin.vel[k])) for k, b in enumerate(tree.bodies)]
     c = [kin.bias(k) for k in range(nb)]

@@ -16,10 +16,10 @@ from ..errors import ModelError
 from .spatial import RigidInertia, Transform, const, motion_cross, sym6_transform
 from .tree import Tree
 
-__all__ = ["Kinematics"]
+__all__ = ["Kinematics", "sx_vector"]
 
 
-def _check(x, n: int, name: str) -> ca.SX:
+def sx_vector(x, n: int, name: str) -> ca.SX:
     """x as an SX column of n entries (numbers become constants); ModelError otherwise."""
     if isinstance(x, (ca.DM, np.ndarray, list, tuple, float, int)):
         x = ca.SX(ca.DM(np.asarray(x, dtype=float).reshape(-1, 1)))
@@ -44,13 +44,13 @@ class Kinematics:
 
     def __init__(self, tree: Tree, q: ca.SX, v: ca.SX | None = None, a: ca.SX | None = None):
         self.tree = tree
-        self.q = _check(q, tree.nq, "q")
-        self.v = None if v is None else _check(v, tree.nv, "v")
+        self.q = sx_vector(q, tree.nq, "q")
+        self.v = None if v is None else sx_vector(v, tree.nv, "v")
         if a is not None and v is None:
             raise ModelError("an acceleration a needs a velocity v")
         if self.v is not None and a is None:
             a = ca.SX.zeros(tree.nv, 1)
-        self.a = None if a is None else _check(a, tree.nv, "a")
+        self.a = None if a is None else sx_vector(a, tree.nv, "a")
         self.joint = [b.joint.transform(self.q[b.iq]) for b in tree.bodies]
         self.S = [const(b.joint.S) for b in tree.bodies]
         self._world: dict[int, Transform] = {}

@@ -33,7 +33,7 @@ from ..errors import ModelError
 from . import centroidal, dynamics, frames
 from .aba import aba
 from .joints import SUPPORTED_JOINTS, SUPPORTED_URDF_TYPES
-from .kinematics import Kinematics, _check
+from .kinematics import Kinematics, sx_vector
 from .linalg import ltdl, ltdl_solve, solve_spd
 from .tree import Body, Tree
 
@@ -166,7 +166,7 @@ class SymbolicModel:
     def integrate(self, q: ca.SX, v: ca.SX) -> ca.SX:
         """q (+) v (nq, 1): the configuration reached from q with velocity v in unit
         time (``pin.integrate``)."""
-        q, v = _check(q, self.nq, "q"), _check(v, self.nv, "v")
+        q, v = sx_vector(q, self.nq, "q"), sx_vector(v, self.nv, "v")
         out = ca.SX(q)
         for b in self.bodies:
             out[b.iq] = b.joint.integrate(q[b.iq], v[b.iv])
@@ -175,7 +175,7 @@ class SymbolicModel:
     def difference(self, q0: ca.SX, q1: ca.SX) -> ca.SX:
         """q1 (-) q0 (nv, 1): the velocity that moves q0 to q1 in unit time
         (``pin.difference``)."""
-        q0, q1 = _check(q0, self.nq, "q0"), _check(q1, self.nq, "q1")
+        q0, q1 = sx_vector(q0, self.nq, "q0"), sx_vector(q1, self.nq, "q1")
         out = ca.SX(self.nv, 1)
         for b in self.bodies:
             out[b.iv] = b.joint.difference(q0[b.iq], q1[b.iq])

@@ -164,6 +164,10 @@ def test_bad_inputs_name_the_value_and_the_valid_ones():
     with pytest.raises(ModelError, match=r"v has 2 entries, expected 19"):
         sym.kinematics(ca.SX.sym("q", model.nq), ca.SX.sym("v", 2))
     kin = sym.kinematics(ca.SX.sym("q", model.nq), ca.SX.sym("v", model.nv))
+    with pytest.raises(ModelError, match=r"tau has 4 entries, expected 19"):
+        sym.aba(kin, ca.SX.sym("tau", 4))
+    with pytest.raises(ModelError, match=r"q must be a casadi.SX \(or numbers\) of 23"):
+        sym.kinematics(ca.MX.sym("q", model.nq))
     with pytest.raises(ModelError, match=r"unknown reference frame 'BODY'.*LOCAL, WORLD"):
         sym.frame_jacobian(kin, "tip", "BODY")
     with pytest.raises(ModelError, match=r"unknown frame 'toe'.*tip"):
