@@ -107,7 +107,8 @@ class JointModel:
         if k == "prismatic":
             return Transform(None, const(self.axis) * qj[0])
         if k == "revolute":
-            return Transform(_axis_rotation(self.axis, ca.cos(qj[0]), ca.sin(qj[0])), None)
+            c, s = ca.cos(qj[0]), ca.sin(qj[0])
+            return Transform(_axis_rotation(self.axis, c, s), None, self._elementary(c, s))
         if k == "revolute_unbounded":
             return Transform(_axis_rotation(self.axis, qj[0], qj[1]), None)
         if k == "free_flyer":
@@ -117,6 +118,14 @@ class JointModel:
         if k == "planar":
             return Transform(_rz(qj[2], qj[3]), ca.vertcat(qj[0], qj[1], 0))
         return Transform(None, qj[:3])  # translation
+
+    def _elementary(self, c: ca.SX, s: ca.SX) -> tuple[int, ca.SX, ca.SX] | None:
+        """(i, c, s) when the axis is +-e_i: the rotation about e_i by +-the angle."""
+        nz = np.flatnonzero(self.axis)
+        if len(nz) != 1:
+            return None
+        i = int(nz[0])
+        return (i, c, s) if self.axis[i] > 0 else (i, c, -s)
 
     def integrate(self, qj: ca.SX, vj: ca.SX) -> ca.SX:
         """The configuration reached from qj (nq,) with velocity vj (nv,) in unit time."""

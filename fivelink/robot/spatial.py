@@ -13,7 +13,7 @@ from one triangle, so mirrored entries are the same SX node.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -184,16 +184,20 @@ def _add(a: ca.SX, b: ca.SX) -> ca.SX:
 
 
 # ------------------------------------------------------------------- transforms
-@dataclass(frozen=True)
+@dataclass
 class Transform:
     """An SE(3) element (R, p), x_parent = R x_child + p; None means identity / zero.
 
     R is SX (3, 3) (constants for a placement, cos/sin or quaternion entries for a
-    joint), p SX (3, 1) [m].
+    joint), p SX (3, 1) [m]. ``axis`` = (i, c, s) marks R as the rotation about the
+    coordinate axis e_i by the angle of unit (c, s) = (cos, sin) (a revolute joint's),
+    so that symmetric matrices rotate by the double angle (about half the products).
     """
 
     R: ca.SX | None = None
     p: ca.SX | None = None
+    axis: tuple[int, ca.SX, ca.SX] | None = None
+    _double: tuple[ca.SX, ca.SX] | None = field(default=None, repr=False, compare=False)
 
     def _rot(self, x: ca.SX) -> ca.SX:
         return x if self.R is None else matvec(self.R, x)
@@ -235,6 +239,30 @@ class Transform:
         """Child -> parent coordinates of a point (3, 1) [m]."""
         y = self._rot(x)
         return y if self.p is None else y + self.p
+
+    def rotate_sym(self, S: ca.SX) -> ca.SX:
+        """R S R^T for a symmetric S (3, 3) (mirrored entries the same node)."""
+        if self.R is None:
+            return S
+        if self.axis is None:
+            return sym_rotate(self.R, S)
+        i, c, s = self.axis
+        j, k = (i + 1) % 3, (i + 2) % 3  # R's (j, k) block is [[c, -s], [s, c]]
+        if self._double is None:
+            self._double = (c * c - s * s, 2 * (c * s))  # cos, sin of the double angle
+        C2, S2 = self._double
+        a, b, d = S[j, j], S[j, k], S[k, k]
+        avg, dif = 0.5 * (a + d), 0.5 * (a - d)
+        t = lincomb([(dif, C2), (-b, S2)])
+        up = {
+            (i, i): S[i, i],
+            (min(i, j), max(i, j)): lincomb([(c, S[i, j]), (-s, S[i, k])]),
+            (min(i, k), max(i, k)): lincomb([(s, S[i, j]), (c, S[i, k])]),
+            (min(j, k), max(j, k)): lincomb([(dif, S2), (b, C2)]),
+            (j, j): avg + t,
+            (k, k): avg - t,
+        }
+        return _sym_from_upper(up)
 
     def compose(self, other: Transform) -> Transform:
         """self * other: first other (child -> middle), then self (middle -> parent)."""
@@ -366,11 +394,11 @@ class RigidInertia:
         ang = cross(self.h, v) + matvec(self.I, w)
         return ca.vertcat(lin, ang)
 
-    def rotated(self, R: ca.SX | None) -> RigidInertia:
-        """Axes rotated by R (child axes -> parent axes), origin kept."""
-        if R is None:
+    def rotated(self, X: Transform) -> RigidInertia:
+        """Axes rotated by X.R (child axes -> parent axes), origin kept."""
+        if X.R is None:
             return self
-        return RigidInertia(self.m, matvec(R, self.h), sym_rotate(R, self.I))
+        return RigidInertia(self.m, matvec(X.R, self.h), X.rotate_sym(self.I))
 
     def translated(self, p: ca.SX | None) -> RigidInertia:
         """Origin moved: the old origin sits at p [m] in the new frame (same axes).
@@ -397,7 +425,7 @@ class RigidInertia:
 
     def transformed(self, X: Transform) -> RigidInertia:
         """Child -> parent: rotate by X.R, then move the origin by X.p."""
-        return self.rotated(X.R).translated(X.p)
+        return self.rotated(X).translated(X.p)
 
     def __add__(self, other: RigidInertia) -> RigidInertia:
         return RigidInertia(self.m + other.m, self.h + other.h, sym_add(self.I, other.I))
@@ -459,8 +487,8 @@ def sym6_transform(X: Transform, M: ca.SX) -> ca.SX:
     A, B, C = M[:3, :3], M[:3, 3:], M[3:, 3:]
     if X.R is not None:
         R = X.R
-        A = sym_rotate(R, A)
-        C = sym_rotate(R, C)
+        A = X.rotate_sym(A)
+        C = X.rotate_sym(C)
         B = matmul(matmul(R, B), R.T)
     if X.p is not None:
         p = X.p
