@@ -32,8 +32,13 @@ __all__ = [
     "main",
 ]
 
-ROBOTS = ("walker", "solo12 fixed", "solo12 free-flyer", "talos_reduced fixed")
-ROBOTS += ("talos_reduced free-flyer",)
+ROBOTS = (  # the rows of the benchmark, as benchmark_models names them
+    "walker",
+    "solo12 fixed",
+    "solo12 free-flyer",
+    "talos_reduced fixed",
+    "talos_reduced free-flyer",
+)
 _URDFS = {
     "solo12": "solo_description/robots/solo12.urdf",
     "talos_reduced": "talos_data/robots/talos_reduced.urdf",

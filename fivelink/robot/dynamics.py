@@ -89,7 +89,7 @@ def rnea(kin: Kinematics, gravity: bool = True) -> ca.SX:
     return tau
 
 
-def composites(kin: Kinematics):
+def composites(kin: Kinematics) -> tuple[list[RigidInertia], list[RigidInertia], list[ca.SX]]:
     """Composite inertia Ic, its rate dIc and the composite momentum hc of each subtree,
     in the subtree root's frame."""
     tree = kin.tree

@@ -148,7 +148,7 @@ def so2_difference(q0: ca.SX, q1: ca.SX) -> ca.SX:
     return ca.atan2(sd, cd)
 
 
-def _se2_vmat(theta: ca.SX):
+def _se2_vmat(theta: ca.SX) -> tuple[ca.SX, ca.SX]:
     """sin(theta)/theta and (1 - cos(theta))/theta, Taylor series near 0."""
     t2 = theta * theta
     small = t2 < _SE2_TAYLOR**2

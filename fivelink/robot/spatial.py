@@ -34,7 +34,6 @@ __all__ = [
     "sym_add",
     "sym_rotate",
     "sym6_transform",
-    "sym6_apply",
 ]
 
 ZERO_TOL = 1e-14  # numeric model coefficients below this magnitude are exact zeros
@@ -177,10 +176,6 @@ def force_cross(v: ca.SX, f: ca.SX) -> ca.SX:
     vl, w = v[:3], v[3:]
     fl, n = f[:3, :], f[3:, :]
     return ca.vertcat(cross(w, fl), cross(w, n) + cross(vl, fl))
-
-
-def _add(a: ca.SX, b: ca.SX) -> ca.SX:
-    return a + b
 
 
 # ------------------------------------------------------------------- transforms
@@ -472,11 +467,6 @@ class RigidInertia:
 
 
 # ------------------------------------------------------------- symmetric 6x6
-def sym6_apply(M: ca.SX, x: ca.SX) -> ca.SX:
-    """M x for a 6x6 SX M and x (6, k)."""
-    return matvec(M, x)
-
-
 def sym6_transform(X: Transform, M: ca.SX) -> ca.SX:
     """X^* M X^-1 for a symmetric 6x6 SX M = [[A, B], [B^T, C]] (motion -> force map,
     e.g. an articulated inertia), child -> parent coordinates.
