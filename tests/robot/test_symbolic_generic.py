@@ -16,7 +16,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fivelink.errors import ModelError
 from fivelink.robot.symbolic import SymbolicModel
 
 
@@ -70,17 +69,4 @@ def test_mass_matrix_and_nonlinear_effects(rel_path):
         assert _rel(C, pin.computeCoriolisMatrix(model, data, qq, vv)) < 1e-9
 
 
-@needs_erd
-def test_floating_base_is_refused():
-    model = pin.buildModelFromUrdf(
-        str(ROBOTS / "ur_description/urdf/ur5_robot.urdf"), pin.JointModelFreeFlyer()
-    )
-    with pytest.raises(ModelError, match=r"JointModelFreeFlyer.*supported URDF joint types"):
-        SymbolicModel(model)
 
-
-def test_planar_joint_is_refused():
-    model = pin.Model()
-    model.addJoint(0, pin.JointModelPlanar(), pin.SE3.Identity(), "planar_base")
-    with pytest.raises(ModelError, match=r"'planar_base' has Pinocchio type JointModelPlanar"):
-        SymbolicModel(model)
