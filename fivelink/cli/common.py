@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
+import sys
 import time
 
 from nmpc import BACKENDS
@@ -106,6 +108,8 @@ def serve_until_interrupted(walker, t, q, stairs, host: str, loop: bool) -> int:
     from ..viz.server import serve
 
     vis = serve(walker, t, q, stairs, host=host, loop=loop)
+    # a SIGTERM ends this process through the finally below, which stops the server
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     try:
         print("Ctrl-C stops the server")
         while True:

@@ -92,15 +92,18 @@ class StepReference:
         return int(min(max(k, k_prev), T - 1))
 
 
-def gait_for_rise(library: GaitLibrary, rise: float) -> Gait:
+def gait_for_rise(library: GaitLibrary, rise: float, failures: list | None = None) -> Gait:
     """The periodic gait of this signed rise: the library's, or optimized for it. When
-    that optimization fails, a warning and the linear blend of the two library gaits
-    that bracket the rise (not a solution of the dynamics; the feedback corrects it)."""
+    that optimization fails, a warning (and a record in ``failures``) and the linear
+    blend of the two library gaits that bracket the rise (not a solution of the
+    dynamics; the feedback corrects it)."""
     try:
         return library.gait_at(rise)
     except GaitError as exc:
         levels = sorted(g.height for g in library)
         warnings.warn(f"{exc}; blending the library gaits around it instead", stacklevel=2)
+        if failures is not None:
+            failures.append({"kind": "gait", "rise_m": rise, "reason": str(exc)})
         hi = next(h for h in levels if h > rise)
         lo = max(h for h in levels if h < rise)
         blend = blend_gaits(library.get(lo), library.get(hi), (rise - lo) / (hi - lo))
@@ -132,7 +135,9 @@ class StepPlanner:
 
     def __init__(self, config: ClimbConfig, library: GaitLibrary):
         self.config, self.library = config, library
-        self.first_gait = gait_for_rise(library, config.rises[0])
+        self.failures: list[dict] = []
+        """one record per plan that could not be had (kind, rises, reason)"""
+        self.first_gait = gait_for_rise(library, config.rises[0], self.failures)
         """the periodic gait of the first rise (the controller is built on it)"""
         self._known_at_start = config.known_at_start(self.first_gait.duration)
         if config.preview_s is not None and not self._known_at_start:
@@ -143,7 +148,7 @@ class StepPlanner:
         """(14,) the walker's first state (stance frame): the first state of the first
         rise's gait, or of ``start_from``'s."""
         start_from = self.config.start_from
-        gait = self.first_gait if start_from is None else gait_for_rise(self.library, start_from)
+        gait = self.first_gait if start_from is None else self._gait(start_from)
         return gait.x[:, 0].copy()
 
     # ------------------------------------------------------------ decisions
@@ -167,8 +172,8 @@ class StepPlanner:
         if gait is not None:
             x_ref, u_ref = self._sampled(gait, toe)
         else:
-            x_prev, u_prev = self._sampled(gait_for_rise(self.library, previous), toe)
-            x_new, u_new = self._sampled(gait_for_rise(self.library, target), toe)
+            x_prev, u_prev = self._sampled(self._gait(previous), toe)
+            x_new, u_new = self._sampled(self._gait(target), toe)
             x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, self.config.dt, 0)
         ref = StepReference(x_ref, u_ref, toe, toe[1] + target, known, gait, plan_start_s=plan_s)
         ref.reveal_sample = self._reveal_sample(ref)
@@ -223,7 +228,7 @@ class StepPlanner:
         config, lib = self.config, self.library
         changes = start is not None or abs(previous - rise) > _SAME_RISE
         if not (config.transition_gaits and changes):
-            return gait_for_rise(lib, rise)
+            return self._gait(rise)
         try:
             if start is not None:
                 state, shift = start
@@ -235,6 +240,7 @@ class StepPlanner:
                 f"blending the two periodic gaits instead",
                 stacklevel=3,
             )
+            self._failed("step", previous, rise, exc)
             return None
 
     def _late_reveal(self, ref: StepReference, rise: float, measured) -> Gait | None:
@@ -250,11 +256,12 @@ class StepPlanner:
                 f"moving onto the periodic gait instead",
                 stacklevel=3,
             )
+            self._failed("reveal", ref.gait.height, rise, exc)
             return None
 
     def _unplanned_reveal(self, ref: StepReference, rise: float, k: int) -> StepReference:
         """The blend onto, or the eq 17 switch to, the true rise's periodic gait."""
-        x_new, u_new = self._sampled(gait_for_rise(self.library, rise), ref.toe)
+        x_new, u_new = self._sampled(self._gait(rise), ref.toe)
         preview = None
         if self.config.transition == "blend":
             x_mix, u_mix = blend_references(ref.x_ref, ref.u_ref, x_new, u_new, self.config.dt, k)
@@ -268,6 +275,14 @@ class StepPlanner:
         )
 
     # ------------------------------------------------------------ helpers
+    def _gait(self, rise: float) -> Gait:
+        return gait_for_rise(self.library, rise, self.failures)
+
+    def _failed(self, kind: str, before: float, after: float, exc: Exception) -> None:
+        self.failures.append(
+            {"kind": kind, "from_m": before, "to_m": after, "reason": str(exc).splitlines()[0]}
+        )
+
     def _sampled(self, gait: Gait, toe: np.ndarray):
         x_ref, u_ref = gait.sample(self.config.dt)
         return rebase_reference(x_ref, toe), u_ref

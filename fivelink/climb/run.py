@@ -87,6 +87,7 @@ class _Climb:
         apply_reference(self.ctl, ref)
         self.k, self.k_ref = 0, 0
         self.solve_ms: list[float] = []
+        self.failed_solves = 0  # of this step
         self.k_refs: list[int] = []  # reference sample tracked at each sample of the step
 
     def run(self, progress: bool) -> None:
@@ -125,6 +126,7 @@ class _Climb:
             self.k_ref = self.k
         res = self.ctl.step(x, self.k_ref)
         self.solve_ms.append(1e3 * res.solve_time)
+        self.failed_solves += int(not res.success)
         self.k_refs.append(self.k_ref)
         return res
 
@@ -147,6 +149,7 @@ class _Climb:
         event = self.plant.last_event
         rise = self.config.rises[self.step]
         row = step_row(self.step, rise, event, self.ref, states, self.k_refs, self.solve_ms)
+        row["failed_solves"] = self.failed_solves
         self.rows.append(row)
         if progress:
             print(
@@ -175,7 +178,16 @@ class _Climb:
             self.rows,
         )
         result.metrics = climb_metrics(result, self.plant, self.failure, wall_s)
+        result.metrics["failed_solves"] = self.total_failed_solves()
+        result.metrics["failed_plans"] = len(self.planner.failures)
+        result.metrics["plan_failures"] = list(self.planner.failures)
         return result
+
+    def total_failed_solves(self) -> int:
+        """Failed controller solves over the run (the completed steps' and the last one's)."""
+        return sum(r["failed_solves"] for r in self.rows) + (
+            self.failed_solves if self.failure is not None else 0
+        )
 
 
 def climb(

@@ -14,9 +14,11 @@ import functools
 import ipaddress
 import math
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 import warnings
 import webbrowser
@@ -54,9 +56,34 @@ def _url_host(host: str) -> str:
     return f"[{host}]" if ":" in host else host
 
 
-def _run_meshcat_server(web_host: str) -> None:
+def _die_with(parent: int) -> None:
+    """End this process when the process ``parent`` ends, however it ends (SIGKILL
+    included): the kernel's parent-death signal where there is one (Linux), and a
+    watch on the parent's pid everywhere."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent ended before the signal was armed
+        os._exit(0)
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True, name="parent-watch").start()
+
+
+def _run_meshcat_server(web_host: str, parent: int | None = None) -> None:
     """Body of the server process: meshcat's server, web port bound to ``web_host`` only,
-    command socket on 127.0.0.1 only. Prints ``zmq_url=`` and ``web_url=`` lines."""
+    command socket on 127.0.0.1 only, ending with its ``parent``. Prints ``zmq_url=``
+    and ``web_url=`` lines."""
+    if parent is not None:
+        _die_with(parent)
 
     class Bridge(ZMQWebSocketBridge):
         def make_app(self):
@@ -80,11 +107,11 @@ def _start_server(host: str) -> tuple[subprocess.Popen, str, object]:
     """Start the server process; returns (process, zmq_url, its stderr file)."""
     code = (
         "import sys; from fivelink.viz.server import _run_meshcat_server; "
-        "_run_meshcat_server(sys.argv[1])"
+        "_run_meshcat_server(sys.argv[1], int(sys.argv[2]))"
     )
     stderr = tempfile.TemporaryFile()
     proc = subprocess.Popen(
-        [sys.executable, "-u", "-c", code, host],
+        [sys.executable, "-u", "-c", code, host, str(os.getpid())],
         stdout=subprocess.PIPE,
         stderr=stderr,
         stdin=subprocess.DEVNULL,

@@ -131,6 +131,9 @@ def test_failed_transition_falls_back_to_the_blend(monkeypatch):
     with pytest.warns(UserWarning, match=r"\+0\.050 -> -0\.050 m.*Restoration_Failed"):
         result = climb(ClimbConfig(rises=(0.05, 0.05, -0.05, -0.05)))
     _check_climb(result)
+    failures = result.metrics["plan_failures"]
+    assert result.metrics["failed_plans"] == len(failures) >= 1
+    assert failures[0]["kind"] == "step" and "Restoration_Failed" in failures[0]["reason"]
 
 
 def test_failed_gait_optimization_falls_back_to_the_bracketing_blend(monkeypatch):
@@ -150,6 +153,8 @@ def test_failed_gait_optimization_falls_back_to_the_bracketing_blend(monkeypatch
     with pytest.warns(UserWarning, match=r"\+0\.055 m failed; blending"):
         result = climb(ClimbConfig(rises=(0.055,) * 3, transition_gaits=False))
     _check_climb(result)
+    assert result.metrics["failed_plans"] >= 1
+    assert {f["kind"] for f in result.metrics["plan_failures"]} == {"gait"}
 
 
 def test_blend_reference_is_consistent():
