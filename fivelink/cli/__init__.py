@@ -18,12 +18,19 @@ OUTPUTS = ("json", "html", "png", "run", "plot")
 __all__ = ["main", "build_parser"]
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (what is wrong, and where the options are)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (`{self.prog} --help` lists the options)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="fivelink",
         description="Nonlinear MPC of the planar five-link walker (RABBIT) on stairs.",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for module in (models, study, climb, gaits):
         module.register(sub)
     return parser

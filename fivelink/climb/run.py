@@ -72,9 +72,9 @@ class _Climb:
 
     def __init__(self, config: ClimbConfig, walker: Walker, library: GaitLibrary):
         self.config = config
+        self.planner = StepPlanner(config, library)  # refuses a preview it cannot plan
         self.stairs = Staircase.from_rises(list(config.rises), tread=config.tread)
         self.plant = HybridPlant.perturbed(walker, self.stairs, config, limits.U_MAX)
-        self.planner = StepPlanner(config, library)
         self.ctl = _controller(config, walker, self.planner)
         self.model_error = ModelErrorEstimate(self.ctl, config.model_error_gain)
         self.xs = [self.planner.start_state()]
