@@ -61,6 +61,9 @@ def _config(args: argparse.Namespace):
         transition_gaits=not args.no_transition_gaits,
         replan=args.replan,
         model_error_gain=args.model_error_gain,
+        planning=args.planning,
+        reveal_deadline_s=args.reveal_deadline,
+        step_deadline_s=args.step_deadline,
         **run_settings(args),
     )
 
@@ -166,6 +169,25 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         help="per-sample gain of the controller's model-error estimate (offset-free NMPC; 0: off)",
     )
     p.add_argument("--seed", type=nonnegative_int, default=0)
+    p.add_argument(
+        "--planning",
+        choices=("realtime", "offline"),
+        default="offline",
+        help="offline (default): the plant waits while a plan runs; realtime: plans "
+        "take effect after their deadline and the plant walks on",
+    )
+    p.add_argument(
+        "--reveal-deadline",
+        type=finite_float,
+        default=0.10,
+        help="[s] deadline of a late-reveal plan in real time",
+    )
+    p.add_argument(
+        "--step-deadline",
+        type=finite_float,
+        default=0.20,
+        help="[s] deadline of a step's plan in real time",
+    )
 
 
 def _add_outputs(p: argparse.ArgumentParser) -> None:

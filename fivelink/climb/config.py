@@ -13,12 +13,15 @@ from ..checks import integer, nonnegative, one_of, positive
 from ..errors import ConfigError
 from ..world.staircase import STEP_LENGTH
 
-__all__ = ["ClimbConfig", "DEFAULT_RISES", "TRANSITIONS", "config_params"]
+__all__ = ["ClimbConfig", "DEFAULT_RISES", "TRANSITIONS", "PLANNING", "config_params"]
 
 DEFAULT_RISES = (0.10,) * 6 + (0.0,) + (-0.05,) * 4
 """the main job: 6 steps up of 0.10 m, a landing, 4 steps down of 0.05 m"""
 TRANSITIONS = ("blend", "switch")
 """how a previewed rise enters when no late-reveal step can be had"""
+PLANNING = ("realtime", "offline")
+"""when plans take effect: after their deadline, the plant walking on; or at once, the
+plant held while they run"""
 MAX_STEPS = 1000
 """most steps of one climb (the work, the run's arrays and its table grow with them)"""
 MAX_HORIZON = 1000
@@ -76,6 +79,13 @@ class ClimbConfig:
     """plan each step from the walker's own state after the impact; None: with a preview"""
     model_error_gain: float = 0.0
     """per-sample gain of the offset-free model-error estimate; 0: off"""
+    planning: str = "offline"
+    """"realtime": plans take effect after their deadline and the plant never waits;
+    "offline": the plant is held while a plan runs (the plan is in effect at once)"""
+    reveal_deadline_s: float = 0.10
+    """[s] deadline of a late-reveal plan (real time)"""
+    step_deadline_s: float = 0.20
+    """[s] deadline of a step's plan (real time)"""
 
     def check(self) -> None:
         """ConfigError naming the first setting out of its valid range."""
@@ -87,6 +97,9 @@ class ClimbConfig:
         if not 0 <= self.model_error_gain <= 1:
             raise ConfigError(f"model error gain must be in [0, 1], got {self.model_error_gain}")
         one_of(self.transition, "transition", TRANSITIONS, ConfigError)
+        one_of(self.planning, "planning", PLANNING, ConfigError)
+        positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
+        positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
         integer(self.failures_in_row, "failures_in_row", 1, error=ConfigError)
         integer(self.extra_samples, "extra_samples", 0, MAX_SAMPLES_PAST, ConfigError)
 
@@ -119,6 +132,11 @@ class ClimbConfig:
         integer(self.seed, "seed", 0, error=ConfigError)
         positive(self.mass_scale, "mass_scale", "1", ConfigError)
         positive(self.input_scale, "input_scale", "1", ConfigError)
+
+    @property
+    def realtime(self) -> bool:
+        """Whether plans run against deadlines while the plant walks on."""
+        return self.planning == "realtime"
 
     @property
     def replans(self) -> bool:

@@ -19,18 +19,33 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ConfigError, GaitError, GaitLibraryError, StateError
-from ..gaits.gait import Gait, blend_gaits
+from ..gaits.gait import Gait
 from ..gaits.library import GaitLibrary
-from ..gaits.problems import plan_options, reveal_node
-from ..robot.coordinates import rebase_reference, stance_frame
+from ..gaits.problems import (
+    PLAN_HELD_TORQUE,
+    REVEAL_RESET_WEIGHT,
+    plan_options,
+    reveal_node,
+    reveal_problem,
+    transition_problem,
+)
+from ..robot.coordinates import (
+    NQ,
+    REDUCED,
+    rebase_reference,
+    reset_map,
+    stance_frame,
+    stance_functions,
+)
+from ..robot.model import default_walker
 from .config import ClimbConfig
 
-__all__ = ["StepReference", "StepPlanner", "gait_for_rise", "blend_references"]
+__all__ = ["StepReference", "StepPlan", "StepPlanner", "gait_for_rise", "blend_references"]
 
 _SAME_RISE = 1e-12  # [m] two rises closer than this need no transition step
 _RESET_SETTLED = 1e-6  # a planned impact this close to its gait's start leads onto that gait
@@ -92,22 +107,23 @@ class StepReference:
         return int(min(max(k, k_prev), T - 1))
 
 
-def gait_for_rise(library: GaitLibrary, rise: float, failures: list | None = None) -> Gait:
+def gait_for_rise(
+    library: GaitLibrary, rise: float, failures: list | None = None, solve: bool = True
+) -> Gait:
     """The periodic gait of this signed rise: the library's, or optimized for it. When
-    that optimization fails, a warning (and a record in ``failures``) and the linear
+    that optimization fails (or ``solve`` is False and none is stored), the linear
     blend of the two library gaits that bracket the rise (not a solution of the
-    dynamics; the feedback corrects it)."""
+    dynamics; the feedback corrects it), with a warning and a record in ``failures``
+    for a failure."""
+    if not solve:
+        return library.seed(rise)
     try:
         return library.gait_at(rise)
     except GaitError as exc:
-        levels = sorted(g.height for g in library)
         warnings.warn(f"{exc}; blending the library gaits around it instead", stacklevel=2)
         if failures is not None:
             failures.append({"kind": "gait", "rise_m": rise, "reason": str(exc)})
-        hi = next(h for h in levels if h > rise)
-        lo = max(h for h in levels if h < rise)
-        blend = blend_gaits(library.get(lo), library.get(hi), (rise - lo) / (hi - lo))
-        return replace(blend, height=rise, meta={"blend_of": [lo, hi]})
+        return library.seed(rise)
 
 
 def blend_references(x_a, u_a, x_b, u_b, dt: float, k_start: int = 0):
@@ -130,19 +146,60 @@ def blend_references(x_a, u_a, x_b, u_b, dt: float, k_start: int = 0):
     return x, u
 
 
-class StepPlanner:
-    """The references of a climb's steps, from its config and a gait library."""
+@dataclass
+class StepPlan:
+    """The planned step of one staircase step, before it is placed on the stance toe."""
 
-    def __init__(self, config: ClimbConfig, library: GaitLibrary):
+    step: int
+    previous: float
+    """[m] rise of the step before"""
+    target: float
+    """[m] rise the plan lands on (the previous one while the true one is unknown)"""
+    known: bool
+    """whether the true rise was known when it was planned"""
+    gait: Gait | None
+    """the planned step (None: blend the two periodic gaits)"""
+
+
+class StepPlanner:
+    """The references of a climb's steps, from its config and a gait library.
+
+    Each decision has two halves: a plan (``plan_step``, ``plan_reveal``: library
+    lookups or IPOPT solves, which the loop may run against a deadline) and the
+    reference made from it (``step_reference``, ``reveal_reference``: instant). A plan
+    asked with ``solve=False`` never optimizes: it is the fallback when a plan is late.
+    """
+
+    def __init__(self, config: ClimbConfig, library: GaitLibrary, walker=None):
         self.config, self.library = config, library
         self.failures: list[dict] = []
         """one record per plan that could not be had (kind, rises, reason)"""
         self.first_gait = gait_for_rise(library, config.rises[0], self.failures)
         """the periodic gait of the first rise (the controller is built on it)"""
         self._known_at_start = config.known_at_start(self.first_gait.duration)
+        self._options = plan_options(self.first_gait)
+        self.walker = walker or default_walker()
+        self._to_full = stance_functions(self.walker)[1]
+        if config.realtime and config.transition_gaits:
+            self._build_plans()
         if config.preview_s is not None and not self._known_at_start:
             # a preview that no late-reveal step can take is refused before the climb
-            reveal_node(config.preview_s, plan_options(self.first_gait))
+            reveal_node(config.preview_s, self._options)
+
+    def _build_plans(self) -> None:
+        """Build the NLPs of the plans before the climb starts (about 1 s each), so that
+        a plan's wall time inside the loop is its solve."""
+        options = plan_options(self.first_gait, fast=True)
+        transition_problem(self.walker, options, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE)
+        cfg = self.config
+        if cfg.preview_s is None or self._known_at_start:
+            return
+        h = options.duration / (options.nodes - 1)
+        at = options.duration - cfg.preview_s + cfg.reveal_deadline_s
+        node = int(np.ceil(at / h - 1e-9))
+        for n in (node, node + 1):  # a walker late on its reference reveals a node later
+            if 1 <= n <= options.nodes - 3:
+                reveal_problem(self.walker, options, n, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE)
 
     def start_state(self) -> np.ndarray:
         """(14,) the walker's first state (stance frame): the first state of the first
@@ -151,88 +208,175 @@ class StepPlanner:
         gait = self.first_gait if start_from is None else self._gait(start_from)
         return gait.x[:, 0].copy()
 
-    # ------------------------------------------------------------ decisions
-    def begin(
-        self, step: int, toe: np.ndarray, start: tuple[np.ndarray, float] | None
-    ) -> StepReference:
-        """The reference of step `step`, its stance toe at `toe` (world) [m], its plan
-        starting at `start` ((state, shift), stance frame; None: the start of the
-        previous rise's gait). Its rise known (or the same as the previous one's): the
-        planned step onto it, else (not planned) a blend of the two periodic gaits.
-        Unknown yet: the planned step for the previous rise (a staircase of constant
-        rise is assumed until the preview arrives)."""
+    # ------------------------------------------------------------ steps
+    def plan_step(self, step: int, start=None, solve: bool = True) -> StepPlan:
+        """The plan of step `step` from `start` ((state, shift), stance frame; None: the
+        start of the previous rise's gait). Its rise known (or the same as the previous
+        one's): the planned step onto it; unknown yet: onto the previous rise (a
+        staircase of constant rise is assumed until the preview arrives)."""
         rises = self.config.rises
         rise, previous = rises[step], rises[step - 1] if step > 0 else rises[step]
         known = self._known_at_start or step == 0 or abs(previous - rise) < _SAME_RISE
         target = rise if known else previous
+        gait = self._planned(previous, target, start, solve)
+        return StepPlan(step, previous, target, known, gait)
+
+    def step_reference(self, plan: StepPlan, toe: np.ndarray, plan_s: float = 0.0):
+        """The reference of a planned step with its stance toe at `toe` (world) [m]; a
+        blend of the two periodic gaits where the plan has none."""
         toe = np.asarray(toe, dtype=float).copy()
-        t0 = time.perf_counter()
-        gait = self._planned(previous, target, start)
-        plan_s = time.perf_counter() - t0
-        if gait is not None:
-            x_ref, u_ref = self._sampled(gait, toe)
+        if plan.gait is not None:
+            x_ref, u_ref = self._sampled(plan.gait, toe)
         else:
-            x_prev, u_prev = self._sampled(self._gait(previous), toe)
-            x_new, u_new = self._sampled(self._gait(target), toe)
+            solve = not self.config.realtime  # no optimization inside a real-time loop
+            x_prev, u_prev = self._sampled(self._gait(plan.previous, solve), toe)
+            x_new, u_new = self._sampled(self._gait(plan.target, solve), toe)
             x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, self.config.dt, 0)
-        ref = StepReference(x_ref, u_ref, toe, toe[1] + target, known, gait, plan_start_s=plan_s)
+        ref = StepReference(
+            x_ref, u_ref, toe, toe[1] + plan.target, plan.known, plan.gait, plan_start_s=plan_s
+        )
         ref.reveal_sample = self._reveal_sample(ref)
         return ref
 
+    def begin(
+        self, step: int, toe: np.ndarray, start: tuple[np.ndarray, float] | None
+    ) -> StepReference:
+        """The reference of step `step` planned now: :meth:`plan_step`, then
+        :meth:`step_reference` on the stance toe `toe` [m]."""
+        t0 = time.perf_counter()
+        plan = self.plan_step(step, start)
+        return self.step_reference(plan, toe, time.perf_counter() - t0)
+
     def after_touchdown(self, step: int, plant, x: np.ndarray, ref: StepReference):
-        """The reference of step `step`, which starts at the plant's touchdown: planned
-        from the walker's own state after the impact with re-planning, else from where
-        the previous step's planned impact led."""
-        start = self._measured_start(plant, x) if self.config.replans else ref.next_start()
+        """The reference of step `step`, planned at the plant's touchdown: from the
+        walker's own state after the impact with re-planning, else from where the
+        previous step's planned impact led."""
+        start = self.measured_start(plant, x) if self.config.replans else ref.next_start()
         return self.begin(step, plant.stance_toe, start)
+
+    # ------------------------------------------------------------ reveals
+    def plan_reveal(self, ref: StepReference, rise: float, start=None, at_s=None):
+        """The late-reveal step from the step being walked onto the stair of `rise`,
+        its free part from `start` (14,, stance frame; None: the walked reference's
+        state) at `at_s` [s] into the step (None: the preview's reveal node). None, with
+        a warning, when it cannot be had."""
+        if not self.config.transition_gaits or ref.gait is None:
+            return None
+        preview = self.config.preview_s if at_s is None else self._options.duration - at_s
+        try:
+            return self.library.reveal(
+                ref.gait, rise, preview, self.walker, start=start, fast=self.config.realtime
+            )
+        except (GaitError, GaitLibraryError, ConfigError) as exc:
+            warnings.warn(
+                f"no late-reveal step {ref.gait.height:+.3f} -> {rise:+.3f} m ({exc}); "
+                f"moving onto the periodic gait instead",
+                stacklevel=3,
+            )
+            self._failed("reveal", ref.gait.height, rise, exc)
+            return None
+
+    def reveal_reference(
+        self, step: int, ref: StepReference, gait, k: int, restart_phase: bool, plan_s=0.0
+    ) -> StepReference:
+        """The reference once step `step`'s true rise is in, from sample k on: the
+        late-reveal step `gait` (the walked step up to its reveal, then onto the true
+        stair; the phase index restarting at the reveal with ``restart_phase``), or
+        without one a move from the assumed gait onto the true one over the rest of the
+        step ("blend"), or a jump to it at k with eq 17's preview ("switch")."""
+        rise, toe = self.config.rises[step], ref.toe
+        if gait is None:
+            return self._unplanned_reveal(ref, rise, k)
+        x_new, u_new = self._sampled(gait, toe)
+        k_r = int(round(gait.meta["reveal_s"] / self.config.dt))
+        x_mix = np.hstack([ref.x_ref[:, :k_r], x_new[:, k_r:]])
+        u_mix = np.hstack([ref.u_ref[:, :k_r], u_new[:, k_r:]])
+        return StepReference(
+            x_mix,
+            u_mix,
+            toe,
+            toe[1] + rise,
+            True,
+            gait,
+            restart=False,
+            phase_start=k_r if restart_phase else None,
+            plan_start_s=ref.plan_start_s,
+            plan_reveal_s=plan_s,
+        )
 
     def reveal(
         self, step: int, ref: StepReference, k: int, measured: np.ndarray | None
     ) -> StepReference:
-        """Step `step`'s true rise is known from sample k on. With transition gaits, the
-        late-reveal step: the walked step up to the reveal, then onto the true stair,
-        from the reference's state there, or from `measured` (the walker's state,
-        stance frame), the phase index then restarting at the reveal. Else, or when that
-        step cannot be had, a move from the assumed gait onto the true one over the
-        rest of the step ("blend"), or a jump to it at k with eq 17's preview
-        ("switch")."""
-        rise, toe = self.config.rises[step], ref.toe
+        """Step `step`'s true rise is known from sample k on, planned now: the
+        late-reveal step from the reference's state at the reveal, or from `measured`
+        (the walker's state, stance frame), or its fallbacks (:meth:`reveal_reference`)."""
         t0 = time.perf_counter()
-        gait = self._late_reveal(ref, rise, measured)
-        plan_s = time.perf_counter() - t0
-        if gait is not None:
-            x_new, u_new = self._sampled(gait, toe)
-            k_r = int(round(gait.meta["reveal_s"] / self.config.dt))
-            x_mix = np.hstack([ref.x_ref[:, :k_r], x_new[:, k_r:]])
-            u_mix = np.hstack([ref.u_ref[:, :k_r], u_new[:, k_r:]])
-            return StepReference(
-                x_mix,
-                u_mix,
-                toe,
-                toe[1] + rise,
-                True,
-                gait,
-                restart=False,
-                phase_start=k_r if measured is not None else None,
-                plan_start_s=ref.plan_start_s,
-                plan_reveal_s=plan_s,
-            )
-        return self._unplanned_reveal(ref, rise, k)
+        gait = self.plan_reveal(ref, self.config.rises[step], measured)
+        return self.reveal_reference(
+            step, ref, gait, k, measured is not None, time.perf_counter() - t0
+        )
+
+    # ------------------------------------------------------------ predictions
+    def predicted_start(self, plant, x: np.ndarray, ref: StepReference, k_ref: int):
+        """(state after the impact, stance frame; shift [m]) predicted before the
+        touchdown: the reference's touchdown state corrected by the present tracking
+        error (in the stance coordinates, so that the stance toe stays pinned), through
+        the impact map; the shift from the predicted touchdown point."""
+        x_minus = self._corrected(ref, ref.samples, x, k_ref, plant.stance_toe)
+        toe = np.array(self.walker.p_swing(x_minus[:NQ])).ravel() + plant.stance_toe
+        x_plus = reset_map(self.walker, x_minus)[0]
+        planned = plant.staircase.landing_point(plant.step_index)[0]
+        shift = float(toe[0] - planned)
+        if not abs(shift) < self._options.nose_setback:
+            shift = 0.0  # a prediction that far off is no plan's start: plan the nominal one
+        return x_plus, shift
+
+    def predicted_reveal_start(self, x, ref: StepReference, k_ref: int, ahead: int, toe):
+        """(node time [s], state there, stance frame) for a reveal planned now that
+        takes effect `ahead` samples later: the first collocation node at or after
+        then, the reference's state there corrected by the present tracking error.
+        None when the step has no node left for a late reveal."""
+        dt, opts = self.config.dt, self._options
+        h = opts.duration / (opts.nodes - 1)
+        node = int(np.ceil((k_ref + ahead) * dt / h - 1e-9))
+        if not 1 <= node <= opts.nodes - 3:
+            return None
+        k_node = int(round(node * h / dt))
+        return node * h, self._corrected(ref, k_node, x, k_ref, toe)
+
+    def _corrected(self, ref: StepReference, k: int, x, k_now: int, toe) -> np.ndarray:
+        """(14,) stance frame: the reference's state at sample k plus the walker's
+        present error, added in the stance coordinates and rebuilt with the toe pinned."""
+        T = ref.samples
+        x_now = stance_frame(np.asarray(x, float), toe)
+        x_ref_now = stance_frame(ref.x_ref[:, min(k_now, T)], ref.toe)
+        x_ref_k = stance_frame(ref.x_ref[:, min(k, T)], ref.toe)
+        x_r = x_ref_k[REDUCED] + (x_now[REDUCED] - x_ref_now[REDUCED])
+        return np.array(self._to_full(x_r)).ravel()
 
     # ------------------------------------------------------------ plans
-    def _planned(self, previous: float, rise: float, start) -> Gait | None:
+    def _planned(self, previous: float, rise: float, start, solve: bool) -> Gait | None:
         """The planned step of rise `rise` after a step of rise `previous`: from `start`
         the step planned from that state; else, with transition gaits and a change of
         rise, the transition step; else the periodic gait. None, with a warning, when
-        a transition cannot be had (IPOPT failed)."""
+        a transition cannot be had (IPOPT failed; without ``solve``, not stored)."""
         config, lib = self.config, self.library
         changes = start is not None or abs(previous - rise) > _SAME_RISE
         if not (config.transition_gaits and changes):
-            return self._gait(rise)
+            return self._gait(rise, solve)
+        if not solve:
+            return lib.transition(previous, rise, solve=False)
+        if config.realtime and start is None:
+            stored = lib.transition(previous, rise, solve=False)
+            if stored is not None:
+                return stored
+            start = (lib.seed(previous).x[:, 0], 0.0)  # no exact T(a -> b) inside the loop
         try:
             if start is not None:
                 state, shift = start
-                return lib.transition_from(state, previous, rise, shift)
+                return lib.transition_from(
+                    state, previous, rise, shift, self.walker, fast=config.realtime
+                )
             return lib.transition(previous, rise)
         except (GaitError, GaitLibraryError, StateError) as exc:
             warnings.warn(
@@ -243,25 +387,9 @@ class StepPlanner:
             self._failed("step", previous, rise, exc)
             return None
 
-    def _late_reveal(self, ref: StepReference, rise: float, measured) -> Gait | None:
-        """The late-reveal step from the step being walked onto the stair of `rise`;
-        None, with a warning, when it cannot be had."""
-        if not self.config.transition_gaits or ref.gait is None:
-            return None
-        try:
-            return self.library.reveal(ref.gait, rise, self.config.preview_s, start=measured)
-        except (GaitError, GaitLibraryError) as exc:
-            warnings.warn(
-                f"no late-reveal step {ref.gait.height:+.3f} -> {rise:+.3f} m ({exc}); "
-                f"moving onto the periodic gait instead",
-                stacklevel=3,
-            )
-            self._failed("reveal", ref.gait.height, rise, exc)
-            return None
-
     def _unplanned_reveal(self, ref: StepReference, rise: float, k: int) -> StepReference:
         """The blend onto, or the eq 17 switch to, the true rise's periodic gait."""
-        x_new, u_new = self._sampled(self._gait(rise), ref.toe)
+        x_new, u_new = self._sampled(self._gait(rise, not self.config.realtime), ref.toe)
         preview = None
         if self.config.transition == "blend":
             x_mix, u_mix = blend_references(ref.x_ref, ref.u_ref, x_new, u_new, self.config.dt, k)
@@ -275,8 +403,8 @@ class StepPlanner:
         )
 
     # ------------------------------------------------------------ helpers
-    def _gait(self, rise: float) -> Gait:
-        return gait_for_rise(self.library, rise, self.failures)
+    def _gait(self, rise: float, solve: bool = True) -> Gait:
+        return gait_for_rise(self.library, rise, self.failures, solve)
 
     def _failed(self, kind: str, before: float, after: float, exc: Exception) -> None:
         self.failures.append(
@@ -295,7 +423,7 @@ class StepPlanner:
         return max(1, ref.samples - int(round(config.preview_s / config.dt)))
 
     @staticmethod
-    def _measured_start(plant, x: np.ndarray) -> tuple[np.ndarray, float]:
+    def measured_start(plant, x: np.ndarray) -> tuple[np.ndarray, float]:
         """The walker's state after the impact in the stance frame, and how far [m] its
         stance toe stands past the point it was meant to land on."""
         planned = plant.staircase.landing_point(plant.step_index - 1)[0]

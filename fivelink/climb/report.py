@@ -6,7 +6,7 @@ import numpy as np
 
 from .. import limits
 
-__all__ = ["step_row", "climb_metrics", "state_violation", "format_table"]
+__all__ = ["step_row", "climb_metrics", "plan_metrics", "state_violation", "format_table"]
 
 
 def step_row(step: int, rise: float, event, ref, states: np.ndarray, k_refs, solve_ms) -> dict:
@@ -63,22 +63,47 @@ def climb_metrics(result, plant, failure: str | None, wall_s: float) -> dict:
     }
 
 
+def plan_metrics(clock) -> dict:
+    """The plans' figures: how many, how many late, how long they took, the pause."""
+    out = {
+        "planning": "realtime" if clock.realtime else "offline",
+        "plant_paused_s": clock.paused_s,
+        "plans": len(clock.records),
+        "plans_late": clock.late,
+    }
+    for kind in ("step", "reveal"):
+        wall = [r.wall_s for r in clock.records if r.kind == kind]
+        out[f"plan_{kind}_s_median"] = float(np.median(wall)) if wall else None
+        out[f"plan_{kind}_s_max"] = float(np.max(wall)) if wall else None
+    return out
+
+
 def format_table(rows: list[dict], metrics: dict) -> str:
-    """The printed table: one line per step, then the outcome."""
+    """The printed table: one line per step (its plans' longest wall time, * when one
+    was late), then the outcome."""
     lines = [
         "| step | rise [m] | touchdown err [mm] | landing offset [mm] | max track err [m, rad] "
-        "| min λz [N] | max |λx|/λz | solve ms |",
-        "|---|---|---|---|---|---|---|---|",
+        "| min λz [N] | max |λx|/λz | solve ms | plan ms |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['step'] + 1} | {r['rise_m']:+.3f} | {1e3 * r['touchdown_error_m']:.2f} | "
             f"{1e3 * r['landing_offset_m']:+.1f} | {r['pos_err_max']:.4f} | "
             f"{r['min_normal_force_N']:.1f} | {r['max_friction_ratio']:.3f} | "
-            f"{r['solve_ms_median']:.2f} |"
+            f"{r['solve_ms_median']:.2f} | {_plan_cell(r.get('plans', []))} |"
         )
+    late = metrics.get("plans_late", 0)
     lines.append(
         f"steps completed: {metrics['steps_completed']}/{metrics['steps_planned']}, "
-        f"failure: {metrics['failure'] or 'none'}, wall {metrics['wall_s']:.1f} s"
+        f"failure: {metrics['failure'] or 'none'}, plans late: {late}/{metrics.get('plans', 0)}, "
+        f"plant held {metrics.get('plant_paused_s', 0.0):.1f} s, wall {metrics['wall_s']:.1f} s"
     )
     return "\n".join(lines)
+
+
+def _plan_cell(plans: list[dict]) -> str:
+    if not plans:
+        return "-"
+    longest = max(p["wall_s"] for p in plans)
+    return f"{1e3 * longest:.0f}" + ("*" if any(not p["on_time"] for p in plans) else "")

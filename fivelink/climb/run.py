@@ -20,12 +20,14 @@ from ..control.offset_free import ModelErrorEstimate
 from ..control.stance_nmpc import StanceTrackingNMPC, controller_for
 from ..gaits.library import GaitLibrary, default_library
 from ..plant.hybrid import HybridPlant
-from ..robot.coordinates import NQ, NU, physical_labels, stance_frame
+from ..robot.coordinates import NQ, NU, physical_labels
 from ..robot.model import Walker, default_walker
 from ..world.staircase import Staircase
+from .clock import PlanClock
 from .config import ClimbConfig
 from .planner import StepPlanner, StepReference
-from .report import climb_metrics, step_row
+from .report import climb_metrics, plan_metrics, step_row
+from .schedule import PlanSchedule
 
 __all__ = ["ClimbResult", "climb", "apply_reference"]
 
@@ -72,7 +74,9 @@ class _Climb:
 
     def __init__(self, config: ClimbConfig, walker: Walker, library: GaitLibrary):
         self.config = config
-        self.planner = StepPlanner(config, library)  # refuses a preview it cannot plan
+        self.planner = StepPlanner(config, library, walker)  # refuses a bad preview
+        self.clock = PlanClock(config.realtime)
+        self.schedule = PlanSchedule(self.planner, self.clock, walker)
         self.stairs = Staircase.from_rises(list(config.rises), tread=config.tread)
         self.plant = HybridPlant.perturbed(walker, self.stairs, config, limits.U_MAX)
         self.ctl = _controller(config, walker, self.planner)
@@ -95,8 +99,9 @@ class _Climb:
         fails_in_row = 0
         while self.failure is None:
             x = self.xs[-1]
-            if self.k == self.ref.reveal_sample:  # the true rise becomes known now
-                self._reveal(x)
+            new = self.schedule.due(self.step, self.k, self.k_ref, self.ref, x, self.plant)
+            if new is not None:  # a plan takes effect now
+                self._apply(new)
             res = self._control(x)
             fails_in_row = 0 if res.success else fails_in_row + 1
             touchdown = self._advance(x, res.u0)
@@ -112,12 +117,12 @@ class _Climb:
                 if self.k > self.ref.samples + self.config.extra_samples:
                     self.failure = "no touchdown"
 
-    def _reveal(self, x: np.ndarray) -> None:
-        measured = stance_frame(x, self.plant.stance_toe) if self.config.replans else None
-        self.ref = self.planner.reveal(self.step, self.ref, self.k, measured)
-        apply_reference(self.ctl, self.ref)
-        if self.ref.phase_start is not None:
-            self.k_ref = self.ref.phase_start
+    def _apply(self, ref: StepReference) -> None:
+        """A reference that replaces the current one within the step."""
+        self.ref = ref
+        apply_reference(self.ctl, ref)
+        if ref.phase_start is not None:
+            self.k_ref = ref.phase_start
 
     def _control(self, x: np.ndarray):
         if self.config.phase_indexing:
@@ -150,6 +155,7 @@ class _Climb:
         rise = self.config.rises[self.step]
         row = step_row(self.step, rise, event, self.ref, states, self.k_refs, self.solve_ms)
         row["failed_solves"] = self.failed_solves
+        row["plans"] = [r.as_row() for r in self.clock.records if r.step == self.step]
         self.rows.append(row)
         if progress:
             print(
@@ -160,7 +166,7 @@ class _Climb:
         self.step += 1
         if self.step >= len(self.config.rises):
             return False
-        self._new_step(self.planner.after_touchdown(self.step, self.plant, self.xs[-1], self.ref))
+        self._new_step(self.schedule.at_touchdown(self.step, self.xs[-1], self.ref, self.plant))
         return True
 
     def result(self, wall_s: float) -> ClimbResult:
@@ -181,6 +187,7 @@ class _Climb:
         result.metrics["failed_solves"] = self.total_failed_solves()
         result.metrics["failed_plans"] = len(self.planner.failures)
         result.metrics["plan_failures"] = list(self.planner.failures)
+        result.metrics.update(plan_metrics(self.clock))
         return result
 
     def total_failed_solves(self) -> int:

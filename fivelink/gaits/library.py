@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import json
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from .. import limits
 from ..errors import GaitLibraryError, StateError
 from ..robot.coordinates import NX
 from ..robot.model import default_walker
-from .gait import Gait, GaitOptions
+from .gait import Gait, GaitOptions, blend_gaits
 from .problems import (
     PLAN_HELD_TORQUE,
     REVEAL_RESET_WEIGHT,
@@ -113,12 +114,12 @@ class GaitLibrary:
             f"directions: {', '.join(self._directions())})"
         )
 
-    def gait_at(self, height: float, walker=None) -> Gait:
+    def gait_at(self, height: float, walker=None, solve: bool = True) -> Gait | None:
         """The periodic gait of any signed rise `height` [m] within the library's
         range: the library's own, else optimized (about 1 s) from the nearest library
-        gait and cached by :func:`~fivelink.gaits.storage.gait_key`. Raises
-        GaitLibraryError for a rise outside the range, GaitError when the optimization
-        fails."""
+        gait and cached by :func:`~fivelink.gaits.storage.gait_key` (``solve=False``:
+        None instead of optimizing one that is not stored). Raises GaitLibraryError for
+        a rise outside the range, GaitError when the optimization fails."""
         signed = self._signed_height(height, None)
         for gait in self._gaits:
             if abs(gait.height - signed) <= MATCH_TOL:
@@ -133,24 +134,29 @@ class GaitLibrary:
         key = gait_key(start, signed)
         path = user_cache("gaits", f"{gait_file_name(signed)[:-4]}_{key[:16]}.npz")
 
-        def solve() -> Gait:
+        def optimize() -> Gait:
             options = GaitOptions(**start.meta.get("options", {}))
             problem = gait_problem(walker or default_walker(), options)
             gait = problem.solve(signed, start)
             gait.meta["solved_from"] = start.height
             return gait
 
-        return self._memoized(key, [path], solve)
+        return self._memoized(key, [path], optimize if solve else None)
 
-    def transition(self, before: float, after: float, walker=None) -> Gait:
+    def transition(
+        self, before: float, after: float, walker=None, solve: bool = True
+    ) -> Gait | None:
         """The transition step T(a -> b) from the gait of signed rise `before` to that
         of `after` [m]: starts where the gait of a starts, lands on the stair of b, and
         its impact leads to the start of the gait of b (the periodic gait when a = b).
         Looked up in this library's transitions folder, then in the user cache (keyed by
         :func:`~fivelink.gaits.storage.transition_key`, so a rebuilt gait never meets a
-        stale transition), else computed (about 1 s) and cached. Raises GaitLibraryError
-        for a rise outside the range, GaitError when the optimization fails."""
-        a, b = self.gait_at(before, walker), self.gait_at(after, walker)
+        stale transition), else computed (about 1 s) and cached (``solve=False``: None
+        instead of computing one). Raises GaitLibraryError for a rise outside the range,
+        GaitError when the optimization fails."""
+        a, b = self.gait_at(before, walker, solve), self.gait_at(after, walker, solve)
+        if a is None or b is None:
+            return None
         if a is b:
             return b
         key = transition_key(a, b)
@@ -158,11 +164,19 @@ class GaitLibrary:
         candidates = [self.path / TRANSITION_DIR / name] if self.path else []
         candidates.append(user_cache(TRANSITION_DIR, f"{name[:-4]}_{key[:16]}.npz"))
         return self._memoized(
-            key, candidates, lambda: optimize_transition(walker or default_walker(), a, b)
+            key,
+            candidates,
+            (lambda: optimize_transition(walker or default_walker(), a, b)) if solve else None,
         )
 
     def transition_from(
-        self, start: np.ndarray, before: float, after: float, shift: float = 0.0, walker=None
+        self,
+        start: np.ndarray,
+        before: float,
+        after: float,
+        shift: float = 0.0,
+        walker=None,
+        fast: bool = False,
     ) -> Gait:
         """The step from the state `start` (14,, stance frame) where a step on a
         stair of rise `before` [m] left the walker, with its stance toe `shift` [m] past
@@ -171,13 +185,17 @@ class GaitLibrary:
         error weighted in the cost: landing elsewhere than a step length ahead changes
         the posture at the impact), with the plan margins
         (:func:`~fivelink.gaits.problems.plan_options`). Computed (about 1 s) and cached
-        by its key. Raises StateError for a non-finite start or shift, GaitLibraryError
-        for a rise outside the range, GaitError when the optimization fails."""
-        a, b = self.gait_at(before, walker), self.gait_at(after, walker)
+        by its key. ``fast``: a plan against a deadline (:func:`~fivelink.gaits.problems.
+        plan_options`), warm-started from the stored transition step, with no gait
+        optimized for a rise off the library (its seed instead, :meth:`seed`). Raises
+        StateError for a non-finite start or shift, GaitLibraryError for a rise outside
+        the range, GaitError when the optimization fails."""
+        a, b = self._periodic(before, walker, fast), self._periodic(after, walker, fast)
         start = _finite_state(start, "a transition")
         if not np.isfinite(shift):
             raise StateError(f"a transition needs a finite shift [m], got {shift}")
-        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT)
+        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT, fast)
+        initial = self.transition(before, after, solve=False) if fast else None
         path = user_cache(TRANSITION_DIR, f"state_{key[:16]}_to_{gait_file_name(b.height)}")
 
         def solve() -> Gait:
@@ -185,7 +203,8 @@ class GaitLibrary:
                 walker or default_walker(),
                 a,
                 b,
-                options=plan_options(b),
+                initial=initial,
+                options=plan_options(b, fast),
                 start=start,
                 shift=shift,
                 reset_weight=REVEAL_RESET_WEIGHT,
@@ -202,6 +221,7 @@ class GaitLibrary:
         walker=None,
         reset_weight: float | None = REVEAL_RESET_WEIGHT,
         start: np.ndarray | None = None,
+        fast: bool = False,
     ) -> Gait:
         """The late-reveal step: the gait of signed rise `before` (or the step
         `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
@@ -209,18 +229,19 @@ class GaitLibrary:
         near the start of its gait (to ``meta["reset_state"]``); from `start` (14,, the
         walker's own state at the reveal, stance frame) when given. The walked step
         itself when it already lands on `after`. Computed (about 0.1 s) and cached by
-        :func:`~fivelink.gaits.storage.reveal_key`. Raises ConfigError for a preview
-        that is not a late reveal, GaitLibraryError for a rise outside the range,
-        GaitError when the optimization fails."""
-        a = before if isinstance(before, Gait) else self.gait_at(before, walker)
-        b = self.gait_at(after, walker)
+        :func:`~fivelink.gaits.storage.reveal_key` (``fast``: as for
+        :meth:`transition_from`). Raises ConfigError for a preview that is not a late
+        reveal, GaitLibraryError for a rise outside the range, GaitError when the
+        optimization fails."""
+        a = before if isinstance(before, Gait) else self._periodic(before, walker, fast)
+        b = self._periodic(after, walker, fast)
         if abs(a.height - b.height) <= MATCH_TOL:
             return a
-        options = plan_options(b)
+        options = plan_options(b, fast)
         node = reveal_node(preview_s, options)
         if start is not None:
             start = _finite_state(start, "a reveal")
-        key = reveal_key(a, b, node, reset_weight, start)
+        key = reveal_key(a, b, node, reset_weight, start, fast)
         t_r = options.duration * node / (options.nodes - 1)
         name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
 
@@ -238,10 +259,30 @@ class GaitLibrary:
 
         return self._memoized(key, [user_cache(REVEAL_DIR, name)], solve)
 
-    def _memoized(self, key: str, paths: list[Path], solve: Callable[[], Gait]) -> Gait:
+    def seed(self, height: float) -> Gait:
+        """A periodic gait of this signed rise [m] without optimizing one: the
+        library's, one computed earlier (in this process or the cache), else the blend
+        of the two library gaits around it (not a solution of the dynamics: a target
+        and a warm start for plans)."""
+        gait = self.gait_at(height, solve=False)
+        if gait is not None:
+            return gait
+        signed = self._signed_height(height, None)
+        levels = sorted(g.height for g in self._gaits)
+        hi = next(h for h in levels if h > signed)
+        lo = max(h for h in levels if h < signed)
+        blend = blend_gaits(self.get(lo), self.get(hi), (signed - lo) / (hi - lo))
+        return replace(blend, height=signed, meta={"blend_of": [lo, hi]})
+
+    def _periodic(self, height: float, walker, fast: bool) -> Gait:
+        return self.seed(height) if fast else self.gait_at(height, walker)
+
+    def _memoized(
+        self, key: str, paths: list[Path], solve: Callable[[], Gait] | None
+    ) -> Gait | None:
         """The gait of this key: computed earlier in this process, else stored under
         its key at one of `paths`, else solve(), keyed and stored at the last of `paths`
-        (solve's errors propagate)."""
+        (solve's errors propagate); None without a ``solve``."""
         if key in self._computed:
             return self._computed[key]
         for path in paths:
@@ -249,6 +290,8 @@ class GaitLibrary:
             if gait is not None:
                 break
         else:
+            if solve is None:
+                return None
             gait = solve()
             gait.meta["key"] = key
             store(gait, paths[-1])

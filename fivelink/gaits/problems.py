@@ -47,6 +47,8 @@ __all__ = [
     "REVEAL_TAIL_SCALE",
     "TRANSITION_EXTRA_DEGREE",
     "PLAN_HELD_TORQUE",
+    "PLAN_TOL",
+    "PLAN_MAX_ITER",
 ]
 
 # ------------------------------------------------------------------ cold start
@@ -359,15 +361,25 @@ PLAN_HELD_TORQUE = True
 under the touchdown torque held through the impact (see :class:`TransitionProblem`)."""
 
 
-def plan_options(after: Gait) -> GaitOptions:
+PLAN_TOL = 1e-6
+"""IPOPT tolerance of a plan made against a deadline (the library's 1e-10 is for
+reproducible builds; a controller tracks the plan, so 1e-6 on the dynamics defects is
+far below what it can see)"""
+PLAN_MAX_ITER = 150
+"""iteration cap of a plan made against a deadline (warm-started plans take 15-60)"""
+
+
+def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
-    :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`), against the model's errors."""
-    return replace(
+    :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`), against the model's errors; with
+    ``fast``, the tolerance and iteration cap of a plan made against a deadline."""
+    options = replace(
         transition_options(after),
         mu_design=limits.MU_PLAN,
         normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
     )
+    return replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER) if fast else options
 
 
 def transition_options(gait: Gait) -> GaitOptions:

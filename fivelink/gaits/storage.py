@@ -194,21 +194,27 @@ def transition_key(before: Gait, after: Gait) -> str:
     return digest.hexdigest()
 
 
-def _plan_digest(digest, after: Gait) -> None:
+def _plan_digest(digest, after: Gait, fast: bool = False) -> None:
     """Add what a step planned during a climb towards `after` is built with."""
-    digest.update(json.dumps(asdict(plan_options(after)), sort_keys=True).encode())
+    digest.update(json.dumps(asdict(plan_options(after, fast)), sort_keys=True).encode())
     digest.update(repr(PLAN_HELD_TORQUE).encode())
 
 
 def state_transition_key(
-    before: Gait, after: Gait, start: np.ndarray, shift: float, reset_weight: float
+    before: Gait,
+    after: Gait,
+    start: np.ndarray,
+    shift: float,
+    reset_weight: float,
+    fast: bool = False,
 ) -> str:
     """SHA-256 of a step planned from the state `start` (its bytes), with the stance toe
-    `shift` [m] past its landing point, towards `after` with that reset weight."""
+    `shift` [m] past its landing point, towards `after` with that reset weight (and
+    the settings of a plan against a deadline with ``fast``)."""
     digest = hashlib.sha256(transition_key(before, after).encode())
     digest.update(np.ascontiguousarray(start, dtype=float).tobytes())
     digest.update(repr((float(shift), reset_weight)).encode())
-    _plan_digest(digest, after)
+    _plan_digest(digest, after, fast)
     return digest.hexdigest()
 
 
@@ -218,12 +224,13 @@ def reveal_key(
     node: int,
     reset_weight: float | None,
     start: np.ndarray | None = None,
+    fast: bool = False,
 ) -> str:
     """SHA-256 of what a late-reveal step depends on: its transition key, its options
     (:func:`~fivelink.gaits.problems.plan_options`), the reveal node, the reset weight,
     and the walker's state at the reveal when the step starts from it."""
     digest = hashlib.sha256(transition_key(before, after).encode())
-    _plan_digest(digest, after)
+    _plan_digest(digest, after, fast)
     shift = before.meta.get("shift_m", 0.0)
     digest.update(json.dumps([int(node), reset_weight, REVEAL_TAIL_SCALE, shift]).encode())
     key = digest.hexdigest()

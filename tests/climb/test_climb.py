@@ -144,10 +144,12 @@ def test_failed_gait_optimization_falls_back_to_the_bracketing_blend(monkeypatch
 
     real = GaitLibrary.gait_at
 
-    def fail_off_library(self, height, walker=None):
+    def fail_off_library(self, height, walker=None, solve=True):
         if min(abs(height - g.height) for g in self) > 1e-9:
+            if not solve:  # nothing stored for it
+                return None
             raise GaitError(f"gait optimization for stair height {height:+.3f} m failed")
-        return real(self, height, walker)
+        return real(self, height, walker, solve)
 
     monkeypatch.setattr(GaitLibrary, "gait_at", fail_off_library)
     with pytest.warns(UserWarning, match=r"\+0\.055 m failed; blending"):

@@ -1,0 +1,136 @@
+"""When plans take effect in the closed loop: the planner's clock.
+
+A plan requested at plant time t gets a deadline d. In real time (``realtime=True``)
+the plant never waits: the plan takes effect at t + d if its measured wall time was at
+most d, and is discarded as late otherwise (the controller keeps tracking what it had).
+Offline, the plant is held while the plan runs: it takes effect at once and its wall
+time is counted as pause.
+
+The plans run through an executor that is submitted a request and polled for its
+outcome. :class:`InlineExecutor` runs the work at once and charges its measured wall
+time (a simulation does not need a second process, and the charge is what a planner
+process would have taken on this machine); another executor (a process pool, a remote
+planner) fits the same two calls.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["PlanRecord", "Pending", "InlineExecutor", "PlanClock"]
+
+_TIME_EPS = 1e-9  # [s] two plant times closer than this are the same sample
+
+
+@dataclass
+class PlanRecord:
+    """One plan's timing, for the report."""
+
+    kind: str
+    """"step" or "reveal\""""
+    step: int
+    """the staircase step it is for"""
+    requested_s: float
+    """[s] plant time of the request"""
+    deadline_s: float
+    """[s] how long after the request it takes effect (0 offline)"""
+    wall_s: float = 0.0
+    """[s] measured wall time of the work"""
+    on_time: bool = True
+    """wall time within the deadline (always, offline)"""
+    applied: bool = False
+    """the plan's reference reached the controller"""
+    failed: bool = False
+    """the work raised or returned no plan (a fallback was used)"""
+    iterations: int | None = None
+    """IPOPT iterations of the plan's solve (None: a lookup, no solve)"""
+
+    def as_row(self) -> dict:
+        return {
+            "kind": self.kind,
+            "step": self.step,
+            "requested_s": self.requested_s,
+            "deadline_s": self.deadline_s,
+            "wall_s": self.wall_s,
+            "on_time": self.on_time,
+            "applied": self.applied,
+            "failed": self.failed,
+            "iterations": self.iterations,
+        }
+
+
+@dataclass
+class Pending:
+    """A requested plan: its outcome and when it may take effect."""
+
+    record: PlanRecord
+    effect_s: float
+    """[s] plant time at which it takes effect"""
+    value: Any = None
+    """the work's result (None: late, or no plan could be had)"""
+    payload: dict = field(default_factory=dict)
+    """what the requester needs to apply it"""
+
+    def ready(self, now: float) -> bool:
+        return now >= self.effect_s - _TIME_EPS
+
+    @property
+    def usable(self) -> bool:
+        """On time and with a result."""
+        return self.record.on_time and self.value is not None
+
+
+class InlineExecutor:
+    """Runs a request's work at once; its outcome is the result and the wall time."""
+
+    def submit(self, work: Callable[[], Any]) -> tuple[Any, float]:
+        t0 = time.perf_counter()
+        value = work()
+        return value, time.perf_counter() - t0
+
+    def poll(self, ticket: tuple[Any, float]) -> tuple[Any, float]:
+        return ticket
+
+
+class PlanClock:
+    """The plans of one climb: requested, timed, held until their effect time."""
+
+    def __init__(self, realtime: bool, executor: InlineExecutor | None = None):
+        self.realtime = bool(realtime)
+        self.executor = executor or InlineExecutor()
+        self.records: list[PlanRecord] = []
+        self.paused_s = 0.0
+        """[s] plant time held for plans (0 in real time)"""
+
+    def request(
+        self, kind: str, step: int, now: float, deadline_s: float, work: Callable[[], Any]
+    ) -> Pending:
+        """Run ``work`` for a plan of ``kind`` for ``step`` requested at plant time
+        ``now`` [s] with a deadline [s] (ignored offline)."""
+        value, wall = self.executor.poll(self.executor.submit(work))
+        if self.realtime:
+            record = PlanRecord(kind, step, now, deadline_s, wall, on_time=wall <= deadline_s)
+            effect = now + deadline_s
+        else:
+            record = PlanRecord(kind, step, now, 0.0, wall)
+            effect = now
+            self.paused_s += wall
+        record.failed = value is None
+        record.iterations = _iterations(value)
+        self.records.append(record)
+        return Pending(record, effect, value if record.on_time else None)
+
+    @property
+    def late(self) -> int:
+        """Plans discarded because their wall time exceeded their deadline."""
+        return sum(not r.on_time for r in self.records)
+
+
+def _iterations(value) -> int | None:
+    """The IPOPT iteration count of a plan's result, when it was solved just now."""
+    gait = getattr(value, "gait", value)
+    meta = getattr(gait, "meta", None) or {}
+    return meta.get("iterations") if "solve_s" in meta else None

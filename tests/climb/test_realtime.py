@@ -1,0 +1,66 @@
+"""The real-time climb: the plant never waits for a plan, a plan takes effect at its
+deadline, and a plan whose wall time exceeds its deadline is not applied."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fivelink.climb import ClimbConfig, climb
+from fivelink.climb import clock as clock_module
+from fivelink.climb.clock import InlineExecutor, PlanClock
+
+RISES = (0.05, 0.05, -0.05)  # library rises: every plan is a lookup or a short solve
+
+
+class _SlowExecutor(InlineExecutor):
+    """Runs the work, and charges it `extra` seconds more than it took."""
+
+    def __init__(self, extra: float):
+        self.extra = extra
+
+    def submit(self, work):
+        value, wall = super().submit(work)
+        return value, wall + self.extra
+
+
+def test_clock_applies_a_plan_at_its_deadline_and_discards_a_late_one():
+    clock = PlanClock(realtime=True, executor=_SlowExecutor(0.0))
+    on_time = clock.request("step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan")
+    assert on_time.effect_s == pytest.approx(0.7) and on_time.usable
+    assert not on_time.ready(0.695) and on_time.ready(0.7)
+    late = PlanClock(realtime=True, executor=_SlowExecutor(1.0)).request(
+        "step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan"
+    )
+    assert not late.record.on_time and late.value is None and not late.usable
+    offline = PlanClock(realtime=False, executor=_SlowExecutor(1.0))
+    held = offline.request("step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan")
+    assert held.effect_s == 0.5 and held.usable and offline.paused_s >= 1.0
+
+
+def test_realtime_climb_never_holds_the_plant():
+    """Plant time advances by one sample per control step: the run's n samples span
+    (n - 1) dt and no pause is charged; the same climb offline charges its plans."""
+    realtime = climb(ClimbConfig(rises=RISES, planning="realtime"))
+    m = realtime.metrics
+    assert m["steps_completed"] == len(RISES) and m["failure"] is None
+    assert m["plant_paused_s"] == 0.0 and m["planning"] == "realtime"
+    np.testing.assert_allclose(np.diff(realtime.t), realtime.config.dt)
+    assert m["plans"] == len(RISES) - 1  # one step plan before each touchdown but the last
+    offline = climb(ClimbConfig(rises=RISES, planning="offline"))
+    assert offline.metrics["plant_paused_s"] > 0.0
+    # library lookups on time: the real-time climb walks the same references
+    np.testing.assert_allclose(realtime.x, offline.x, atol=1e-12)
+
+
+def test_a_late_plan_is_not_applied(monkeypatch):
+    """Every plan charged 1 s over a 0.2 s deadline: none reaches the controller, the
+    climb goes on with the fallbacks (the library's steps) and reports them late."""
+    monkeypatch.setattr(clock_module, "InlineExecutor", lambda: _SlowExecutor(1.0))
+    result = climb(ClimbConfig(rises=RISES, planning="realtime"))
+    m = result.metrics
+    assert m["steps_completed"] == len(RISES) and m["failure"] is None
+    plans = [p for row in result.rows for p in row["plans"]]
+    assert plans and m["plans_late"] == len(plans) == m["plans"]
+    assert not any(p["applied"] or p["on_time"] for p in plans)
+    assert all(p["wall_s"] > p["deadline_s"] for p in plans)
