@@ -32,6 +32,7 @@ ROBOT_URDF_TYPES = ("revolute", "continuous", "prismatic", "fixed")
 """URDF joint types of the planar robots here (the symbolic layer takes more: floating,
 planar; the walker and the cart-pole need nq = nv and no floating base)"""
 
+
 def shipped_urdf(name: str) -> Path:
     """Path of a URDF shipped inside the package (``five_link_walker.urdf``, ...)."""
     root = resources.files("fivelink") / "urdf"
@@ -491,7 +492,6 @@ class Walker(_Robot):
         R = self.relabel_matrix
         return np.concatenate([R @ x[: self.nv], R @ x[self.nv :]])
 
-
     def node_counts(self) -> dict[str, int]:
         """SX instruction counts of the main expression graphs."""
         q = ca.SX.sym("q", self.nv)
@@ -556,7 +556,6 @@ class CartPole(_Robot):
         self.f = _checked(
             "f", [x, u], [ca.vertcat(dq, ddq)], ["x", "u"], ["dx"], [xn, self.input_names]
         )
-
 
     @property
     def pole_length(self) -> float:

@@ -67,6 +67,3 @@ def test_mass_matrix_and_nonlinear_effects(rel_path):
         assert _rel(D, M) < 1e-9
         assert _rel(h, pin.nonLinearEffects(model, data, qq, vv)) < 1e-9
         assert _rel(C, pin.computeCoriolisMatrix(model, data, qq, vv)) < 1e-9
-
-
-
