@@ -190,7 +190,7 @@ class StepPlanner:
         """Build the NLPs of the plans before the climb starts (about 1 s each), so that
         a plan's wall time inside the loop is its solve."""
         options = plan_options(self.first_gait, fast=True)
-        transition_problem(self.walker, options, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE)
+        transition_problem(self.walker, options, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
         cfg = self.config
         if cfg.preview_s is None or self._known_at_start:
             return
@@ -199,7 +199,7 @@ class StepPlanner:
         node = int(np.ceil(at / h - 1e-9))
         for n in (node, node + 1):  # a walker late on its reference reveals a node later
             if 1 <= n <= options.nodes - 3:
-                reveal_problem(self.walker, options, n, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE)
+                reveal_problem(self.walker, options, n, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
 
     def start_state(self) -> np.ndarray:
         """(14,) the walker's first state (stance frame): the first state of the first

@@ -36,6 +36,17 @@ ACC_SCALE = 10.0
 # Pivot ordering and scaling of MUMPS: its default scaling costs more than the whole
 # rest of an iteration on this KKT system; METIS ordering with no scaling is 3x faster.
 MUMPS_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0, "mumps_pivot_order": 5}
+# IPOPT from a good initial point (a plan warm-started from a stored step): a small
+# initial barrier and small bound pushes keep it near that point (half the iterations)
+WARM_START_OPTIONS = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-4,
+    "warm_start_bound_push": 1e-6,
+    "warm_start_mult_bound_push": 1e-6,
+    "warm_start_slack_bound_push": 1e-6,
+    "warm_start_bound_frac": 1e-6,
+    "warm_start_slack_bound_frac": 1e-6,
+}
 
 
 def _hermite_positions(X, tau: float, dt: float):
@@ -113,6 +124,8 @@ class StepNLP(ABC):
     """
 
     _name = "step"
+    _warm_start = False
+    """True: IPOPT starts near its initial point (:data:`WARM_START_OPTIONS`)"""
     _held_torque = False
     """True: the touchdown torque, held through the impact (legs relabelled), must keep
     the new stance toe's force in the design cone"""
@@ -214,6 +227,7 @@ class StepNLP(ABC):
             "sb": "yes",
             "linear_solver": "mumps",
             **MUMPS_OPTIONS,
+            **(WARM_START_OPTIONS if self._warm_start else {}),
         }
         nlp = {"x": w, "p": params, "f": cost, "g": g}
         self.solver = ca.nlpsol(

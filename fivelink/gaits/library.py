@@ -209,6 +209,7 @@ class GaitLibrary:
                 shift=shift,
                 reset_weight=REVEAL_RESET_WEIGHT,
                 held_torque=PLAN_HELD_TORQUE,
+                warm_start=fast,
             )
 
         return self._memoized(key, [path], solve)
@@ -255,6 +256,7 @@ class GaitLibrary:
                 reset_weight=reset_weight,
                 start=start,
                 held_torque=PLAN_HELD_TORQUE,
+                warm_start=fast,
             )
 
         return self._memoized(key, [user_cache(REVEAL_DIR, name)], solve)

@@ -155,11 +155,13 @@ class TransitionProblem(StepNLP):
         options: GaitOptions | None = None,
         reset_weight: float | None = None,
         held_torque: bool = False,
+        warm_start: bool = False,
     ):
         if reset_weight is not None and not reset_weight > 0:
             raise ConfigError(f"reset weight must be > 0 or None, got {reset_weight}")
         self._reset_weight = reset_weight
         self._held_torque = bool(held_torque)
+        self._warm_start = bool(warm_start)
         super().__init__(walker, options)
 
     def _guess(self, before: Gait, after: Gait) -> Gait:
@@ -270,6 +272,7 @@ class RevealProblem(TransitionProblem):
         node: int = 1,
         reset_weight: float | None = REVEAL_RESET_WEIGHT,
         held_torque: bool = False,
+        warm_start: bool = False,
     ):
         K = (options or GaitOptions()).nodes - 1
         if not 1 <= node <= K - 2:
@@ -277,7 +280,7 @@ class RevealProblem(TransitionProblem):
         self._free = int(node)
         rest = (options or GaitOptions()).duration * (K - node) / K
         self._tail_range = (REVEAL_TAIL_SCALE[0] * rest, REVEAL_TAIL_SCALE[1] * rest)
-        super().__init__(walker, options, reset_weight, held_torque)
+        super().__init__(walker, options, reset_weight, held_torque, warm_start)
 
     def _guess(self, before: Gait, after: Gait) -> Gait:
         """The gait of a up to the reveal, then moving linearly in the phase onto the
@@ -320,11 +323,13 @@ def transition_problem(
     options: GaitOptions | None = None,
     reset_weight: float | None = None,
     held_torque: bool = False,
+    warm_start: bool = False,
 ) -> TransitionProblem:
     """The :class:`TransitionProblem` of this walker, these options, this reset weight
-    (None: exact reset) and held-torque rows, built on first use and kept for the life
-    of the process."""
-    return _problem(TransitionProblem, walker, options, reset_weight, bool(held_torque))
+    (None: exact reset), held-torque rows and IPOPT warm start (for plans against a
+    deadline), built on first use and kept for the life of the process."""
+    args = (reset_weight, bool(held_torque), bool(warm_start))
+    return _problem(TransitionProblem, walker, options, *args)
 
 
 def optimize_gait(
@@ -402,6 +407,7 @@ def optimize_transition(
     shift: float = 0.0,
     reset_weight: float | None = None,
     held_torque: bool = False,
+    warm_start: bool = False,
 ) -> Gait:
     """Optimal transition step T(a -> b) from the periodic gait `before` (rise a) to the
     periodic gait `after` (rise b): starts at before's start state (or at the state
@@ -414,7 +420,7 @@ def optimize_transition(
     `after`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's status when the
     optimization fails."""
     options = options or transition_options(after)
-    problem = transition_problem(walker, options, reset_weight, held_torque)
+    problem = transition_problem(walker, options, reset_weight, held_torque, warm_start)
     return problem.solve(before, after, initial, start, shift)
 
 
@@ -447,11 +453,13 @@ def reveal_problem(
     node: int,
     reset_weight: float | None = REVEAL_RESET_WEIGHT,
     held_torque: bool = False,
+    warm_start: bool = False,
 ) -> RevealProblem:
     """The :class:`RevealProblem` of this walker, these options, this reveal node,
-    reset weight and held-torque rows, built on first use and kept for the life of the
-    process."""
-    return _problem(RevealProblem, walker, options, int(node), reset_weight, bool(held_torque))
+    reset weight, held-torque rows and IPOPT warm start, built on first use and kept
+    for the life of the process."""
+    args = (int(node), reset_weight, bool(held_torque), bool(warm_start))
+    return _problem(RevealProblem, walker, options, *args)
 
 
 def optimize_reveal(
@@ -465,6 +473,7 @@ def optimize_reveal(
     reset_weight: float | None = REVEAL_RESET_WEIGHT,
     start: np.ndarray | None = None,
     held_torque: bool = False,
+    warm_start: bool = False,
 ) -> Gait:
     """Optimal late-reveal step (see :class:`RevealProblem`): the periodic gait
     `before` (rise a) walked until the rise b of `after` becomes known, `preview_s` [s]
@@ -475,5 +484,5 @@ def optimize_reveal(
     a preview that is not a late reveal."""
     options = options or transition_options(after)
     node = reveal_node(preview_s, options)
-    problem = reveal_problem(walker, options, node, reset_weight, held_torque)
+    problem = reveal_problem(walker, options, node, reset_weight, held_torque, warm_start)
     return problem.solve(before, after, initial, start)
