@@ -1,4 +1,5 @@
-"""Checks of scalar arguments that raise the package's errors naming the bad value."""
+"""Checks of scalar arguments that raise the package's errors naming the bad value and
+what would be valid. Strings are not numbers here, even when they read as one."""
 
 from __future__ import annotations
 
@@ -6,47 +7,52 @@ import math
 
 from .errors import StateError
 
-__all__ = ["finite", "positive", "nonnegative", "integer", "one_of"]
+__all__ = ["number", "finite", "positive", "nonnegative", "integer", "one_of"]
+
+
+def number(value) -> float:
+    """value as a float, nan when it is not a real number (a string, None, a bool)."""
+    if isinstance(value, (str, bytes, bool)) or value is None:
+        return math.nan
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def _require(value, name: str, unit: str, error, ok, what: str) -> float:
+    as_float = number(value)
+    if not (math.isfinite(as_float) and ok(as_float)):
+        raise error(f"{name} is {value!r}; it must be {what}{_unit(unit)}")
+    return as_float
 
 
 def finite(value, name: str, unit: str, error: type[Exception] = StateError) -> float:
     """value as a float; ``error`` naming it when it is not a finite number."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        number = math.nan
-    if not math.isfinite(number):
-        raise error(f"{name} is {value!r}; it must be a finite number{_unit(unit)}")
-    return number
+    return _require(value, name, unit, error, lambda v: True, "a finite number")
 
 
 def positive(value, name: str, unit: str, error: type[Exception] = StateError) -> float:
     """value as a float > 0, else ``error`` naming it."""
-    number = finite(value, name, unit, error)
-    if number <= 0:
-        raise error(f"{name} is {value!r}; it must be > 0{_unit(unit)}")
-    return number
+    return _require(value, name, unit, error, lambda v: v > 0, "a finite number > 0")
 
 
 def nonnegative(value, name: str, unit: str, error: type[Exception] = StateError) -> float:
     """value as a float >= 0, else ``error`` naming it."""
-    number = finite(value, name, unit, error)
-    if number < 0:
-        raise error(f"{name} is {value!r}; it must be >= 0{_unit(unit)}")
-    return number
+    return _require(value, name, unit, error, lambda v: v >= 0, "a finite number >= 0")
 
 
 def integer(
     value, name: str, lo: int = 0, hi: int | None = None, error: type[Exception] = StateError
 ) -> int:
-    """value as an int in [lo, hi] (booleans and fractions refused), else ``error``."""
-    if isinstance(value, bool) or not float(value if _is_number(value) else "nan").is_integer():
-        raise error(f"{name} is {value!r}; it must be an integer >= {lo}")
-    number = int(value)
-    if number < lo or (hi is not None and number > hi):
-        valid = f"in [{lo}, {hi}]" if hi is not None else f">= {lo}"
-        raise error(f"{name} is {value!r}; it must be an integer {valid}")
-    return number
+    """value as an int in [lo, hi] (booleans, strings and fractions refused)."""
+    as_float = number(value)
+    valid = f"an integer in [{lo}, {hi}]" if hi is not None else f"an integer >= {lo}"
+    if not (math.isfinite(as_float) and as_float.is_integer()):
+        raise error(f"{name} is {value!r}; it must be {valid}")
+    if as_float < lo or (hi is not None and as_float > hi):
+        raise error(f"{name} is {value!r}; it must be {valid}")
+    return int(as_float)
 
 
 def one_of(value, name: str, valid, error: type[Exception] = StateError):
@@ -55,13 +61,6 @@ def one_of(value, name: str, valid, error: type[Exception] = StateError):
         listed = ", ".join(repr(v) for v in valid)
         raise error(f"{name} is {value!r}; valid: {listed}")
     return value
-
-
-def _is_number(value) -> bool:
-    try:
-        return math.isfinite(float(value))
-    except (TypeError, ValueError):
-        return False
 
 
 def _unit(unit: str) -> str:

@@ -106,3 +106,7 @@ TREAD_TOL = 1e-3
 """[m] a touchdown farther than this from the step's tread height is on a wrong tread"""
 TOE_SPEED_TOL = 1e-6
 """[m/s] largest speed of the new stance toe right after an impact"""
+
+# ----------------------------------------------------------------- controllers
+MAX_HORIZON = 1000
+"""longest NMPC horizon [samples] (the NLP and its generated code grow with it)"""

@@ -11,7 +11,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "fivelink"
-ROOT_MODULES = {"errors", "limits", "fileio", "checks"}
+ROOT_MODULES = {"errors", "limits", "fileio", "checks", "cache"}
 # floor -> the floors it may import from (besides the root modules and itself)
 ALLOWED = {
     "robot": set(),

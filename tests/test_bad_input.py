@@ -360,8 +360,8 @@ CASES = [
     (["table2", "--N", "0"], has("--N", r"\b0\b", ">= 1")),
     (["table2", "--mass-scale", "0"], has("mass.scale", r"\b0", "> 0")),
     (["table2", "--plot", "{tmp}"], has("--plot", "folder")),
-    # table3 sets N = 10, 30, 50, 100 itself: a bad --N must not pass unnoticed
-    (["table3", "--N", "5000"], has("5000", "1000")),
+    # table3 sets N = 10, 30, 50, 100 itself: it has no --N to be ignored
+    (["table3", "--N", "5000"], has("unrecognized arguments", "--N")),
     # table4 sets the swing-foot weight itself: a negative one must not pass unnoticed
     (["table4", "--swing-foot-weight", "-5"], has("swing.foot.weight", "-5", ">= 0")),
     (["robustness", "--torque-noise", "-1"], has("torque.noise", "-1", ">= 0")),

@@ -10,10 +10,39 @@ from nmpc import NMPCError
 
 from ..errors import FiveLinkError
 from ..fileio import check_output
-from . import climb, gaits, models, study
+from . import cache, climb, gaits, models, study
 
 OUTPUTS = ("json", "html", "png", "run", "plot")
 """options that name a file a command writes: checked before the command runs"""
+IMAGES = ("png", "plot")
+"""of those, the ones that name a picture (their suffix names its format)"""
+
+
+def _check_before_work(args: argparse.Namespace) -> None:
+    """Every output path writable and every picture's format known, the server's
+    address valid, the cache's size limit readable: before any long work."""
+    from ..cache import default_limit
+
+    default_limit()
+    for name in OUTPUTS:
+        value = getattr(args, name, None)
+        if value:
+            check_output(value, f"--{name}")
+            if name in IMAGES:
+                from ..viz.figures import check_image_format
+
+                check_image_format(value, f"--{name}")
+    if getattr(args, "host", None) is not None and _serves(args):
+        from ..viz.server import check_host
+
+        check_host(args.host)
+
+
+def _serves(args: argparse.Namespace) -> bool:
+    if args.command == "animate":
+        return args.serve or not (args.html or args.png)
+    return bool(getattr(args, "serve", False))
+
 
 __all__ = ["main", "build_parser"]
 
@@ -31,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Nonlinear MPC of the planar five-link walker (RABBIT) on stairs.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for module in (models, study, climb, gaits):
+    for module in (models, study, climb, gaits, cache):
         module.register(sub)
     return parser
 
@@ -40,10 +69,11 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        for name in OUTPUTS:
-            if getattr(args, name, None):
-                check_output(getattr(args, name), f"--{name}")
-        return int(args.func(args) or 0)
+        _check_before_work(args)
+        code = int(args.func(args) or 0)
+        if args.command != "cache":
+            cache.keep_under_limit()
+        return code
     except (FiveLinkError, NMPCError, CodegenError, OSError) as err:
         print(f"fivelink {args.command}: error: {err}", file=sys.stderr)
         return 2

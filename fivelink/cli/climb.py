@@ -20,11 +20,22 @@ from .common import (
 
 __all__ = ["register"]
 
+DEFAULT_RISE_MAX = 0.15
+"""[m] largest |rise| of a random staircase unless --rise-max says otherwise"""
+
 
 def _staircase_rises(args: argparse.Namespace) -> tuple[float, ...]:
     from ..climb.config import DEFAULT_RISES, MAX_STEPS
 
+    if args.random is None and args.rise_max is not None:
+        raise ConfigError(f"--rise-max {args.rise_max:g} goes with --random N (random rises)")
     if args.random is not None:
+        for option, value in (("--staircase", args.staircase), ("--steps", args.steps)):
+            if value is not None:
+                raise ConfigError(
+                    f"--random {args.random} and {option} both set the rises; give one"
+                )
+        args.rise_max = DEFAULT_RISE_MAX if args.rise_max is None else args.rise_max
         if not 0 < args.rise_max <= limits.RISE_MAX:
             raise ConfigError(
                 f"--rise-max {args.rise_max:g}: valid are rises in (0, {limits.RISE_MAX:g}] m"
@@ -105,7 +116,7 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from ..viz.runs import load_run
 
     walker = default_walker()
-    run = load_run(args.run)
+    run = load_run(args.run_file)
     t, q, stairs = run.t, run.q, run.stairs
     if args.html:
         print(f"wrote {write_html(walker, t, q, stairs, args.html, loop=args.loop)}")
@@ -129,7 +140,12 @@ def _add_staircase(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="N steps of random rises in [-rise-max, rise-max] (seeded)",
     )
-    p.add_argument("--rise-max", type=finite_float, default=0.15, help="[m] for --random")
+    p.add_argument(
+        "--rise-max",
+        type=finite_float,
+        default=None,
+        help=f"[m] largest |rise| of --random (default {DEFAULT_RISE_MAX:g})",
+    )
     p.add_argument(
         "--preview",
         type=finite_float,
@@ -210,7 +226,7 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_climb)
 
     p = sub.add_parser("animate", help="play a run in the browser or export it")
-    p.add_argument("run", help="a run file (JSON with t, q, stairs)")
+    p.add_argument("run_file", metavar="run", help="a run file (JSON with t, q, stairs)")
     p.add_argument("--html", help="write a self-contained HTML animation")
     p.add_argument("--png", help="write a filmstrip picture")
     p.add_argument("--serve", action="store_true", help="start the meshcat server")

@@ -73,7 +73,7 @@ def run_settings(args: argparse.Namespace) -> dict:
     """The settings every closed-loop command shares: horizon, back end, generated C,
     torque noise and its seed, the plant's mass scale, the swing-foot weight."""
     return dict(
-        N=args.N,
+        N=getattr(args, "N", None),  # None: the command sets the horizon itself
         backend=args.solver,
         codegen=False if args.no_codegen else None,
         torque_noise=args.torque_noise,

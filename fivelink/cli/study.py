@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
 import numpy as np
 
 from .. import limits
+from ..errors import ConfigError
 from ..fileio import write_result
 from .common import (
     add_output_options,
@@ -21,6 +23,9 @@ from .common import (
 )
 
 __all__ = ["register"]
+
+MAX_SEEDS = 1000
+"""most noise seeds of one study"""
 
 
 def _track_config(args: argparse.Namespace, **overrides):
@@ -35,7 +40,7 @@ def _track_config(args: argparse.Namespace, **overrides):
         slack=args.slack,
         contact_constraints=not args.no_contact_constraints,
         ground_friction=args.ground_friction,
-        **run_settings(args),
+        **{k: v for k, v in run_settings(args).items() if v is not None},
     )
     if getattr(args, "recover", False):
         from ..study.robustness import RECOVER_WEIGHTS
@@ -85,11 +90,12 @@ def _run_table(args: argparse.Namespace, name: str) -> int:
     from ..study.track import config_params
 
     base = _track_config(args)
-    configs = {
-        "table2": tables.table2_configs,
-        "table3": tables.table3_configs,
-        "table4": tables.table4_configs,
-    }[name](base)
+    if name == "table4":
+        configs = tables.table4_configs(base, swing_foot_weight=base.swing_foot_weight)
+    else:
+        configs = {"table2": tables.table2_configs, "table3": tables.table3_configs}[name](base)
+    for config in configs:  # every row checked before the first runs
+        config.check()
 
     def progress(i, n, row):
         if not args.quiet:
@@ -243,7 +249,12 @@ def cmd_robustness(args: argparse.Namespace) -> int:
 def cmd_noise(args: argparse.Namespace) -> int:
     from ..study.noise import noise_study
 
-    rows = noise_study(sigmas=args.sigmas, seeds=range(args.seeds), base=_track_config(args))
+    if args.seeds > MAX_SEEDS:
+        raise ConfigError(f"--seeds {args.seeds}: at most {MAX_SEEDS}")
+    base = _track_config(args)
+    for sigma in args.sigmas:  # every sigma checked before the first run
+        replace(base, torque_noise=sigma).check()
+    rows = noise_study(sigmas=args.sigmas, seeds=range(args.seeds), base=base)
     print(
         "| ground mu | sigma [N m] | seeds | falls | pos rms | vel rms | touchdown err [mm] | "
         "friction needed |"
@@ -312,7 +323,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
+def _add_track_options(
+    p: argparse.ArgumentParser, single: bool, horizon: bool = True, swing: float = 0.0
+) -> None:
     if single:
         p.add_argument("--height", type=finite_float, default=0.05, help="stair rise [m]")
         p.add_argument("--direction", choices=("up", "down"), default="up")
@@ -328,7 +341,8 @@ def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
             help="with --start-from: track the transition step from that gait onto this "
             "one (Q weights 100 on positions, 30 on rates)",
         )
-    p.add_argument("--N", type=positive_int, default=10, help="horizon (study: 10)")
+    if horizon:  # Table III sets the horizon itself
+        p.add_argument("--N", type=positive_int, default=10, help="horizon (study: 10)")
     add_solver_options(p)
     p.add_argument("--mass-scale", type=finite_float, default=1.0, help="plant D scaled")
     p.add_argument("--input-scale", type=finite_float, default=1.0, help="plant B scaled")
@@ -345,8 +359,8 @@ def _add_track_options(p: argparse.ArgumentParser, single: bool) -> None:
     p.add_argument(
         "--swing-foot-weight",
         type=finite_float,
-        default=0.0,
-        help="weight of the swing-toe position cost",
+        default=swing,
+        help=f"weight of the swing-toe position cost (default {swing:g})",
     )
     p.add_argument(
         "--no-contact-constraints",
@@ -384,14 +398,15 @@ def register(sub) -> None:
     p = sub.add_parser("track", help="one step of TT-NMPC on a stair (the study's setting)")
     _add_track_options(p, single=True)
     p.set_defaults(func=cmd_track)
-    for name, helptext, func in [
-        ("table2", "Table II: every stair height, up and down", cmd_table2),
-        ("table3", "Table III: N = 10, 30, 50, 100 on 0.05 m up", cmd_table3),
-        ("table4", "Table IV: disturbance preview, stair height changes at t_d", cmd_table4),
-    ]:
-        p = sub.add_parser(name, help=helptext)
-        _add_track_options(p, single=False)
-        p.set_defaults(func=func)
+    p = sub.add_parser("table2", help="Table II: every stair height, up and down")
+    _add_track_options(p, single=False)
+    p.set_defaults(func=cmd_table2)
+    p = sub.add_parser("table3", help="Table III: N = 10, 30, 50, 100 on 0.05 m up")
+    _add_track_options(p, single=False, horizon=False)
+    p.set_defaults(func=cmd_table3)
+    p = sub.add_parser("table4", help="Table IV: disturbance preview, stair height changes at t_d")
+    _add_track_options(p, single=False, swing=100.0)  # the study's proposed fix
+    p.set_defaults(func=cmd_table4)
     _add_regulate(sub)
     p = sub.add_parser("robustness", help="perturbed starts and model mismatch (VI-A, VI-B)")
     _add_track_options(p, single=False)
@@ -399,7 +414,7 @@ def register(sub) -> None:
     p = sub.add_parser("noise", help="torque noise, several seeds (VI-C)")
     _add_track_options(p, single=False)
     p.add_argument("--sigmas", type=finite_float, nargs="+", default=[0.1, 0.5])
-    p.add_argument("--seeds", type=positive_int, default=10)
+    p.add_argument("--seeds", type=positive_int, default=10, help=f"at most {MAX_SEEDS}")
     p.set_defaults(func=cmd_noise)
     p = sub.add_parser("compare-io", help="TT-NMPC vs input-output linearization (VII)")
     _add_track_options(p, single=False)

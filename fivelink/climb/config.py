@@ -9,7 +9,7 @@ import numpy as np
 import nmpc
 
 from .. import limits
-from ..checks import integer, nonnegative, one_of, positive
+from ..checks import integer, nonnegative, number, one_of, positive
 from ..errors import ConfigError
 from ..world.staircase import STEP_LENGTH
 
@@ -24,8 +24,6 @@ PLANNING = ("realtime", "offline")
 plant held while they run"""
 MAX_STEPS = 1000
 """most steps of one climb (the work, the run's arrays and its table grow with them)"""
-MAX_HORIZON = 1000
-"""longest horizon [samples] (the NLP and its generated code grow with it)"""
 MAX_SAMPLES_PAST = 10_000
 """most samples a step may run past its reference's end"""
 
@@ -94,8 +92,10 @@ class ClimbConfig:
         self._check_plant()
         if self.preview_s is not None:
             positive(self.preview_s, "preview", "s", ConfigError)
-        if not 0 <= self.model_error_gain <= 1:
-            raise ConfigError(f"model error gain must be in [0, 1], got {self.model_error_gain}")
+        if not 0 <= number(self.model_error_gain) <= 1:
+            raise ConfigError(
+                f"model error gain is {self.model_error_gain!r}; it must be a number in [0, 1]"
+            )
         one_of(self.transition, "transition", TRANSITIONS, ConfigError)
         one_of(self.planning, "planning", PLANNING, ConfigError)
         positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
@@ -104,13 +104,15 @@ class ClimbConfig:
         integer(self.extra_samples, "extra_samples", 0, MAX_SAMPLES_PAST, ConfigError)
 
     def _check_staircase(self) -> None:
-        if not self.rises:
+        if isinstance(self.rises, (str, bytes)) or np.ndim(self.rises) != 1:
+            raise ConfigError(f"rises is {self.rises!r}; it must be a sequence of signed rises [m]")
+        if len(self.rises) == 0:
             raise ConfigError("a staircase needs at least one step")
         if len(self.rises) > MAX_STEPS:
             raise ConfigError(f"{len(self.rises)} steps; a climb takes at most {MAX_STEPS}")
         bound = limits.RISE_MAX + limits.HEIGHT_TOL
         rises = [self.rises] if self.start_from is None else [self.rises, [self.start_from]]
-        bad = [r for group in rises for r in group if not np.isfinite(r) or abs(r) > bound]
+        bad = [r for group in rises for r in group if not abs(number(r)) <= bound]
         if bad:
             raise ConfigError(
                 f"rises {bad} are outside the gait library's range "
@@ -119,7 +121,7 @@ class ClimbConfig:
         positive(self.tread, "tread", "m", ConfigError)
 
     def _check_controller(self) -> None:
-        integer(self.N, "horizon N", 1, MAX_HORIZON, ConfigError)
+        integer(self.N, "horizon N", 1, limits.MAX_HORIZON, ConfigError)
         positive(self.dt, "dt", "s", ConfigError)
         if self.backend is not None:
             one_of(self.backend, "backend", nmpc.BACKENDS, ConfigError)

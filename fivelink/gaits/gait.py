@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import limits
+from ..checks import number
 from ..errors import ConfigError, StateError
 from ..robot.coordinates import NU, NX
 from ..world.staircase import NOSE_SETBACK, STEP_LENGTH
@@ -115,10 +116,25 @@ class Gait:
 
     def _interval(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Interval index k, local phase tau in [0, 1] and interval length for times t."""
-        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+        t = np.clip(self._times(t), 0.0, self.duration)
         k = np.clip(np.searchsorted(self.t, t, side="right") - 1, 0, self.t.size - 2)
         h = self.t[k + 1] - self.t[k]
         return k, (t - self.t[k]) / h, h
+
+    def _times(self, t) -> np.ndarray:
+        """t as a float array; StateError naming it when it is not finite numbers."""
+        try:
+            if np.asarray(t).dtype.kind not in "biuf":
+                raise ValueError
+            times = np.asarray(t, dtype=float)
+        except (TypeError, ValueError):
+            times = None
+        if times is None or not np.all(np.isfinite(times)):
+            raise StateError(
+                f"times t = {t!r} [s]; they must be finite numbers"
+                f" (clipped to the step's [0, {self.duration:g}] s)"
+            )
+        return times
 
     def state_at(self, t) -> np.ndarray:
         """States at times t [s] (clipped to [0, T]) by the Hermite cubic of each
@@ -236,35 +252,51 @@ class GaitOptions:
     """IPOPT print level (0 silent, 5 one line per iteration)"""
 
     def __post_init__(self) -> None:
-        checks = {
-            "nodes": self.nodes >= 3,
-            "duration": self.duration > 0,
-            "bezier_degree": self.bezier_degree >= 2,
-            "speed": self.speed > 0,
-            "normal_force_min": self.normal_force_min >= 0,
-            "friction": self.friction > 0,
-            "mu_design": 0 < self.mu_design <= self.friction,
-            "knee_min": 0 <= self.knee_min < self.knee_max,
-            "knee_max": self.knee_max <= math.pi,
-            "pitch_min": -1.5 <= self.pitch_min < self.pitch_max,
-            "pitch_max": self.pitch_max <= 1.5,
-            "torque_max": self.torque_max > 0,
-            "nose_setback": self.nose_setback > 0,
-            "edge_margin": self.edge_margin >= 0,
-            "edge_ramp": self.edge_ramp > 0,
-            "stair_checks_per_interval": self.stair_checks_per_interval >= 2
-            and self.stair_checks_per_interval % 2 == 0,
-            "impulse_min": self.impulse_min >= 0,
-            "max_toe_drift": self.max_toe_drift > 0,
-            "regularization": self.regularization >= 0,
-            "tol": self.tol > 0,
-            "max_iter": self.max_iter > 0,
-            "print_level": 0 <= self.print_level <= 12,
-        }
-        bad = [name for name, ok in checks.items() if not ok]
+        bad = [
+            f"{name} = {getattr(self, name)!r} (valid: {valid})"
+            for name, valid, ok in self._valid_ranges()
+            if not ok(number(getattr(self, name)))
+        ]
         if bad:
-            values = ", ".join(f"{name} = {getattr(self, name)!r}" for name in bad)
-            raise ConfigError(f"invalid gait options: {values}")
+            raise ConfigError(f"invalid gait options: {'; '.join(bad)}")
+
+    def _valid_ranges(self):
+        """(name, valid range in words, test of the value as a float; nan when the
+        value is not a number, which every test refuses)."""
+        whole = float.is_integer
+        friction = number(self.friction)
+        knee_max, pitch_max = number(self.knee_max), number(self.pitch_max)
+        return [
+            ("nodes", "an integer >= 3", lambda v: whole(v) and v >= 3),
+            ("duration", "> 0 s", lambda v: v > 0),
+            ("bezier_degree", "an integer >= 2", lambda v: whole(v) and v >= 2),
+            ("speed", "> 0 m/s", lambda v: v > 0),
+            ("normal_force_min", ">= 0 N", lambda v: v >= 0),
+            ("friction", "> 0", lambda v: v > 0),
+            ("mu_design", f"in (0, friction = {self.friction!r}]", lambda v: 0 < v <= friction),
+            ("knee_min", "in [0, knee_max) rad", lambda v: 0 <= v < knee_max),
+            ("knee_max", "<= pi rad", lambda v: v <= math.pi),
+            ("pitch_min", "in [-1.5, pitch_max) rad", lambda v: -1.5 <= v < pitch_max),
+            ("pitch_max", "<= 1.5 rad", lambda v: v <= 1.5),
+            ("torque_max", "> 0 N m", lambda v: v > 0),
+            ("clearance", "a finite number [m]", lambda v: math.isfinite(v)),
+            ("nose_setback", "> 0 m", lambda v: v > 0),
+            ("edge_margin", ">= 0 m", lambda v: v >= 0),
+            ("edge_ramp", "> 0 m", lambda v: v > 0),
+            ("riser_clearance", "a finite number [m]", lambda v: math.isfinite(v)),
+            (
+                "stair_checks_per_interval",
+                "an even integer >= 2",
+                lambda v: whole(v) and v >= 2 and v % 2 == 0,
+            ),
+            ("touchdown_vz_max", "a finite number [m/s]", lambda v: math.isfinite(v)),
+            ("impulse_min", ">= 0 N s", lambda v: v >= 0),
+            ("max_toe_drift", "> 0 m", lambda v: v > 0),
+            ("regularization", ">= 0", lambda v: v >= 0),
+            ("tol", "> 0", lambda v: v > 0),
+            ("max_iter", "an integer >= 1", lambda v: whole(v) and v >= 1),
+            ("print_level", "an integer in [0, 12]", lambda v: whole(v) and 0 <= v <= 12),
+        ]
 
     @property
     def step_length(self) -> float:

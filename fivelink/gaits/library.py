@@ -56,7 +56,8 @@ MATCH_TOL = limits.HEIGHT_TOL
 def _finite_state(x, what: str) -> np.ndarray:
     x = np.ascontiguousarray(x, dtype=float)
     if x.shape != (NX,) or not np.all(np.isfinite(x)):
-        raise StateError(f"{what} needs a finite start state ({NX},), got {x}")
+        shown = np.array2string(x.ravel(), precision=4, max_line_width=10**6)
+        raise StateError(f"{what} needs a finite start state ({NX},), got shape {x.shape}: {shown}")
     return x
 
 
@@ -79,8 +80,15 @@ class GaitLibrary:
                 f"no gait library at '{folder}': {INDEX_NAME} not found "
                 f"(build one with `fivelink gaits build --out DIR`)"
             )
-        index = json.loads(index_path.read_text())
-        gaits = [load_gait(folder / row["file"]) for row in index["gaits"]]
+        try:
+            index = json.loads(index_path.read_text())
+            files = [row["file"] for row in index["gaits"]]
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as err:
+            raise GaitLibraryError(
+                f"'{index_path}' is not a gait library's index.json (a JSON object with a "
+                f"'gaits' list of {{'file': ...}} rows): {type(err).__name__}: {err}"
+            ) from None
+        gaits = [load_gait(folder / name) for name in files]
         return cls(gaits, folder)
 
     @property

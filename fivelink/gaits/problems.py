@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from .. import limits
+from ..checks import number
 from ..errors import ConfigError, StateError
 from ..robot.coordinates import NQ, NU, NX, reset_map
 from .bezier import fit_bezier
@@ -437,13 +438,14 @@ def reveal_node(preview_s: float, options: GaitOptions) -> int:
     fewer than two intervals after it or no node before it (preview >= T is not a late
     reveal: the rise is known at the start, a transition step)."""
     K, T = options.nodes - 1, options.duration
-    node = math.floor((T - preview_s) / (T / K) + 1e-9)
+    valid = f"a late reveal needs a preview in [{2 * T / K:g}, {T - T / K:g}] s for {K} "
+    valid += f"intervals of {T / K:g} s"
+    preview = number(preview_s)
+    if not math.isfinite(preview):
+        raise ConfigError(f"the preview is {preview_s!r}; {valid}")
+    node = math.floor((T - preview) / (T / K) + 1e-9)
     if not 1 <= node <= K - 2:
-        raise ConfigError(
-            f"a preview of {preview_s:g} s puts the reveal at node {node}; a late reveal "
-            f"needs a preview in [{2 * T / K:g}, {T - T / K:g}] s for {K} intervals of "
-            f"{T / K:g} s"
-        )
+        raise ConfigError(f"a preview of {preview:g} s puts the reveal at node {node}; {valid}")
     return node
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import limits
+from ..cache import touch
 from ..errors import FiveLinkError, StorageError
 from ..fileio import atomic_write, cache_dir, json_default, write_text
 from .gait import Gait
@@ -258,7 +259,9 @@ def user_cache(kind: str, name: str) -> Path | None:
     from codegen import CodegenError
 
     try:
-        return cache_dir() / kind / name
+        folder = cache_dir() / kind
+        folder.mkdir(mode=0o700, exist_ok=True)  # not the umask's mode, as for the root
+        return folder / name
     except (CodegenError, OSError) as err:
         warnings.warn(
             f"steps computed on demand are not cached on disk: {err}", RuntimeWarning, stacklevel=3
@@ -271,13 +274,18 @@ def cached(path: Path | None, key: str) -> Gait | None:
     damaged file is removed with a warning (it is then computed again)."""
     if path is None or not path.is_file():
         return None
+    ours = _in_user_cache(path)
     try:
-        stored = load_gait(path, require_digest=_in_user_cache(path))
+        stored = load_gait(path, require_digest=ours)
     except StorageError as err:
         warnings.warn(f"{err}; removed, it will be computed again", RuntimeWarning, stacklevel=3)
         path.unlink(missing_ok=True)
         return None
-    return stored if stored.meta.get("key") == key else None
+    if stored.meta.get("key") != key:
+        return None
+    if ours:
+        touch(path)  # a use: pruning keeps it longer
+    return stored
 
 
 def _in_user_cache(path: Path) -> bool:

@@ -121,12 +121,15 @@ class HybridPlant:
             raise StateError(f"substeps is {substeps!r}; it must be an integer >= 1")
         self.substeps = int(substeps)
         self.staircase = Staircase.from_rises([0.0]) if staircase is None else staircase
+        self.limits = FailureLimits() if limits is None else limits
+        _require_type(self.staircase, Staircase, "staircase")
+        _require_type(self.limits, FailureLimits, "limits")
         self.u_min, self.u_max = self._bounds(u_min, u_max)
         self.input_noise = nonnegative(input_noise, "input_noise", "N m")
         self.rng = np.random.default_rng(seed)
-        self.mass_scale, self.input_scale = float(mass_scale), float(input_scale)
+        self.mass_scale = positive(mass_scale, "mass_scale", "1")
+        self.input_scale = positive(input_scale, "input_scale", "1")
         self.f, self.grf, self.impact = walker.scaled_dynamics(mass_scale, input_scale)
-        self.limits = limits or FailureLimits()
         toe = np.asarray(stance_toe, dtype=float).reshape(-1)
         if toe.shape != (2,) or not np.all(np.isfinite(toe)):
             raise StateError(f"stance_toe is {stance_toe!r}; expected finite (x, z) [m]")
@@ -542,3 +545,8 @@ class HybridPlant:
     def _fail(self, cause: str, t: float, detail: str, state: np.ndarray) -> np.ndarray:
         self.failure = Failure(cause=cause, time=float(t), detail=detail, state=state.copy())
         return state.copy()
+
+
+def _require_type(value, kind: type, name: str) -> None:
+    if not isinstance(value, kind):
+        raise StateError(f"{name} is {value!r}; it must be a {kind.__name__} (or None)")

@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
+from ..checks import positive
 from ..errors import ModelError, StateError
 from .linalg import ltdl, ltdl_solve, solve_spd
 from .symbolic import SymbolicModel
@@ -63,6 +64,7 @@ def load_urdf(path: str | Path) -> tuple[pin.Model, ET.Element]:
                 f"joint {joint.get('name')!r} in '{path}' has type {jtype!r}; "
                 f"supported joint types: {', '.join(ROBOT_URDF_TYPES)}"
             )
+    _check_vectors(root, path)
     for link in root.iter("link"):
         _check_inertial(link, path)
     try:
@@ -84,6 +86,50 @@ def _number(element: ET.Element, key: str, what: str, path: Path) -> float:
     if not np.isfinite(value):
         raise ModelError(f"{what} in '{path}' has {key}={text!r}; it must be a finite number")
     return value
+
+
+_VECTORS = {"origin": ("xyz", "rpy"), "axis": ("xyz",)}
+_LIMITS = ("lower", "upper", "effort", "velocity")
+
+
+def _check_vectors(root: ET.Element, path: Path) -> None:
+    """Every origin, axis and joint limit is made of finite numbers (Pinocchio's parser
+    would drop a bad one with a message and use a default)."""
+    parents = {child: parent for parent in root.iter() for child in parent}
+    for tag, keys in _VECTORS.items():
+        for element in root.iter(tag):
+            owner = parents.get(element)
+            what = (
+                f"the <{tag}> of <{owner.tag} name={owner.get('name')!r}>"
+                if owner is not None
+                else f"an <{tag}>"
+            )
+            parent_link = parents.get(owner)
+            if owner is not None and owner.get("name") is None and parent_link is not None:
+                what = f"the <{tag}> in <{owner.tag}> of {parent_link.get('name')!r}"
+            for key in keys:
+                text = element.get(key)
+                if text is None:
+                    continue
+                parts = text.split()
+                ok = len(parts) == 3 and all(_is_finite(v) for v in parts)
+                if not ok:
+                    raise ModelError(
+                        f"{what} in '{path}' has {key}={text!r}; it must be three finite numbers"
+                    )
+    for limit in root.iter("limit"):
+        owner = parents.get(limit)
+        for key in _LIMITS:
+            if limit.get(key) is not None:
+                name = owner.get("name") if owner is not None else "?"
+                _number(limit, key, f"the <limit> of joint {name!r}", path)
+
+
+def _is_finite(text: str) -> bool:
+    try:
+        return bool(np.isfinite(float(text)))
+    except ValueError:
+        return False
 
 
 def _check_inertial(link: ET.Element, path: Path) -> None:
@@ -121,7 +167,8 @@ def _check_inertial(link: ET.Element, path: Path) -> None:
 
 
 def _transmissions(root: ET.Element) -> dict[str, tuple[float, float]]:
-    """joint name -> (gear reduction, rotor inertia [kg m^2]) from <transmission>."""
+    """joint name -> (gear reduction, rotor inertia [kg m^2]) from <transmission>: the
+    reduction finite and > 0, the rotor inertia finite and >= 0."""
     out = {}
     for tr in root.iter("transmission"):
         joint = tr.find("joint")
@@ -130,14 +177,27 @@ def _transmissions(root: ET.Element) -> dict[str, tuple[float, float]]:
             continue
         red = actuator.findtext("mechanicalReduction", default="1")
         rotor = actuator.findtext("rotorInertia", default="0")
-        try:
-            out[joint.get("name")] = (float(red), float(rotor))
-        except ValueError:
-            raise ModelError(
-                f"transmission {tr.get('name')!r}: mechanicalReduction {red!r} and "
-                f"rotorInertia {rotor!r} must be numbers"
-            ) from None
+        what = f"transmission {tr.get('name')!r}"
+        reduction, inertia = (
+            _value(red, what, "mechanicalReduction"),
+            _value(rotor, what, "rotorInertia"),
+        )
+        if reduction <= 0:
+            raise ModelError(f"{what}: mechanicalReduction {red!r}; it must be > 0")
+        if inertia < 0:
+            raise ModelError(f"{what}: rotorInertia {rotor!r}; it must be >= 0 [kg m^2]")
+        out[joint.get("name")] = (reduction, inertia)
     return out
+
+
+def _value(text: str, what: str, key: str) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not np.isfinite(value):
+        raise ModelError(f"{what}: {key} {text!r}; it must be a finite number")
+    return value
 
 
 class CheckedFunction(ca.Function):
@@ -460,8 +520,8 @@ class Walker(_Robot):
         input matrix is ``input_scale`` B, C and G nominal: the study's model mismatch
         (Section VI-B) for a plant that differs from the controller's model. The
         nominal scales return the walker's own functions."""
-        if not (mass_scale > 0 and input_scale > 0):
-            raise ModelError(f"mass_scale {mass_scale} and input_scale {input_scale} must be > 0")
+        mass_scale = positive(mass_scale, "mass_scale", "1", ModelError)
+        input_scale = positive(input_scale, "input_scale", "1", ModelError)
         if mass_scale == 1.0 and input_scale == 1.0:
             return self.f, self.grf, self.impact
         key = (float(mass_scale), float(input_scale))

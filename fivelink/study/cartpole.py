@@ -84,8 +84,11 @@ class CartPoleSetting:
     def __post_init__(self) -> None:
         one_of(self.example, "example", tuple(EXAMPLES), ConfigError)
         positive(self.duration, "duration", "s", ConfigError)
-        if self.duration > MAX_DURATION:
-            raise ConfigError(f"duration is {self.duration} s; at most {MAX_DURATION:g} s")
+        dt = TABLE_I["dt"]
+        if not dt <= self.duration <= MAX_DURATION:
+            raise ConfigError(
+                f"duration is {self.duration} s; valid: one sample ({dt:g} s) to {MAX_DURATION:g} s"
+            )
         one_of(self.integrator, "integrator", nmpc.ocp.INTEGRATORS, ConfigError)
         integer(self.N, "horizon N", 1, 1000, ConfigError)
         if self.backend is not None:

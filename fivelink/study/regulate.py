@@ -25,6 +25,8 @@ __all__ = ["RegulateResult", "equilibrium_pose", "regulate", "settling_time"]
 DT = limits.DT
 MAX_DURATION = 3600.0
 """[s] longest simulated run"""
+MAX_PERTURBATION = 0.5
+"""[rad] largest offset of the actuated joints from the set point at the start"""
 U_MAX = limits.U_MAX
 X_MAX = limits.X_MAX
 
@@ -90,9 +92,15 @@ def regulate(
     ``perturbation`` [rad] and must reach it and hold it for ``duration`` [s]."""
     integer(N, "horizon N", 1, 1000, ConfigError)
     positive(duration, "duration", "s", ConfigError)
-    if duration > MAX_DURATION:
-        raise ConfigError(f"duration is {duration} s; at most {MAX_DURATION:g} s")
-    finite(perturbation, "perturbation", "rad", ConfigError)
+    if not DT <= duration <= MAX_DURATION:
+        raise ConfigError(
+            f"duration is {duration} s; valid: one sample ({DT:g} s) to {MAX_DURATION:g} s"
+        )
+    if abs(finite(perturbation, "perturbation", "rad", ConfigError)) > MAX_PERTURBATION:
+        raise ConfigError(
+            f"perturbation is {perturbation} rad; valid: |perturbation| <= {MAX_PERTURBATION:g} "
+            f"rad (an offset of the set point, not a new pose)"
+        )
     one_of(terminal, "terminal", ("lqr", "none"), ConfigError)
     walker, lib = default_walker(), default_library()
     gait = lib.get(height, direction)

@@ -106,21 +106,16 @@ class TrackConfig:
     def check(self) -> None:
         if self.direction not in ("up", "down"):
             raise ConfigError(f"direction {self.direction!r}: valid are 'up', 'down'")
-        if not (isinstance(self.N, int) and self.N >= 1):
-            raise ConfigError(f"N must be an integer >= 1, got {self.N!r}")
-        if not self.torque_noise >= 0:
-            raise ConfigError(f"torque noise sigma must be >= 0 [N m], got {self.torque_noise}")
-        if self.torque_limit is not None and not self.torque_limit > 0:
-            raise ConfigError(f"torque limit must be > 0 [N m], got {self.torque_limit}")
+        integer(self.N, "N", 1, error=ConfigError)
+        integer(self.N, "N", 1, limits.MAX_HORIZON, ConfigError)
+        nonnegative(self.torque_noise, "torque noise sigma", "N m", ConfigError)
+        if self.torque_limit is not None:
+            positive(self.torque_limit, "torque limit", "N m", ConfigError)
         for name in ("mass_scale", "input_scale"):
-            if not getattr(self, name) > 0:
-                raise ConfigError(f"{name} must be > 0, got {getattr(self, name)}")
-        if self.coordinates not in ("stance", "full"):
-            raise ConfigError(f"coordinates {self.coordinates!r}: valid are 'stance', 'full'")
-        if self.swing_foot_weight < 0:
-            raise ConfigError(f"swing-foot weight must be >= 0, got {self.swing_foot_weight}")
-        if not self.ground_friction > 0:
-            raise ConfigError(f"ground friction must be > 0, got {self.ground_friction}")
+            positive(getattr(self, name), name, "1", ConfigError)
+        one_of(self.coordinates, "coordinates", ("stance", "full"), ConfigError)
+        nonnegative(self.swing_foot_weight, "swing-foot weight", "1", ConfigError)
+        positive(self.ground_friction, "ground friction", "1", ConfigError)
         if self.recover and self.start_from is None:
             raise ConfigError(
                 "recover tracks the transition from start_from's gait: give start_from"
@@ -129,8 +124,6 @@ class TrackConfig:
 
     def _check_ranges(self) -> None:
         """The settings added to the study's: each in its valid range."""
-        if self.N > 1000:
-            raise ConfigError(f"N must be an integer in [1, 1000], got {self.N!r}")
         integer(self.seed, "seed", 0, error=ConfigError)
         positive(self.dt, "dt", "s", ConfigError)
         nonnegative(self.t_d, "t_d", "s", ConfigError)
@@ -272,15 +265,15 @@ def track(
     config.check()
     walker = walker or default_walker()
     lib = library or default_library()
-    x_ref, u_ref = reference(config, lib)
+    x_ref, u_ref = reference(config, lib)  # every gait looked up before any work
+    start_gait = config.start_from if config.start_from is not None else config.preview_from
+    x0 = x_ref[:, 0] if start_gait is None else lib.get(start_gait, config.direction).x[:, 0]
     ctl = _controller(config, walker, x_ref, u_ref)
     if config.preview_from is not None:
         k_d = int(round(config.t_d / config.dt))
         x_old = lib.get(config.preview_from, config.direction).sample(config.dt)[0]
         new = lib.get(config.height, config.direction).sample(config.dt)[0]
         ctl.set_preview(k_d - 1, new[:, k_d] - x_old[:, k_d])
-    start_gait = config.start_from if config.start_from is not None else config.preview_from
-    x0 = x_ref[:, 0] if start_gait is None else lib.get(start_gait, config.direction).x[:, 0]
     start_rise = (
         None if start_gait is None else (start_gait if config.direction == "up" else -start_gait)
     )

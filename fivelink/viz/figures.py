@@ -33,6 +33,24 @@ REFERENCE = "tab:green"
 BOUND = "tab:red"
 
 
+MAX_FRAMES = 1000
+"""most poses one filmstrip draws"""
+
+
+def check_image_format(path: str | Path, what: str = "picture") -> str:
+    """The image format named by path's suffix (png when it has none); StateError
+    listing the formats when matplotlib cannot write it."""
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    formats = FigureCanvasAgg(Figure()).get_supported_filetypes()
+    if fmt not in formats:
+        raise StateError(
+            f"{what} '{path}': {path.suffix!r} is not an image format; formats: "
+            f"{', '.join(sorted(formats))} (png by default)"
+        )
+    return fmt
+
+
 def new_figure(rows: int, cols: int, size=(10.0, 7.0)):
     """A Figure (no pyplot state) and its axes array."""
     fig = Figure(figsize=size, layout="constrained")
@@ -288,27 +306,22 @@ def plot_filmstrip(
     The sticks are the URDF cylinders placed by Pinocchio, in the URDF colours; the legs
     are drawn in the sagittal plane itself (no lateral offset).
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     t, q = check_trajectory(t, q, walker.q_names)
     treads = check_stairs(stairs)
-    if isinstance(n_frames, bool) or not isinstance(n_frames, (int, np.integer)) or n_frames < 1:
-        raise StateError(f"n_frames is {n_frames!r}; it must be a positive integer")
+    valid = isinstance(n_frames, (int, np.integer)) and not isinstance(n_frames, bool)
+    if not valid or not 1 <= n_frames <= MAX_FRAMES:
+        raise StateError(
+            f"n_frames is {n_frames!r}; it must be a positive integer, at most {MAX_FRAMES}"
+        )
     path = Path(path)
-    fmt = path.suffix.lstrip(".").lower() or "png"
+    fmt = check_image_format(path)
     visuals = WalkerVisuals(walker, lateral_offset=0.0)
     instants = np.linspace(t[0], t[-1], int(n_frames))
     poses = np.vstack([np.interp(instants, t, row) for row in q]) if t.size > 1 else q[:, :1]
     x_min, x_max, z_min, z_max = visuals.bounds(poses)
 
     fig = Figure(figsize=(min(16.0, max(6.0, 1.6 * (x_max - x_min) + 2.0)), 4.5))
-    canvas = FigureCanvasAgg(fig)
-    if fmt not in canvas.get_supported_filetypes():
-        raise StateError(
-            f"file suffix {path.suffix!r} of '{path}' is not an image format; "
-            f"formats: {', '.join(sorted(canvas.get_supported_filetypes()))}"
-        )
+    FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     _plot_ground(ax, treads, (x_min, x_max))
     n_poses = poses.shape[1]

@@ -15,6 +15,7 @@ import ipaddress
 import math
 import os
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -30,7 +31,25 @@ from ._meshcat import ViewerWindow, ZMQWebSocketBridge, meshcat, umsgpack
 from .runs import check_fps, check_stairs, check_trajectory
 from .scene import LATERAL_OFFSET, CameraView, Frames, WalkerScene, _check_camera, _follows
 
-__all__ = ["serve"]
+__all__ = ["serve", "check_host"]
+
+
+def check_host(host: str) -> str:
+    """The address a server may listen on: an IP address or a name that resolves;
+    ViewerError naming it otherwise."""
+    try:
+        ipaddress.ip_address(host)
+        return host
+    except ValueError:
+        pass
+    try:
+        socket.getaddrinfo(host, None)
+    except (socket.gaierror, UnicodeError) as err:
+        raise ViewerError(
+            f"host {host!r} is neither an IP address nor a name that resolves ({err}); "
+            f"use 127.0.0.1 for this machine only"
+        ) from None
+    return host
 
 
 def _is_loopback(host: str) -> bool:
@@ -266,6 +285,7 @@ def serve(
     fps = check_fps(fps)
     camera = _check_camera(camera)
     treads = check_stairs(stairs)
+    check_host(host)
     _warn_if_exposed(host)
     proc, zmq_url, server_stderr = _start_server(host)
     vis = meshcat.Visualizer(window=_ServerWindow(proc, zmq_url, server_stderr))

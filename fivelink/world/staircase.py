@@ -182,7 +182,7 @@ class Staircase:
     # ---------------------------------------------------------------- surface
     def surface(self, x):
         """Surface height [m] under x [m] (a number or an array of any shape)."""
-        index = np.searchsorted(self._edges, np.asarray(x, dtype=float), side="right")
+        index = np.searchsorted(self._edges, _positions(x), side="right")
         z = self._levels[index]
         return float(z) if np.ndim(z) == 0 else z
 
@@ -190,6 +190,7 @@ class Staircase:
         """(x [m], top [m]) of the risers of non-zero height that a point moving from
         x_a to x_b crosses, in the order it meets them (a binary search: O(log n) for
         n steps, plus the risers crossed)."""
+        x_a, x_b = finite(x_a, "x_a", "m"), finite(x_b, "x_b", "m")
         lo, hi = min(x_a, x_b), max(x_a, x_b)
         first = int(np.searchsorted(self._edges, lo, side="right"))
         last = int(np.searchsorted(self._edges, hi, side="right"))
@@ -226,3 +227,13 @@ def step_profile(
     return np.where(
         x < -nose_setback, -behind, np.where(x < step_length - nose_setback, 0.0, height)
     )
+
+
+def _positions(x) -> np.ndarray:
+    """x [m] as a float array; StateError naming it when it is not finite numbers (the
+    surface under nan would be the top of the last stair)."""
+    kind = np.asarray(x).dtype.kind
+    positions = np.asarray(x, dtype=float) if kind in "biuf" else None
+    if positions is None or not np.all(np.isfinite(positions)):
+        raise StateError(f"x is {x!r}; the surface needs finite positions [m]")
+    return positions

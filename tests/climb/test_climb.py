@@ -185,7 +185,10 @@ def test_blend_reference_is_consistent():
         (ClimbConfig(rises=(0.1, float("nan"))), "nan"),
         (ClimbConfig(preview_s=-0.1), "preview"),
         (ClimbConfig(transition="jump"), "'blend', 'switch'"),
-        (ClimbConfig(model_error_gain=1.5), r"model error gain must be in \[0, 1\], got 1.5"),
+        (
+            ClimbConfig(model_error_gain=1.5),
+            r"model error gain is 1.5; it must be a number in \[0, 1\]",
+        ),
     ],
 )
 def test_bad_staircase_is_refused(config, words):

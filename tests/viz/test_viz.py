@@ -247,7 +247,7 @@ def _with_nan(index):
         (*_bad(stairs=[(0.5, 0.5, 0.1)]), r"stairs\[0\] has x_end = 0.5 m <= x_start"),
         (*_bad(stairs=[(0.0, 0.5, np.nan)]), r"stairs\[0\] .* non-finite"),
         (*_bad(stairs=[(0.0, 0.5, 0.1), (0.4, 0.9, 0.2)]), r"stairs\[0\] .* stairs\[1\] .*overlap"),
-        (*_bad(fps=0.0), r"fps is 0.0; it must be > 0 \[frames/s\]"),
+        (*_bad(fps=0.0), r"fps is 0.0; it must be a finite number > 0 \[frames/s\]"),
         (*_bad(camera="top"), r"camera 'top' is not a camera mode; modes: auto, fit, follow"),
     ],
 )
@@ -326,7 +326,7 @@ def test_filmstrip_png(walker, tmp_path):
     assert colour_mask(image, viewer.STAIR_RGB).sum() > 200
     with pytest.raises(StateError, match="n_frames is 0; it must be a positive integer"):
         figures.plot_filmstrip(walker, t, q, STAIRS, tmp_path / "none.png", n_frames=0)
-    with pytest.raises(StateError, match=r"suffix '.xyz'"):
+    with pytest.raises(StateError, match=r"'\.xyz' is not an image format"):
         figures.plot_filmstrip(walker, t, q, STAIRS, tmp_path / "strip.xyz")
     assert files_in(tmp_path) == ["strip.png"]
 
