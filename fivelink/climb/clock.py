@@ -123,6 +123,12 @@ class PlanClock:
         self.records.append(record)
         return Pending(record, effect, value if record.on_time else None)
 
+    def instant(self, kind: str, step: int, now: float, value: Any) -> Pending:
+        """A plan that needed no solve (made of plans already in), in effect at once."""
+        record = PlanRecord(kind, step, now, 0.0, 0.0, applied=True)
+        self.records.append(record)
+        return Pending(record, now, value)
+
     @property
     def late(self) -> int:
         """Plans discarded because their wall time exceeded their deadline."""

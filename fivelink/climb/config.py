@@ -17,6 +17,8 @@ __all__ = ["ClimbConfig", "DEFAULT_RISES", "TRANSITIONS", "PLANNING", "config_pa
 
 DEFAULT_RISES = (0.10,) * 6 + (0.0,) + (-0.05,) * 4
 """the main job: 6 steps up of 0.10 m, a landing, 4 steps down of 0.05 m"""
+DEFAULT_CANDIDATE_SPACING = 0.1
+"""[m] spacing of the candidate rises of a real-time late reveal"""
 TRANSITIONS = ("blend", "switch")
 """how a previewed rise enters when no late-reveal step can be had"""
 PLANNING = ("realtime", "offline")
@@ -84,6 +86,11 @@ class ClimbConfig:
     """[s] deadline of a late-reveal plan (real time)"""
     step_deadline_s: float = 0.20
     """[s] deadline of a step's plan (real time)"""
+    candidate_spacing: float | None = None
+    """[m] with a preview: plan the late-reveal step for the rises on a grid of this
+    spacing around the walked one (in real time before the rise is known, so the plan
+    is ready at the reveal) and interpolate between the two around the true rise; 0:
+    plan the true rise itself once known; None: 0.1 in real time, 0 offline"""
 
     def check(self) -> None:
         """ConfigError naming the first setting out of its valid range."""
@@ -100,6 +107,8 @@ class ClimbConfig:
         one_of(self.planning, "planning", PLANNING, ConfigError)
         positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
         positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
+        if self.candidate_spacing is not None:
+            nonnegative(self.candidate_spacing, "candidate_spacing", "m", ConfigError)
         integer(self.failures_in_row, "failures_in_row", 1, error=ConfigError)
         integer(self.extra_samples, "extra_samples", 0, MAX_SAMPLES_PAST, ConfigError)
 
@@ -139,6 +148,13 @@ class ClimbConfig:
     def realtime(self) -> bool:
         """Whether plans run against deadlines while the plant walks on."""
         return self.planning == "realtime"
+
+    @property
+    def spacing(self) -> float:
+        """[m] the candidate rises' spacing in effect (0: none)."""
+        if self.candidate_spacing is None:
+            return DEFAULT_CANDIDATE_SPACING if self.realtime else 0.0
+        return float(self.candidate_spacing)
 
     @property
     def replans(self) -> bool:

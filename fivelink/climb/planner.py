@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, GaitError, GaitLibraryError, StateError
-from ..gaits.gait import Gait
+from ..gaits.gait import Gait, interpolate_plans
 from ..gaits.library import GaitLibrary
 from ..gaits.problems import (
     PLAN_HELD_TORQUE,
@@ -35,10 +35,7 @@ from ..gaits.problems import (
     transition_problem,
 )
 from ..robot.coordinates import (
-    NQ,
-    REDUCED,
     rebase_reference,
-    reset_map,
     stance_frame,
     stance_functions,
 )
@@ -126,6 +123,21 @@ def gait_for_rise(
         return library.seed(rise)
 
 
+def interpolated(plans: dict, rise: float) -> Gait | None:
+    """The plan for `rise` from the plans of the candidate rises around it (keys [m]):
+    the one plan, or the interpolation of the two (None when one is missing)."""
+    if not plans or any(plan is None or "reveal_s" not in plan.meta for plan in plans.values()):
+        return None  # a missing plan, or the walked step itself (a candidate it lands on)
+    (lo, a), (hi, b) = min(plans.items()), max(plans.items())
+    if hi - lo <= _SAME_RISE:
+        return a
+    w = float(np.clip((rise - lo) / (hi - lo), 0.0, 1.0))
+    try:
+        return interpolate_plans(a, b, w, rise)
+    except StateError:
+        return None
+
+
 def blend_references(x_a, u_a, x_b, u_b, dt: float, k_start: int = 0):
     """A reference that follows (x_a, u_a) until sample k_start and then moves smoothly
     onto (x_b, u_b), reaching it at the end: s(k) = 3 tau^2 - 2 tau^3 with tau running
@@ -197,7 +209,10 @@ class StepPlanner:
         h = options.duration / (options.nodes - 1)
         at = options.duration - cfg.preview_s + cfg.reveal_deadline_s
         node = int(np.ceil(at / h - 1e-9))
-        for n in (node, node + 1):  # a walker late on its reference reveals a node later
+        nodes = [node, node + 1]  # a walker late on its reference reveals a node later
+        if cfg.spacing > 0:
+            nodes.append(reveal_node(cfg.preview_s, options))  # the candidates' node
+        for n in nodes:
             if 1 <= n <= options.nodes - 3:
                 reveal_problem(self.walker, options, n, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
 
@@ -262,6 +277,15 @@ class StepPlanner:
         a warning, when it cannot be had."""
         if not self.config.transition_gaits or ref.gait is None:
             return None
+        if self.config.spacing > 0:
+            rises = self.candidate_rises(rise)
+            plans = {r: self.plan_candidate(ref, r, start, at_s) for r in rises}
+            return interpolated(plans, rise)
+        return self.plan_candidate(ref, rise, start, at_s)
+
+    def plan_candidate(self, ref: StepReference, rise: float, start=None, at_s=None):
+        """The late-reveal step onto the stair of `rise` (as :meth:`plan_reveal`
+        without candidates); None, with a warning, when it cannot be had."""
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
         try:
             return self.library.reveal(
@@ -275,6 +299,18 @@ class StepPlanner:
             )
             self._failed("reveal", ref.gait.height, rise, exc)
             return None
+
+    def candidate_rises(self, rise: float | None = None) -> tuple[float, ...]:
+        """The grid of candidate rises (spacing ``config.spacing``, within the
+        library's range), or the one or two around `rise`."""
+        spacing, top = self.config.spacing, max(self.library.heights)
+        n = int(np.floor(top / spacing + 1e-9))
+        grid = [round(k * spacing, 12) for k in range(-n, n + 1)]
+        if rise is None:
+            return tuple(grid)
+        below = [r for r in grid if r <= rise + _SAME_RISE] or [grid[0]]
+        above = [r for r in grid if r >= rise - _SAME_RISE] or [grid[-1]]
+        return tuple(sorted({below[-1], above[0]}))
 
     def reveal_reference(
         self, step: int, ref: StepReference, gait, k: int, restart_phase: bool, plan_s=0.0
@@ -316,43 +352,24 @@ class StepPlanner:
             step, ref, gait, k, measured is not None, time.perf_counter() - t0
         )
 
-    # ------------------------------------------------------------ predictions
-    def predicted_start(self, plant, x: np.ndarray, ref: StepReference, k_ref: int):
-        """(state after the impact, stance frame; shift [m]) predicted before the
-        touchdown: the reference's touchdown state corrected by the present tracking
-        error (in the stance coordinates, so that the stance toe stays pinned), through
-        the impact map; the shift from the predicted touchdown point."""
-        x_minus = self._corrected(ref, ref.samples, x, k_ref, plant.stance_toe)
-        toe = np.array(self.walker.p_swing(x_minus[:NQ])).ravel() + plant.stance_toe
-        x_plus = reset_map(self.walker, x_minus)[0]
-        planned = plant.staircase.landing_point(plant.step_index)[0]
-        shift = float(toe[0] - planned)
-        if not abs(shift) < self._options.nose_setback:
-            shift = 0.0  # a prediction that far off is no plan's start: plan the nominal one
-        return x_plus, shift
+    # ------------------------------------------------------------ reveal nodes
+    def reveal_node_sample(self) -> int:
+        """Reference sample of the node a late reveal is planned from when planned at
+        the reveal (the last node at or before T - preview)."""
+        opts = self._options
+        node = reveal_node(self.config.preview_s, opts)
+        return int(round(node * opts.duration / (opts.nodes - 1) / self.config.dt))
 
-    def predicted_reveal_start(self, x, ref: StepReference, k_ref: int, ahead: int, toe):
-        """(node time [s], state there, stance frame) for a reveal planned now that
-        takes effect `ahead` samples later: the first collocation node at or after
-        then, the reference's state there corrected by the present tracking error.
+    def first_node_after(self, k: int) -> tuple[float, int] | None:
+        """(time [s], reference sample) of the first collocation node at or after
+        reference sample k: where a reveal that takes effect then is planned from.
         None when the step has no node left for a late reveal."""
         dt, opts = self.config.dt, self._options
         h = opts.duration / (opts.nodes - 1)
-        node = int(np.ceil((k_ref + ahead) * dt / h - 1e-9))
+        node = int(np.ceil(k * dt / h - 1e-9))
         if not 1 <= node <= opts.nodes - 3:
             return None
-        k_node = int(round(node * h / dt))
-        return node * h, self._corrected(ref, k_node, x, k_ref, toe)
-
-    def _corrected(self, ref: StepReference, k: int, x, k_now: int, toe) -> np.ndarray:
-        """(14,) stance frame: the reference's state at sample k plus the walker's
-        present error, added in the stance coordinates and rebuilt with the toe pinned."""
-        T = ref.samples
-        x_now = stance_frame(np.asarray(x, float), toe)
-        x_ref_now = stance_frame(ref.x_ref[:, min(k_now, T)], ref.toe)
-        x_ref_k = stance_frame(ref.x_ref[:, min(k, T)], ref.toe)
-        x_r = x_ref_k[REDUCED] + (x_now[REDUCED] - x_ref_now[REDUCED])
-        return np.array(self._to_full(x_r)).ravel()
+        return node * h, int(round(node * h / dt))
 
     # ------------------------------------------------------------ plans
     def _planned(self, previous: float, rise: float, start, solve: bool) -> Gait | None:

@@ -70,8 +70,9 @@ def plan_metrics(clock) -> dict:
         "plant_paused_s": clock.paused_s,
         "plans": len(clock.records),
         "plans_late": clock.late,
+        "plan_log": [r.as_row() for r in clock.records],  # the last step's too
     }
-    for kind in ("step", "reveal"):
+    for kind in ("step", "reveal", "candidates"):
         wall = [r.wall_s for r in clock.records if r.kind == kind]
         out[f"plan_{kind}_s_median"] = float(np.median(wall)) if wall else None
         out[f"plan_{kind}_s_max"] = float(np.max(wall)) if wall else None

@@ -76,10 +76,10 @@ class _Climb:
         self.config = config
         self.planner = StepPlanner(config, library, walker)  # refuses a bad preview
         self.clock = PlanClock(config.realtime)
-        self.schedule = PlanSchedule(self.planner, self.clock, walker)
         self.stairs = Staircase.from_rises(list(config.rises), tread=config.tread)
         self.plant = HybridPlant.perturbed(walker, self.stairs, config, limits.U_MAX)
         self.ctl = _controller(config, walker, self.planner)
+        self.schedule = PlanSchedule(self.planner, self.clock, self.ctl, self.plant)
         self.model_error = ModelErrorEstimate(self.ctl, config.model_error_gain)
         self.xs = [self.planner.start_state()]
         self.us: list[np.ndarray] = []

@@ -19,10 +19,13 @@ from __future__ import annotations
 import numpy as np
 
 from .clock import Pending, PlanClock
-from .planner import StepPlanner, StepReference
+from .planner import StepPlanner, StepReference, interpolated
+from .predict import ClosedLoopPredictor
 
 __all__ = ["PlanSchedule"]
 
+PREDICTION_SLACK = 40
+"""periods a prediction may run past the reference's schedule (a walker late on it)"""
 REQUEST_MARGIN_S = 0.05
 """[s] a step's plan is requested this much before its deadline would end at the
 predicted touchdown (a walker may come down a few samples early)"""
@@ -31,11 +34,14 @@ predicted touchdown (a walker may come down a few samples early)"""
 class PlanSchedule:
     """The plans of one climb on the clock."""
 
-    def __init__(self, planner: StepPlanner, clock: PlanClock, walker):
-        self.planner, self.clock, self.walker = planner, clock, walker
+    def __init__(self, planner: StepPlanner, clock: PlanClock, ctl, plant):
+        self.planner, self.clock, self.ctl = planner, clock, ctl
         self.config = planner.config
+        self.predictor = ClosedLoopPredictor(plant, self.config.phase_indexing)
         self.reveal: Pending | None = None
         self.step_plan: Pending | None = None
+        self.candidates: Pending | None = None
+        """the late-reveal steps planned for the candidate rises (real time)"""
 
     # ------------------------------------------------------------ each sample
     def due(
@@ -44,12 +50,16 @@ class PlanSchedule:
         """Request what is due at sample k of step `step`; the reference that takes
         effect now, if one does."""
         now = plant.time
+        if self._speculates(ref):
+            self._maybe_request_candidates(step, k, k_ref, ref, x, plant)
         if k == ref.reveal_sample and self.reveal is None:
-            self.reveal = self._request_reveal(step, k, k_ref, ref, x, plant)
+            self.reveal = self._from_candidates(step, k, ref, now)
+            if self.reveal is None:
+                self.reveal = self._request_reveal(step, k, k_ref, ref, x, plant)
         if self.reveal is not None and self.reveal.ready(now):
             return self._reveal_reference(step, k, ref)
         if self.config.realtime:
-            self._maybe_request_step(step, k_ref, ref, x, plant)
+            self._maybe_request_step(step, k, k_ref, ref, x, plant)
             pending = self.step_plan
             if pending is not None and pending.payload["step"] == step and pending.ready(now):
                 return self._swap_in(pending, ref)
@@ -57,7 +67,7 @@ class PlanSchedule:
 
     def at_touchdown(self, step: int, x: np.ndarray, ref: StepReference, plant):
         """The reference of step `step`, which begins at this touchdown."""
-        self.reveal = None
+        self.reveal = self.candidates = None
         if not self.config.realtime:
             replans = self.config.replans
             start = self.planner.measured_start(plant, x) if replans else ref.next_start()
@@ -79,6 +89,63 @@ class PlanSchedule:
         fallback = self.planner.plan_step(step, None, solve=False)
         return self.planner.step_reference(fallback, plant.stance_toe)
 
+    # ------------------------------------------------------------ candidates
+    def _speculates(self, ref: StepReference) -> bool:
+        """Whether this step's late reveal is planned ahead for candidate rises."""
+        cfg = self.config
+        return (
+            cfg.realtime
+            and cfg.spacing > 0
+            and ref.reveal_sample is not None
+            and ref.gait is not None
+            and cfg.transition_gaits
+        )
+
+    def _maybe_request_candidates(self, step, k, k_ref, ref, x, plant) -> None:
+        """Plan the reveal for every candidate rise, from the state predicted at its
+        node, early enough that all of them are in by the reveal (one planner runs
+        them in turn: the deadline is the reveal deadline per candidate)."""
+        cfg, planner = self.config, self.planner
+        if self.candidates is not None and self.candidates.payload["ref"] is ref:
+            return
+        rises = planner.candidate_rises()
+        budget = len(rises) * cfg.reveal_deadline_s
+        lead = int(np.ceil((budget + REQUEST_MARGIN_S) / cfg.dt))
+        if ref.reveal_sample - k > lead:
+            return
+        deadline = min(budget, (ref.reveal_sample - k) * cfg.dt)
+        k_node = planner.reveal_node_sample()
+        limit = max(k_node - k_ref, 0) + PREDICTION_SLACK
+
+        def plans():
+            predicted = self.predictor.to_sample(self.ctl, plant, x, ref, k, k_ref, k_node, limit)
+            start = None if predicted is None else predicted.x
+            if start is None and cfg.replans:
+                return None  # no prediction: the reveal falls back to its own plan
+            return {r: planner.plan_candidate(ref, r, start) for r in rises}
+
+        pending = self.clock.request("candidates", step, plant.time, deadline, plans)
+        pending.payload.update(step=step, ref=ref)
+        self.candidates = pending
+
+    def _from_candidates(self, step: int, k: int, ref: StepReference, now: float):
+        """The reveal interpolated from the candidates around the true rise, in effect
+        at once; None when they are not in, are for another reference, or failed."""
+        pending = self.candidates
+        if pending is None or pending.payload["ref"] is not ref or not pending.ready(now):
+            return None
+        if not pending.usable:
+            return None
+        rise = self.config.rises[step]
+        plans = {r: pending.value.get(r) for r in self.planner.candidate_rises(rise)}
+        gait = interpolated(plans, rise)
+        if gait is None:
+            return None
+        pending.record.applied = True
+        instant = self.clock.instant("reveal", step, now, gait)
+        instant.payload.update(step=step, k=k, restart_phase=False)
+        return instant
+
     # ------------------------------------------------------------ reveals
     def _request_reveal(self, step, k, k_ref, ref, x, plant) -> Pending:
         rise, cfg = self.config.rises[step], self.config
@@ -90,20 +157,31 @@ class PlanSchedule:
             pending.payload.update(k=k, restart_phase=measured is not None)
             return pending
         ahead = int(round(cfg.reveal_deadline_s / cfg.dt))
-        node = self.planner.predicted_reveal_start(x, ref, k_ref, ahead, plant.stance_toe)
+        node = self.planner.first_node_after(k_ref + ahead)
+        work, to_node = None, ahead
         if node is None:  # no node left after the deadline: the fallback at its time
-            work = None
-            start = None
             self.planner.failures.append(
                 {"kind": "reveal", "step": step, "reason": "no collocation node after the deadline"}
             )
         else:
-            at_s, predicted = node
-            start = predicted if cfg.replans else None
-            work = {"ref": ref, "rise": rise, "start": start, "at_s": at_s}
+            at_s, k_node = node
+            to_node = max(ahead, k_node - k_ref)
+            work = {"ref": ref, "rise": rise, "at_s": at_s}
+            if cfg.replans:
+                limit = to_node + PREDICTION_SLACK
+                work["predict"] = lambda: self.predictor.to_sample(
+                    self.ctl, plant, x, ref, k, k_ref, k_node, limit
+                )
         pending = self._request("reveal", step, plant.time, cfg.reveal_deadline_s, **(work or {}))
         pending.record.failed = pending.record.failed or work is None
-        pending.payload.update(k=k + ahead, restart_phase=start is not None)
+        predicted = pending.payload.get("prediction")
+        if predicted is not None:
+            to_node = max(ahead, predicted.samples)
+        # in effect when the walker reaches the node it was planned from (the first
+        # after the deadline), not before: the walked reference holds until there, and
+        # the phase is found by the hip from then on, not jumped to the node
+        pending.effect_s = max(pending.effect_s, plant.time + to_node * cfg.dt)
+        pending.payload.update(k=k + to_node, restart_phase=False)
         return pending
 
     def _reveal_reference(self, step: int, k: int, ref: StepReference) -> StepReference:
@@ -114,21 +192,25 @@ class PlanSchedule:
         )
 
     # ------------------------------------------------------------ steps
-    def _maybe_request_step(self, step, k_ref, ref, x, plant) -> None:
+    def _maybe_request_step(self, step, k_, k_ref, ref, x, plant) -> None:
         cfg = self.config
         nxt = step + 1
         if nxt >= len(cfg.rises) or not ref.known or self.reveal is not None:
             return  # the last step, or its rise not in yet: the plan would build on it
         if self.step_plan is not None and self.step_plan.payload["step"] == nxt:
             return
+        if self.candidates is not None and not self.candidates.ready(plant.time):
+            return  # the planner is busy with them
         lead = int(round((cfg.step_deadline_s + REQUEST_MARGIN_S) / cfg.dt))
         if ref.samples - k_ref > lead:
             return
+        work = {"start": ref.next_start()}
         if cfg.replans:
-            start = self.planner.predicted_start(plant, x, ref, k_ref)
-        else:
-            start = ref.next_start()
-        self.step_plan = self._request("step", nxt, plant.time, cfg.step_deadline_s, start=start)
+            limit = ref.samples - k_ref + PREDICTION_SLACK
+            work["predict"] = lambda: self.predictor.to_touchdown(
+                self.ctl, plant, x, ref, k_, k_ref, limit
+            )
+        self.step_plan = self._request("step", nxt, plant.time, cfg.step_deadline_s, **work)
 
     def _swap_in(self, pending: Pending, ref: StepReference) -> StepReference | None:
         """A step's plan that arrived after its touchdown replaces the fallback."""
@@ -142,22 +224,40 @@ class PlanSchedule:
 
     # ------------------------------------------------------------ the clock
     def _request(self, kind: str, step: int, now: float, deadline: float, **work) -> Pending:
-        """A plan on the clock; a failure inside it is recorded (the fallback is used)."""
+        """A plan on the clock; a failure inside it is recorded (the fallback is used).
+        ``work["predict"]``, when given, runs inside the plan (its time is the plan's)
+        and gives the state the plan starts from."""
         failures = len(self.planner.failures)
-        pending = self.clock.request(kind, step, now, deadline, self._work(kind, step, work))
+        payload: dict = {"step": step}
+        pending = self.clock.request(
+            kind, step, now, deadline, self._work(kind, step, work, payload)
+        )
         pending.record.failed = len(self.planner.failures) > failures
-        pending.payload["step"] = step
+        pending.payload.update(payload)
         return pending
 
-    def _work(self, kind: str, step: int, work: dict):
+    def _work(self, kind: str, step: int, work: dict, payload: dict):
         planner = self.planner
+
+        def start():
+            """The plan's start: predicted (recorded in the payload), else as given."""
+            if "predict" not in work:
+                return work.get("start")
+            predicted = payload["prediction"] = work["predict"]()
+            if predicted is None:
+                planner.failures.append(
+                    {"kind": kind, "step": step, "reason": "the prediction failed or ran out"}
+                )
+                return work.get("start") if kind == "step" else None
+            return (predicted.x, predicted.shift) if kind == "step" else predicted.x
+
         if kind == "step":
-            return lambda: planner.plan_step(step, work.get("start"))
+            return lambda: planner.plan_step(step, start())
         if not work:
             return lambda: None
-        return lambda: planner.plan_reveal(
-            work["ref"], work["rise"], work.get("start"), work.get("at_s")
-        )
+        # in real time the reveal planned once the rise is known is for that rise alone
+        plan = planner.plan_candidate if self.config.realtime else planner.plan_reveal
+        return lambda: plan(work["ref"], work["rise"], start(), work.get("at_s"))
 
 
 def _stance(x: np.ndarray, plant) -> np.ndarray:

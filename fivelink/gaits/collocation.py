@@ -36,6 +36,10 @@ ACC_SCALE = 10.0
 # Pivot ordering and scaling of MUMPS: its default scaling costs more than the whole
 # rest of an iteration on this KKT system; METIS ordering with no scaling is 3x faster.
 MUMPS_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0, "mumps_pivot_order": 5}
+# plans against a deadline: MUMPS's AMF ordering factors these KKT systems 10-15 %
+# faster than METIS (the same iterates to 1e-12; the library keeps METIS, so that its
+# rebuilds reproduce it bit for bit)
+FAST_MUMPS_OPTIONS = {"mumps_pivot_order": 2}
 # IPOPT from a good initial point (a plan warm-started from a stored step): a small
 # initial barrier and small bound pushes keep it near that point (half the iterations)
 WARM_START_OPTIONS = {
@@ -227,7 +231,7 @@ class StepNLP(ABC):
             "sb": "yes",
             "linear_solver": "mumps",
             **MUMPS_OPTIONS,
-            **(WARM_START_OPTIONS if self._warm_start else {}),
+            **(WARM_START_OPTIONS | FAST_MUMPS_OPTIONS if self._warm_start else {}),
         }
         nlp = {"x": w, "p": params, "f": cost, "g": g}
         self.solver = ca.nlpsol(

@@ -22,7 +22,7 @@ from ..robot.coordinates import NU, NX
 from ..world.staircase import NOSE_SETBACK, STEP_LENGTH
 from .bezier import bezier, fit_bezier, hermite_basis
 
-__all__ = ["Gait", "GaitOptions", "blend_gaits", "MAX_SAMPLES"]
+__all__ = ["Gait", "GaitOptions", "blend_gaits", "interpolate_plans", "MAX_SAMPLES"]
 
 MAX_SAMPLES = 1_000_000
 """most samples a gait is sampled at (a 1 s step at 1 us)"""
@@ -340,6 +340,37 @@ def blend_gaits(first: Gait, second: Gait, weight) -> Gait:
         bezier=fit_bezier(joints, s_fit, M),
         meta={"status": "blend"},
     )
+
+
+def interpolate_plans(first: Gait, second: Gait, weight: float, height: float) -> Gait:
+    """The plan (1 - w) first + w second of two plans of one problem for two rises
+    (the same nodes; their node times may differ, as a late-reveal step's free
+    duration does): node times, states, torques, slopes, forces, Bezier coefficients
+    and the reset state blended node by node, for the rise `height` [m] between
+    theirs. Not a solution of the dynamics (it meets them to second order in the rise
+    difference); the feedback absorbs the rest."""
+    if first.nodes != second.nodes or first.bezier.shape != second.bezier.shape:
+        raise StateError(
+            f"interpolate_plans needs two plans of one problem; got {first.nodes} and "
+            f"{second.nodes} nodes, Bezier {first.bezier.shape} and {second.bezier.shape}"
+        )
+    w = float(weight)
+    if not 0.0 <= w <= 1.0:
+        raise StateError(f"weight is {weight!r}; it must be in [0, 1]")
+
+    def mix(a, b):
+        return (1 - w) * np.asarray(a, float) + w * np.asarray(b, float)
+
+    meta = {k: v for k, v in second.meta.items() if k not in ("status", "iterations", "solve_s")}
+    for key in ("reset_state", "reset_error", "shift_m", "cost", "reveal_s", "bezier_start_s"):
+        if key in first.meta and key in second.meta:
+            meta[key] = mix(first.meta[key], second.meta[key]).tolist()
+            if np.ndim(meta[key]) == 0:
+                meta[key] = float(meta[key])
+    meta.update(status="interpolated", from_plans=[first.height, second.height], weight=w)
+    names = ("t", "x", "u", "x_mid", "u_mid", "dx", "lam", "bezier")
+    fields = {name: mix(getattr(first, name), getattr(second, name)) for name in names}
+    return Gait(height=height, meta=meta, **fields)
 
 
 def transition_guess(before: Gait, after: Gait) -> Gait:

@@ -237,6 +237,38 @@ class HybridPlant:
         self.stance_toe_samples.append(self.stance_toe.copy())
         return x
 
+    def nominal_model(self, substeps: int | None = None) -> HybridPlant:
+        """A plant of the controller's model for predictions: the walker's own
+        dynamics (no mass or input scale), no input noise, the same staircase, period,
+        torque bounds and failure limits; ``substeps`` (default: this plant's) may be
+        fewer for a cheap prediction. Its state follows a plant with :meth:`follow`."""
+        return HybridPlant(
+            self.walker,
+            self.dt,
+            self.staircase,
+            substeps=self.substeps if substeps is None else substeps,
+            u_min=self.u_min,
+            u_max=self.u_max,
+            limits=self.limits,
+        )
+
+    def follow(self, plant: HybridPlant) -> None:
+        """Take over the discrete state of `plant` (time, stance toe and leg, step,
+        the touchdown guard's arming), with a fresh record of events and failures:
+        this plant then runs on from where `plant` is."""
+        self.time, self._periods = plant.time, plant._periods
+        self.stance_toe = plant.stance_toe.copy()
+        self.stance_is_right_physical = plant.stance_is_right_physical
+        self.step_index = plant.step_index
+        self._stance_start, self._swing_start_z = plant._stance_start, plant._swing_start_z
+        self._armed = plant._armed
+        self._stance_min_lam, self._stance_max_ratio = math.inf, 0.0
+        self.events, self.last_event, self.failure = [], None, None
+        self.min_normal_force, self.max_friction_ratio = math.inf, 0.0
+        self.max_stance_toe_drift = 0.0
+        self.stance_is_right_samples = [self.stance_is_right_physical]
+        self.stance_toe_samples = [self.stance_toe.copy()]
+
     def stop_on_failure(self, x, k) -> str | None:
         """``stop`` hook of nmpc.simulate: the failure cause, None while running."""
         return None if self.failure is None else self.failure.cause

@@ -64,3 +64,58 @@ def test_a_late_plan_is_not_applied(monkeypatch):
     assert plans and m["plans_late"] == len(plans) == m["plans"]
     assert not any(p["applied"] or p["on_time"] for p in plans)
     assert all(p["wall_s"] > p["deadline_s"] for p in plans)
+
+
+class _InstantExecutor(InlineExecutor):
+    """Runs the work and charges nothing: the plans' timing out of the picture."""
+
+    def submit(self, work):
+        return work(), 0.0
+
+
+PREVIEW_RISES = (0.041, -0.069, -0.138)  # off the candidate grid: every reveal interpolates
+
+
+@pytest.fixture
+def instant_plans(monkeypatch):
+    monkeypatch.setattr(clock_module, "InlineExecutor", _InstantExecutor)
+
+
+def test_prediction_on_the_exact_model_is_the_walk(instant_plans, monkeypatch):
+    """On the nominal plant the closed loop run ahead on the model is the walk itself:
+    the state each plan is made from equals the walker's state when the plan takes
+    effect, to the integration's difference (4 RK4 substeps per period against the
+    plant's 10: below 1e-5 in every coordinate over a step)."""
+    from fivelink.climb import schedule
+    from fivelink.robot.coordinates import stance_frame
+
+    gaps = []
+    original = schedule.PlanSchedule.at_touchdown
+
+    def at_touchdown(self, step, x, ref, plant):
+        new = original(self, step, x, ref, plant)
+        if new.gait is not None and "start_error" in new.gait.meta:
+            gaps.append(np.abs(stance_frame(x, plant.stance_toe) - new.gait.x[:, 0]).max())
+        return new
+
+    monkeypatch.setattr(schedule.PlanSchedule, "at_touchdown", at_touchdown)
+    config = ClimbConfig(rises=PREVIEW_RISES, preview_s=0.3, planning="realtime")
+    m = climb(config).metrics
+    assert m["steps_completed"] == len(PREVIEW_RISES) and m["failure"] is None
+    assert len(gaps) == len(PREVIEW_RISES) - 1  # every step after the first planned ahead
+    assert max(gaps) < 1e-5
+
+
+def test_reveals_interpolate_plans_made_before_the_rise_is_known(instant_plans):
+    """With candidates (real time's default), each reveal takes effect at the reveal
+    itself, interpolated from the late-reveal steps of the two candidate rises around
+    the true one, planned beforehand: no reveal waits for a deadline."""
+    config = ClimbConfig(rises=PREVIEW_RISES, preview_s=0.3, planning="realtime")
+    result = climb(config)
+    log = result.metrics["plan_log"]
+    batches = [p for p in log if p["kind"] == "candidates"]
+    reveals = [p for p in log if p["kind"] == "reveal"]
+    assert len(batches) == len(reveals) == len(PREVIEW_RISES) - 1
+    assert all(p["applied"] for p in batches + reveals)
+    assert all(p["deadline_s"] == 0.0 for p in reveals)
+    assert result.metrics["failure"] is None

@@ -361,3 +361,26 @@ def test_impossible_height_raises_gait_error(walker):
         optimize_gait(walker, 1.5, initial=LIBRARY.get(0.2, "up"))
     assert "+1.500" in str(err.value)
     assert err.value.iterations > 0
+
+
+def test_interpolate_plans_runs_from_one_plan_to_the_other():
+    """Weight 0 and 1 give the two plans back; in between every field is the
+    node-wise blend (node times included, still increasing); plans of different
+    problems are refused."""
+    from fivelink.gaits.gait import interpolate_plans
+    from fivelink.gaits.library import default_library
+
+    lib = default_library()
+    a, b = lib.transition(0.10, 0.05), lib.transition(0.10, 0.06)
+    for w, want in ((0.0, a), (1.0, b)):
+        got = interpolate_plans(a, b, w, want.height)
+        np.testing.assert_array_equal(got.x, want.x)
+        np.testing.assert_array_equal(got.bezier, want.bezier)
+    mid = interpolate_plans(a, b, 0.25, 0.0525)
+    np.testing.assert_allclose(mid.x, 0.75 * a.x + 0.25 * b.x)
+    np.testing.assert_allclose(mid.t, 0.75 * a.t + 0.25 * b.t)
+    assert mid.height == 0.0525 and np.all(np.diff(mid.t) > 0)
+    with pytest.raises(StateError, match="weight"):
+        interpolate_plans(a, b, 1.5, 0.05)
+    with pytest.raises(StateError, match="one problem"):
+        interpolate_plans(a, lib.get(0.05, "up"), 0.5, 0.05)

@@ -1,0 +1,91 @@
+"""Where the walker will be when a plan takes effect: the closed loop run ahead on the
+controller's model.
+
+A plan made in real time starts from a state the walker has not reached yet: the state
+at the collocation node a reveal is planned from, or the state after the next impact
+for a step's plan. Both come from running the closed loop forward from the present
+state: a shadow of the controller (its own warm start, counters and reference; the
+real one is untouched) tracking the same reference on the plant's nominal model (no
+mass or input scale, no noise), through the touchdown for a step's plan. The model's
+error is the prediction's error; the feedback after the plan takes effect corrects it.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..plant.hybrid import HybridPlant
+from ..robot.coordinates import stance_frame
+from .planner import StepReference
+
+__all__ = ["Prediction", "ClosedLoopPredictor", "PREDICTION_SUBSTEPS"]
+
+PREDICTION_SUBSTEPS = 4
+"""RK4 substeps per control period of the prediction's model (the plant takes 10; 4
+change the predicted state by < 1e-6 over a step, for under half the cost)"""
+
+
+@dataclass
+class Prediction:
+    """The closed loop run ahead."""
+
+    x: np.ndarray
+    """(14,) the predicted state, stance frame (after the impact at a touchdown)"""
+    samples: int
+    """control periods run ahead"""
+    k_ref: int
+    """reference sample the walker is predicted to track then"""
+    shift: float = 0.0
+    """[m] at a touchdown: how far past its planned landing point the toe came down"""
+    touchdown: bool = False
+
+
+class ClosedLoopPredictor:
+    """Runs the closed loop ahead on a nominal model of a plant."""
+
+    def __init__(self, plant: HybridPlant, phase_indexing: bool = True):
+        self.model = plant.nominal_model(PREDICTION_SUBSTEPS)
+        self.phase_indexing = phase_indexing
+
+    def to_sample(
+        self, ctl, plant, x, ref: StepReference, k: int, k_ref: int, k_target: int, limit: int
+    ):
+        """From state x at sample k of the step (reference sample k_ref tracked at the
+        sample before): the state when the walker reaches reference sample k_target, at
+        most `limit` periods ahead; None if it touches down or fails first."""
+        return self._run(ctl, plant, x, ref, k, k_ref, limit, k_target)
+
+    def to_touchdown(self, ctl, plant, x, ref: StepReference, k: int, k_ref: int, limit: int):
+        """As :meth:`to_sample`, the state after the next impact; None when the model
+        fails first or has no touchdown within `limit` periods."""
+        return self._run(ctl, plant, x, ref, k, k_ref, limit, None)
+
+    def _run(self, ctl, plant, x, ref, k, k_ref, limit, k_target) -> Prediction | None:
+        # a shallow copy: every attribute a solve changes is rebound, not mutated, so
+        # the shadow's warm start and counters are its own and the real controller's stay
+        shadow = copy.copy(ctl)
+        model = self.model
+        model.follow(plant)
+        x = np.asarray(x, float).copy()
+        for n in range(1, limit + 1):
+            if self.phase_indexing:  # as the climb's loop tracks the reference
+                k_ref = ref.phase_index(x, k_ref, model.stance_toe)
+            else:
+                k_ref = k + n - 1
+            u = model.applied_input(shadow.step(x, k_ref).u0)
+            x = model.step(x, u)
+            if model.failure is not None:
+                return None
+            if model.last_event is not None:
+                if k_target is not None:
+                    return None
+                event = model.last_event
+                planned = model.staircase.landing_point(event.step)[0]
+                shift = float(event.toe[0] - planned)
+                return Prediction(stance_frame(x, model.stance_toe), n, k_ref, shift, True)
+            if k_target is not None and k_ref >= k_target:
+                return Prediction(stance_frame(x, model.stance_toe), n, k_ref)
+        return None
