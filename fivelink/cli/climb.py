@@ -75,6 +75,7 @@ def _config(args: argparse.Namespace):
         planning=args.planning,
         reveal_deadline_s=args.reveal_deadline,
         step_deadline_s=args.step_deadline,
+        candidate_spacing=args.candidate_spacing,
         **run_settings(args),
     )
 
@@ -203,6 +204,14 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         type=finite_float,
         default=0.20,
         help="[s] deadline of a step's plan in real time",
+    )
+    p.add_argument(
+        "--candidate-spacing",
+        type=finite_float,
+        default=None,
+        help="[m] plan late reveals for candidate rises this far apart (in real time "
+        "before the rise is known) and interpolate; 0: plan the true rise once known "
+        "(default: 0.1 in real time, 0 offline)",
     )
 
 

@@ -301,11 +301,12 @@ class StepPlanner:
             return None
 
     def candidate_rises(self, rise: float | None = None) -> tuple[float, ...]:
-        """The grid of candidate rises (spacing ``config.spacing``, within the
-        library's range), or the one or two around `rise`."""
+        """The grid of candidate rises (the multiples of ``config.spacing`` within the
+        library's range, and its ends), or the one or two around `rise`."""
         spacing, top = self.config.spacing, max(self.library.heights)
         n = int(np.floor(top / spacing + 1e-9))
-        grid = [round(k * spacing, 12) for k in range(-n, n + 1)]
+        # the range's ends too, so that every rise the library takes is bracketed
+        grid = sorted({round(k * spacing, 12) for k in range(-n, n + 1)} | {-top, top})
         if rise is None:
             return tuple(grid)
         below = [r for r in grid if r <= rise + _SAME_RISE] or [grid[0]]
