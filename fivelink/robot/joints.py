@@ -129,29 +129,13 @@ class JointModel:
 
     def integrate(self, qj: ca.SX, vj: ca.SX) -> ca.SX:
         """The configuration reached from qj (nq,) with velocity vj (nv,) in unit time."""
-        k = self.kind
-        if k == "revolute_unbounded":
-            return lie.so2_integrate(qj, vj)
-        if k == "free_flyer":
-            return lie.se3_integrate(qj, vj)
-        if k == "spherical":
-            return lie.so3_integrate(qj, vj)
-        if k == "planar":
-            return lie.se2_integrate(qj, vj)
-        return qj + vj
+        group = _LIE_GROUPS.get(self.kind)
+        return group[0](qj, vj) if group else qj + vj
 
     def difference(self, q0: ca.SX, q1: ca.SX) -> ca.SX:
         """The velocity (nv,) that moves q0 to q1 in unit time: q1 = integrate(q0, .)."""
-        k = self.kind
-        if k == "revolute_unbounded":
-            return lie.so2_difference(q0, q1)
-        if k == "free_flyer":
-            return lie.se3_difference(q0, q1)
-        if k == "spherical":
-            return lie.so3_difference(q0, q1)
-        if k == "planar":
-            return lie.se2_difference(q0, q1)
-        return q1 - q0
+        group = _LIE_GROUPS.get(self.kind)
+        return group[1](q0, q1) if group else q1 - q0
 
     def neutral(self) -> np.ndarray:
         """Pinocchio's neutral configuration (nq,)."""
@@ -212,3 +196,12 @@ def joint_from_pinocchio(model: pin.Model, jid: int) -> JointModel:
         axis = axis / np.linalg.norm(axis)
         axis = np.where(np.abs(axis) < ZERO_TOL, 0.0, axis)
     return JointModel(name, kind, axis, nq, nv, _subspace(kind, axis))
+
+
+_LIE_GROUPS = {
+    "revolute_unbounded": (lie.so2_integrate, lie.so2_difference),
+    "free_flyer": (lie.se3_integrate, lie.se3_difference),
+    "spherical": (lie.so3_integrate, lie.so3_difference),
+    "planar": (lie.se2_integrate, lie.se2_difference),
+}
+"""(integrate, difference) of the joints whose configuration is not a vector space"""

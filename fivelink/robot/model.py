@@ -79,12 +79,17 @@ _INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
 def _number(element: ET.Element, key: str, what: str, path: Path) -> float:
     text = element.get(key)
+    return _finite(text, f"{what} in '{path}' has {key}={text!r}")
+
+
+def _finite(text, where: str) -> float:
+    """The number a URDF attribute's text reads as; ModelError starting with `where`."""
     try:
         value = float(text)
     except (TypeError, ValueError):
         value = float("nan")
     if not np.isfinite(value):
-        raise ModelError(f"{what} in '{path}' has {key}={text!r}; it must be a finite number")
+        raise ModelError(f"{where}; it must be a finite number")
     return value
 
 
@@ -191,13 +196,7 @@ def _transmissions(root: ET.Element) -> dict[str, tuple[float, float]]:
 
 
 def _value(text: str, what: str, key: str) -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        value = float("nan")
-    if not np.isfinite(value):
-        raise ModelError(f"{what}: {key} {text!r}; it must be a finite number")
-    return value
+    return _finite(text, f"{what}: {key} {text!r}")
 
 
 class CheckedFunction(ca.Function):
