@@ -27,12 +27,14 @@ import stat
 import subprocess
 import tempfile
 import time
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
 
 from .errors import CodegenError, CompilerNotFound
+from .solver_stats import StatsReader, instrument
 
 __all__ = ["CompiledFunction", "compile_solver", "cache_dir", "find_compiler", "casadi_dirs"]
 
@@ -42,7 +44,8 @@ _FORMAT = 1  # bump when the entry layout changes
 
 @dataclass
 class CompiledFunction:
-    """A loaded library and what it cost. ``function`` is the casadi.external."""
+    """A loaded library and what it cost. ``function`` is the casadi.external of the
+    first function, ``functions`` those of all the functions generated into it."""
 
     function: ca.Function
     library: Path  # the shared library [file]
@@ -51,6 +54,18 @@ class CompiledFunction:
     load_s: float  # time to find, verify and load the library [s]
     cache_hit: bool
     key: str  # SHA-256 of the entry
+    functions: list = field(default_factory=list)
+    solver: str | None = None  # the nlpsol plugin whose last solve ``solver_stats`` reads
+    _stats: StatsReader | None = field(default=None, repr=False)
+
+    def solver_stats(self) -> dict | None:
+        """Iterations, status and timings of the last solve of a generated nlpsol in
+        this library (see :mod:`codegen.solver_stats`); None when not recorded."""
+        if self.solver is None:
+            return None
+        if self._stats is None:
+            self._stats = StatsReader(self.library, self.function.name())
+        return self._stats()
 
 
 def casadi_dirs() -> tuple[Path, Path]:
@@ -117,9 +132,9 @@ def complete_hpipm_options(source: str) -> str:
     def add(match: re.Match) -> str:
         indent, var = match.group(1), match.group(2)
         lines = [match.group(0)]
-        for field, value in _HPIPM_MISSING_DEFAULTS.items():
-            if f"{var}.hpipm_options.{field} =" not in source:
-                lines.append(f"{indent}{var}.hpipm_options.{field} = {value};")
+        for name, value in _HPIPM_MISSING_DEFAULTS.items():
+            if f"{var}.hpipm_options.{name} =" not in source:
+                lines.append(f"{indent}{var}.hpipm_options.{name} = {value};")
         return "\n".join(lines)
 
     return _HPIPM_MODE_LINE.sub(add, source)
@@ -171,8 +186,13 @@ def compile_solver(
     extra_flags: tuple[str, ...] = (),
     timeout_s: float = 900.0,
     cache: Path | None = None,
+    companions: Sequence[ca.Function] = (),
 ) -> CompiledFunction:
     """Generate, compile (or find in the cache), verify and load ``fun`` as C.
+
+    ``companions``: more functions generated into the same library (functions they
+    share with ``fun``, by identity, are generated once). A generated nlpsol gets a
+    record of its last solve (``CompiledFunction.solver_stats``).
 
     Raises CompilerNotFound when there is no compiler and CodegenError when the
     compiler fails (with its message); callers fall back to the in-process function.
@@ -184,12 +204,17 @@ def compile_solver(
     with tempfile.TemporaryDirectory(dir=root, prefix=".gen-") as tmp:
         src_path = Path(tmp) / f"{fun.name()}.c"
         cwd = os.getcwd()
+        funs = [fun, *companions]
         try:  # generate() writes into the working folder
             os.chdir(tmp)
-            fun.generate(src_path.name, {"with_header": False})
+            gen = ca.CodeGenerator(src_path.name, {"with_header": False})
+            for f in funs:
+                gen.add(f)
+            gen.generate()
         finally:
             os.chdir(cwd)
         source = complete_hpipm_options(src_path.read_text())
+        source, solver = instrument(source, fun.name())
         src_path.write_text(source)
         flags = [opt_level, "-fPIC", "-shared", *extra_flags]
         libs = _libraries_for(source)
@@ -210,10 +235,12 @@ def compile_solver(
         t1 = time.perf_counter()
         if not _entry_ok(entry):
             raise CodegenError(f"cache entry {entry} failed its hash check right after building")
-        function = ca.external(fun.name(), str(entry / "lib.so"))
+        loaded = [ca.external(f.name(), str(entry / "lib.so")) for f in funs]
         load_s = time.perf_counter() - t1 + (t1 - t0 if hit else 0.0)
         return CompiledFunction(
-            function=function,
+            function=loaded[0],
+            functions=loaded,
+            solver=solver,
             library=entry / "lib.so",
             source_bytes=len(source.encode()),
             compile_s=compile_s,

@@ -36,7 +36,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .assembly import apply_linear_map as _apply_linear_map
+from .assembly import linear_map as _linear_map
 from .errors import ConfigurationError
+from .stage_nlp import StageNLP
 
 __all__ = ["OCP", "StageDims", "discretize", "INTEGRATORS"]
 
@@ -68,37 +71,6 @@ def discretize(
             k4 = f(xk + h * k3, u)
             xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return ca.Function("F", [x, u], [xk], ["x", "u"], ["x_next"])
-
-
-def _linear_map(M: ca.SX, placeholders: list) -> tuple:
-    """How each nonzero of M (whose entries are c or c * one placeholder entry) is
-    made: (sparsity, source index (-1: constant), coefficient or constant)."""
-    src = ca.vertcat(*[ca.vec(ph) for ph in placeholders])
-    nz = M.nonzeros()
-    nz = ca.vertcat(*nz) if nz else ca.SX(0, 1)
-    Jm = ca.evalf(ca.jacobian(nz, src)) if src.numel() else ca.DM(nz.numel(), 0)
-    const = np.array(ca.evalf(ca.substitute(nz, src, ca.DM.zeros(src.numel())))).reshape(-1)
-    Jm = ca.sparsify(Jm)
-    idx = np.full(nz.numel(), -1, dtype=int)
-    coef = const.copy()
-    rows_T = Jm.T  # column r of Jm.T = row r of Jm
-    colind, row, data = rows_T.sparsity().colind(), rows_T.sparsity().row(), rows_T.nonzeros()
-    for r in range(nz.numel()):
-        start, end = colind[r], colind[r + 1]
-        if end - start > 1 or (end - start == 1 and const[r] != 0.0):
-            raise AssertionError("QP assembly: an entry mixes several sources")
-        if end - start == 1:
-            idx[r], coef[r] = row[start], data[start]
-    return M.sparsity(), idx, coef, src.numel()
-
-
-def _apply_linear_map(spec: tuple, sources: list):
-    """The MX matrix of ``_linear_map`` filled from MX sources."""
-    sparsity, idx, coef, n_src = spec
-    src = ca.vertcat(*[ca.vec(s) for s in sources], ca.MX(1.0))
-    take = np.where(idx >= 0, idx, n_src).tolist()
-    nz = src[take] * ca.DM(coef)
-    return ca.MX(sparsity, nz) if nz.numel() else ca.MX(sparsity)
 
 
 @dataclass(frozen=True)
@@ -623,6 +595,14 @@ class OCP:
         grad = _apply_linear_map(self._grad_map, [gx, gu, gs])
         J = _apply_linear_map(self._J_map, [A, B])
         return H, grad, J, self.g_template(w, p, F)
+
+    @property
+    def stage_nlp(self) -> StageNLP:
+        """The NLP built from per-stage functions (see :mod:`nmpc.stage_nlp`), built on
+        first use."""
+        if getattr(self, "_stage_nlp", None) is None:
+            self._stage_nlp = StageNLP(self)
+        return self._stage_nlp
 
     def nlp(self, compact: bool = False) -> dict:
         """The NLP as a dict for ``casadi.nlpsol`` (x, p, f, g): flattened SX, or with

@@ -3,7 +3,8 @@
 - ``ipopt``: interior point with the exact Hessian of the Lagrangian (the study's
   solver), or limited memory (``hessian="limited-memory"``). Warm starts re-enter with
   the previous primal-dual point, a small initial barrier parameter and
-  ``warm_start_init_point``; the first solve (and any solve after a failure) is cold.
+  ``warm_start_init_point``; a solve with no previous solution (the first, and any
+  after a failure) starts from the reference window with zero multipliers.
 - ``fatrop``: stage-structured interior point (Riccati-based), exact Hessian.
 - ``sqp``: CasADi ``sqpmethod`` with the ``qrqp`` QP solver, exact Hessian; with
   ``rti=True`` one SQP iteration per sample (real-time iteration).
@@ -55,12 +56,13 @@ class RawSolution:
     violation: float | None = None  # largest row / bound violation, when computed
 
 
-def _compile(fun: ca.Function, codegen_options: dict | None):
-    """The generated-C version of ``fun``, or None with a warning that says why."""
+def _compile(fun: ca.Function, codegen_options: dict | None, companions=()):
+    """The generated-C version of ``fun`` (and of ``companions``, in the same
+    library), or None with a warning that says why."""
     from codegen import CodegenError, compile_solver
 
     try:
-        return compile_solver(fun, **(codegen_options or {}))
+        return compile_solver(fun, companions=companions, **(codegen_options or {}))
     except CodegenError as err:
         warnings.warn(
             f"generated C for {fun.name()!r} is not available ({err}); using the in-process solver",
@@ -92,7 +94,6 @@ class _NlpsolBackend(_Backend):
         ocp: OCP,
         plugin: str,
         options: dict,
-        warm_options: dict | None,
         codegen: bool,
         codegen_options: dict | None,
         name: str,
@@ -100,70 +101,99 @@ class _NlpsolBackend(_Backend):
         super().__init__(ocp)
         self.name = name
         self.plugin = plugin
-        tag = f"{name.replace('-', '_')}_N{ocp.N}"
-        self.cold = ca.nlpsol(f"{tag}_cold", plugin, ocp.nlp(), options)
-        self.warm = None
-        if warm_options is not None:
-            self.warm = ca.nlpsol(f"{tag}_warm", plugin, ocp.nlp(), {**options, **warm_options})
-        self._cold_call, self._warm_call = self.cold, self.warm
+        # the per-stage NLP, in process and generated alike (see nmpc.stage_nlp)
+        stage = ocp.stage_nlp
+        approx = options.get(plugin, {}).get("hessian_approximation", "exact")
+        exact = options.get("hessian_approximation", approx) == "exact"
+        options = {**options, **stage.solver_options(plugin, exact)}
+        self.solver = ca.nlpsol(f"{name.replace('-', '_')}_N{ocp.N}", plugin, stage.nlp(), options)
+        self._call = self._in_process  # (a buffer call would leave solver.stats() empty)
         if codegen:
-            # generate from the compact MX form (the flattened SX would make C whose
-            # size grows with N); the in-process solvers stay on the faster SX form
-            compact = {**options, "expand": False}
-            gen = [ca.nlpsol(f"{tag}_cold_c", plugin, ocp.nlp(compact=True), compact)]
-            if warm_options is not None:
-                gen.append(
-                    ca.nlpsol(
-                        f"{tag}_warm_c", plugin, ocp.nlp(compact=True), {**compact, **warm_options}
-                    )
-                )
-            # exact-Hessian code is large (the walker's: minutes at -O2): -O1 unless asked
-            opts = {"opt_level": "-O1", **(codegen_options or {})}
-            compiled = [_compile(s, opts) for s in gen]
-            if all(c is not None for c in compiled):
+            opts = {"opt_level": "-O2", **(codegen_options or {})}
+            compiled = _compile(self.solver, opts)
+            if compiled is not None:
                 self.generated = True
-                self.compile_info = compiled
-                self._cold_call = compiled[0].function
-                if self.warm is not None:
-                    self._warm_call = compiled[1].function
+                self.compile_info = [compiled]
+                self._call = FastCall(compiled.function)
+        self._zeros_w, self._zeros_g = np.zeros(ocp.n_w), np.zeros(ocp.n_g)
+
+    def _in_process(self, *args) -> list[np.ndarray]:
+        sol = self.solver.call(list(args))
+        return [np.array(v, float).reshape(-1) for v in sol]
 
     def solve(self, data: ProblemData) -> RawSolution:
-        use_warm = data.warm and self.warm is not None
-        call = self._warm_call if use_warm else self._cold_call
-        solver = self.warm if use_warm else self.cold
-        args = dict(x0=data.w0, p=data.p, lbx=data.lbx, ubx=data.ubx, lbg=data.lbg, ubg=data.ubg)
-        if data.lam_g0 is not None:
-            args.update(lam_g0=data.lam_g0, lam_x0=data.lam_x0)
-        sol = call(**args)
-        w = np.array(sol["x"]).reshape(-1)
-        out = RawSolution(
-            w=w,
-            lam_g=np.array(sol["lam_g"]).reshape(-1),
-            lam_x=np.array(sol["lam_x"]).reshape(-1),
-            status="",
-            success=False,
-            iterations=-1,
-        )
+        cold = data.lam_g0 is None  # no previous solution: zero multipliers
+        lam_x0 = self._zeros_w if cold else data.lam_x0
+        lam_g0 = self._zeros_g if cold else data.lam_g0
+        # nlpsol inputs (x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0), outputs (x, f, g,
+        # lam_x, lam_g, lam_p)
+        sol = self._call(data.w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg, lam_x0, lam_g0)
+        w = sol[0]
+        out = RawSolution(w=w, lam_g=sol[4], lam_x=sol[3], status="", success=False, iterations=-1)
         if self.generated:
-            viol = self.ocp.constraint_violation(
-                w, data.p, data.lbx, data.ubx, data.lbg, data.ubg
-            )
-            out.violation = viol
-            out.success = bool(np.all(np.isfinite(w)) and viol <= FEAS_TOL)
-            out.status = "solved (checked)" if out.success else f"infeasible point ({viol:.2e})"
+            stats = self.compile_info[0].solver_stats()
+            if stats is None:  # no record of the solver's own verdict: check the point
+                viol = self.ocp.constraint_violation(
+                    w, data.p, data.lbx, data.ubx, data.lbg, data.ubg
+                )
+                out.violation = viol
+                out.success = bool(np.all(np.isfinite(w)) and viol <= FEAS_TOL)
+                out.status = "solved (checked)" if out.success else f"infeasible point ({viol:.2e})"
+                return out
+            status, iterations, info = stats["return_status"], stats["iterations"], stats
         else:
-            stats = solver.stats()
-            out.status = str(stats.get("return_status", "unknown"))
-            out.success = bool(stats.get("success", False))
-            out.iterations = int(stats.get("iter_count", -1))
+            stats = self.solver.stats()
+            status, iterations = stats.get("return_status", "unknown"), stats.get("iter_count", -1)
+            info = dict(stats.get(self.plugin, {})) if self.plugin == "fatrop" else {}
+        out.status = _status_name(self.plugin, status)
+        out.success = bool(stats.get("success", False))
+        out.iterations = int(iterations)
+        out.info = {**info, "cap": _cap_hit(out.status)}
+        if out.info["cap"]:
+            out.status = f"{out.status} ({out.info['cap']} cap hit)"
         return out
+
+
+# FATROP's return flags (fatrop::IpSolverReturnFlag, in order)
+_FATROP_STATUS = (
+    "Solve_Succeeded",
+    "Maximum_Iterations_Exceeded",
+    "Stop_At_Tiny_Step",
+    "Solved_To_Acceptable_Level",
+    "Infeasible_Problem_Detected",
+    "Feasible_Point_Found",
+    "Diverging_Iterates",
+    "Error_In_Step_Computation",
+    "Invalid_Option",
+    "Internal_Error",
+)
+
+
+def _status_name(plugin: str, status) -> str:
+    """IPOPT's and sqpmethod's status names; FATROP's flags under the same names."""
+    if plugin == "fatrop":
+        try:
+            code = int(status)
+        except (TypeError, ValueError):
+            return str(status)
+        return _FATROP_STATUS[code] if 0 <= code < len(_FATROP_STATUS) else f"fatrop flag {code}"
+    return str(status)
+
+
+def _cap_hit(status: str) -> str | None:
+    """ "iteration" or "time" when the status says a cap stopped the solver."""
+    if status.startswith("Maximum_Iterations_Exceeded"):
+        return "iteration"
+    if status.startswith(("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")):
+        return "time"
+    return None
 
 
 class _SqpBackend(_NlpsolBackend):
     def __init__(self, ocp, options, codegen, codegen_options, rti: bool):
         self.rti = rti
         super().__init__(
-            ocp, "sqpmethod", options, None, codegen, codegen_options, "sqp-rti" if rti else "sqp"
+            ocp, "sqpmethod", options, codegen, codegen_options, "sqp-rti" if rti else "sqp"
         )
 
     def solve(self, data: ProblemData) -> RawSolution:
@@ -308,20 +338,17 @@ def make_backend(
             "hessian_approximation": opts.pop("hessian", "exact"),
         }
         ipopt.update(opts.pop("ipopt", {}))
-        warm = None
         if opts.pop("warm_start", True):
-            warm = {
-                "ipopt": {
-                    **ipopt,
-                    "warm_start_init_point": "yes",
-                    "mu_init": 1e-5,
-                    "warm_start_bound_push": 1e-6,
-                    "warm_start_mult_bound_push": 1e-6,
-                }
+            ipopt = {
+                "warm_start_init_point": "yes",
+                "mu_init": 1e-5,
+                "warm_start_bound_push": 1e-6,
+                "warm_start_mult_bound_push": 1e-6,
+                **ipopt,
             }
         _no_left(opts, backend)
         return _NlpsolBackend(
-            ocp, "ipopt", {**base, "ipopt": ipopt}, warm, codegen, codegen_options, "ipopt"
+            ocp, "ipopt", {**base, "ipopt": ipopt}, codegen, codegen_options, "ipopt"
         )
     if backend == "fatrop":
         fatrop = {
@@ -339,7 +366,7 @@ def make_backend(
             "fatrop": fatrop,
             "debug": False,
         }
-        return _NlpsolBackend(ocp, "fatrop", options_, None, codegen, codegen_options, "fatrop")
+        return _NlpsolBackend(ocp, "fatrop", options_, codegen, codegen_options, "fatrop")
     if backend == "sqp":
         rti = bool(opts.pop("rti", False))
         sqp = {
