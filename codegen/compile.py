@@ -207,7 +207,8 @@ def compile_solver(
         funs = [fun, *companions]
         try:  # generate() writes into the working folder
             os.chdir(tmp)
-            gen = ca.CodeGenerator(src_path.name, {"with_header": False})
+            # no comments: they list every index of every gather (tens of kB at N = 100)
+            gen = ca.CodeGenerator(src_path.name, {"with_header": False, "verbose": False})
             for f in funs:
                 gen.add(f)
             gen.generate()

@@ -37,14 +37,32 @@ def linear_map(M: ca.SX, placeholders: list) -> tuple:
     return M.sparsity(), idx, coef, src.numel()
 
 
-def apply_linear_map(spec: tuple, sources: list):
+def apply_linear_map(spec: tuple, sources: list, signed_gather: bool = False):
     """The MX matrix of a linear map spec filled from MX sources (each taken as
-    ``vec(source)``, concatenated in order)."""
+    ``vec(source)``, concatenated in order).
+
+    ``signed_gather``: when every coefficient is +1 or -1 (and every constant 1 or 0),
+    gather from [src; -src; 1; 0] instead of multiplying by a coefficient table (the
+    same values, one table less in generated code).
+    """
     sparsity, idx, coef, n_src = spec
-    src = ca.vertcat(*[ca.vec(s) for s in sources], ca.MX(1.0))
-    take = np.where(idx >= 0, idx, n_src).tolist()
-    nz = src[take] * ca.DM(coef)
+    if signed_gather and _is_signed(idx, coef):
+        src = ca.vertcat(*[ca.vec(s) for s in sources])
+        ext = ca.vertcat(src, -src, ca.MX(1.0), ca.MX(0.0))
+        take = np.where(idx >= 0, np.where(coef > 0, idx, idx + n_src), 2 * n_src)
+        take = np.where((idx < 0) & (coef == 0.0), 2 * n_src + 1, take).tolist()
+        nz = ext[take]
+    else:
+        src = ca.vertcat(*[ca.vec(s) for s in sources], ca.MX(1.0))
+        take = np.where(idx >= 0, idx, n_src).tolist()
+        nz = src[take] * ca.DM(coef)
     return ca.MX(sparsity, nz) if nz.numel() else ca.MX(sparsity)
+
+
+def _is_signed(idx: np.ndarray, coef: np.ndarray) -> bool:
+    sources_ok = np.all(np.abs(coef[idx >= 0]) == 1.0)
+    constants_ok = np.all(np.isin(coef[idx < 0], (0.0, 1.0)))
+    return bool(sources_ok and constants_ok)
 
 
 def scatter_map(shape: tuple[int, int], rows, cols, src, n_src: int) -> tuple:

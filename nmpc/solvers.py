@@ -317,78 +317,118 @@ def make_backend(
 ) -> _Backend:
     """Build the named back end for ``ocp``.
 
-    options (per back end): ipopt: ``hessian`` ("exact" | "limited-memory"),
-    ``max_iter``, ``tol``, ``warm_start`` (bool), ``ipopt`` (raw IPOPT options);
-    fatrop: ``max_iter``, ``tol``, ``fatrop`` (raw); sqp: ``rti`` (bool), ``max_iter``,
-    ``tol``; rti: ``iterations``, ``qp_solver`` ("hpipm" | "qrqp" | ...),
-    ``qp_options``, ``regularization``.
+    options (per back end):
+
+    - ipopt: ``hessian`` ("exact" | "limited-memory"), ``tol`` (1e-8), ``max_iter``
+      (200), ``max_wall_time`` [s] (none), ``warm_start`` (True), ``ipopt`` (raw IPOPT
+      options, applied last);
+    - fatrop: ``tol`` (1e-8), ``max_iter`` (200), ``warm_start`` (True: mu_init 1e-5,
+      FATROP takes the shifted primal point only), ``fatrop`` (raw options);
+    - sqp: ``rti`` (False), ``tol`` (primal and dual, 1e-8), ``max_iter`` (50; refused
+      with ``rti``, which is one iteration);
+    - rti: ``iterations``, ``qp_solver`` ("hpipm" | "qrqp" | ...), ``qp_options``,
+      ``regularization``.
+
+    A cap that stops a converged solver (``max_iter``, ``max_wall_time``) makes the
+    solve fail with a status that says so (the controller then falls back); FATROP
+    and sqpmethod have no time cap, so ``max_wall_time`` is refused for them.
     """
     opts = dict(options or {})
     if backend not in BACKENDS:
         raise ConfigurationError(
             f"unknown solver back end {backend!r}; valid: {', '.join(BACKENDS)}"
         )
-    base = {"print_time": False, "expand": True}
-    if backend == "ipopt":
-        ipopt = {
-            "print_level": 0,
-            "sb": "yes",
-            "tol": opts.pop("tol", 1e-8),
-            "max_iter": opts.pop("max_iter", 200),
-            "hessian_approximation": opts.pop("hessian", "exact"),
-        }
-        ipopt.update(opts.pop("ipopt", {}))
-        if opts.pop("warm_start", True):
-            ipopt = {
-                "warm_start_init_point": "yes",
-                "mu_init": 1e-5,
-                "warm_start_bound_push": 1e-6,
-                "warm_start_mult_bound_push": 1e-6,
-                **ipopt,
-            }
-        _no_left(opts, backend)
-        return _NlpsolBackend(
-            ocp, "ipopt", {**base, "ipopt": ipopt}, codegen, codegen_options, "ipopt"
+    if backend != "ipopt" and "max_wall_time" in opts:
+        raise ConfigurationError(
+            f"back end {backend!r} has no time cap (max_wall_time is IPOPT's); cap its "
+            f"iterations with max_iter"
         )
-    if backend == "fatrop":
-        fatrop = {
-            "print_level": 0,
-            "tol": opts.pop("tol", 1e-8),
-            "max_iter": opts.pop("max_iter", 200),
-        }
-        fatrop.update(opts.pop("fatrop", {}))
-        _no_left(opts, backend)
-        equality = [bool(lo == hi) for lo, hi in zip(ocp.lbg, ocp.ubg)]
-        options_ = {
-            **base,
-            "structure_detection": "auto",
-            "equality": equality,
-            "fatrop": fatrop,
-            "debug": False,
-        }
-        return _NlpsolBackend(ocp, "fatrop", options_, codegen, codegen_options, "fatrop")
-    if backend == "sqp":
-        rti = bool(opts.pop("rti", False))
-        sqp = {
-            **base,
-            "qpsol": "qrqp",
-            "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
-            "print_header": False,
-            "print_iteration": False,
-            "print_status": False,
-            "max_iter": 1 if rti else opts.pop("max_iter", 50),
-            "tol_pr": opts.pop("tol", 1e-8),
-            "tol_du": 1e-8,
-            "error_on_fail": False,
-        }
-        opts.pop("max_iter", None)
-        _no_left(opts, backend)
-        return _SqpBackend(ocp, sqp, codegen, codegen_options, rti)
+    build = {"ipopt": _ipopt, "fatrop": _fatrop, "sqp": _sqp, "rti": _rti}[backend]
+    return build(ocp, opts, codegen, codegen_options)
+
+
+_BASE = {"print_time": False}
+
+
+def _ipopt(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
+    ipopt = {
+        "print_level": 0,
+        "sb": "yes",
+        "tol": float(opts.pop("tol", 1e-8)),
+        "max_iter": int(opts.pop("max_iter", 200)),
+        "hessian_approximation": opts.pop("hessian", "exact"),
+    }
+    if "max_wall_time" in opts:
+        ipopt["max_wall_time"] = float(opts.pop("max_wall_time"))
+    if opts.pop("warm_start", True):
+        ipopt.update(
+            warm_start_init_point="yes",
+            mu_init=1e-5,
+            warm_start_bound_push=1e-6,
+            warm_start_mult_bound_push=1e-6,
+        )
+    ipopt.update(opts.pop("ipopt", {}))
+    _no_left(opts, "ipopt")
+    return _NlpsolBackend(
+        ocp, "ipopt", {**_BASE, "ipopt": ipopt}, codegen, codegen_options, "ipopt"
+    )
+
+
+def _fatrop(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
+    fatrop = {
+        "print_level": 0,
+        "tol": float(opts.pop("tol", 1e-8)),
+        "max_iter": int(opts.pop("max_iter", 200)),
+    }
+    if opts.pop("warm_start", True):
+        fatrop["mu_init"] = 1e-5
+    fatrop.update(opts.pop("fatrop", {}))
+    _no_left(opts, "fatrop")
+    d = ocp.dims
+    options = {
+        **_BASE,
+        # the stage sizes of the layout, given (not detected): FATROP's Riccati
+        # linear algebra runs over exactly these N + 1 stages
+        "structure_detection": "manual",
+        "N": ocp.N,
+        "nx": d.nx,
+        "nu": d.nu,
+        "ng": d.ng,
+        "equality": [bool(lo == hi) for lo, hi in zip(ocp.lbg, ocp.ubg)],
+        "fatrop": fatrop,
+        "debug": False,
+    }
+    return _NlpsolBackend(ocp, "fatrop", options, codegen, codegen_options, "fatrop")
+
+
+def _sqp(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
+    rti = bool(opts.pop("rti", False))
+    if rti and "max_iter" in opts:
+        raise ConfigurationError("sqp with rti=True runs one iteration: max_iter is refused")
+    tol = float(opts.pop("tol", 1e-8))
+    max_iter = 1 if rti else int(opts.pop("max_iter", 50))
+    _no_left(opts, "sqp")
+    sqp = {
+        **_BASE,
+        "qpsol": "qrqp",
+        "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "max_iter": max_iter,
+        "tol_pr": tol,
+        "tol_du": tol,
+        "error_on_fail": False,
+    }
+    return _SqpBackend(ocp, sqp, codegen, codegen_options, rti)
+
+
+def _rti(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
     iterations = int(opts.pop("iterations", 1))
     qp_solver = opts.pop("qp_solver", "hpipm")
     qp_options = opts.pop("qp_options", {})
     reg = float(opts.pop("regularization", 1e-9))
-    _no_left(opts, backend)
+    _no_left(opts, "rti")
     return _GaussNewtonRTI(ocp, iterations, qp_solver, qp_options, codegen, codegen_options, reg)
 
 

@@ -108,11 +108,13 @@ class StageNLP:
         V = ocp.stage_value(x, u)
         L = sigma * l_k + ca.dot(nu_k, V)
         H, gz = ca.hessian(L, z)
+        self.lag_stage_grad = ca.Function("lag_stage_grad", [x, u, nu_k, sigma, *par], [gz])
         self.hess_sparsity = H.sparsity()
         self.lag_stage = ca.Function(
             "lag_stage", [x, u, nu_k, sigma, *par], [gz, ca.vertcat(*H.nonzeros())]
         )
         HN, gN = ca.hessian(sigma * l_N, x)
+        self.lag_term_grad = ca.Function("lag_term_grad", [x, sigma, *term_par], [gN])
         self.hess_term_sparsity = HN.sparsity()
         self.lag_term = ca.Function(
             "lag_term", [x, sigma, *term_par], [gN, ca.vertcat(*HN.nonzeros())]
@@ -192,7 +194,19 @@ class StageNLP:
 
     def _rows_and_jacobian(self, w, p):
         V, A, B = self.ocp.stage_values(w)
-        return self._rows(w, p, V), apply_linear_map(self.ocp._J_map, [A, B])
+        return self._rows(w, p, V), apply_linear_map(self.ocp._J_map, [A, B], signed_gather=True)
+
+    def _lagrangian_gradient(self, w, p, sigma, lam):
+        """dL/dw (n_w,) without the Hessian."""
+        ocp = self.ocp
+        N, nv = ocp.N, ocp.nx + ocp.nh
+        X, U, S, stage_par, term_par = self._split(w, p)
+        nu = ca.reshape(ca.mtimes(self.M_V.T, lam), nv, N)
+        gz = self.lag_stage_grad.map(N)(X[:, :N], U, nu, sigma, *stage_par)
+        gN = self.lag_term_grad(X[:, N], sigma, *term_par)
+        gs = sigma * (ocp.slack_weight + 2 * ocp.slack_quadratic * S)
+        grad = ca.vertcat(ca.vec(gz), gN, gs)[self._grad_order.tolist()]
+        return grad + ca.mtimes(self.M_w.T, lam)
 
     def _lagrangian(self, w, p, sigma, lam, triu: bool):
         """(dL/dw (n_w,), d2L/dw2 (n_w, n_w), upper triangle if ``triu``)."""
@@ -206,7 +220,7 @@ class StageNLP:
         hs = 2 * ocp.slack_quadratic * sigma * ca.MX.ones(S.numel())
         grad = ca.vertcat(ca.vec(gz), gN, gs)[self._grad_order.tolist()]
         grad = grad + ca.mtimes(self.M_w.T, lam)
-        H = apply_linear_map(self._hessian_map(triu), [hz, hN, hs])
+        H = apply_linear_map(self._hessian_map(triu), [hz, hN, hs], signed_gather=True)
         return grad, H
 
     # ---------------------------------------------------------- interfaces
@@ -221,6 +235,7 @@ class StageNLP:
         - ``nlp_grad_f``: (w, p) -> (f, grad f); ``nlp_grad_f_only``: -> grad f
         - ``nlp_jac_g``: (w, p) -> (g, jac g (n_g, n_w))
         - ``nlp_jac_fg``: (w, p) -> (f, grad f, g, jac g)
+        - ``nlp_grad``: (w, p, sigma, lam_g) -> (f, g, grad_w L, grad_p L)
         - ``nlp_hess_l``: (w, p, sigma, lam_g) -> (grad L, hess L (n_w, n_w))
         - ``nlp_hess_l_triu`` / ``nlp_hess_l_full``: -> hess L (upper triangle / full)
         """
@@ -238,6 +253,13 @@ class StageNLP:
             f, grad = self._cost_gradient(w, p)
             g, J = self._rows_and_jacobian(w, p)
             fun = ca.Function(name, wp, [f, grad, g, J])
+        elif name == "nlp_grad":
+            # p enters the cost (references, weights) and the rows linearly (M_p)
+            f = self._cost(w, p)
+            grad_p = ca.gradient(sigma * f, p) + ca.mtimes(self.M_p.T, lam)
+            g = self._rows(w, p, self._values(w))
+            grad_x = self._lagrangian_gradient(w, p, sigma, lam)
+            fun = ca.Function(name, [w, p, sigma, lam], [f, g, grad_x, grad_p])
         elif name in ("nlp_hess_l", "nlp_hess_l_triu", "nlp_hess_l_full"):
             grad, H = self._lagrangian(w, p, sigma, lam, triu=name.endswith("triu"))
             out = [grad, H] if name == "nlp_hess_l" else [H]
@@ -251,6 +273,9 @@ class StageNLP:
         """The nlpsol options that hand ``plugin`` these functions instead of letting
         it differentiate the NLP: IPOPT and sqpmethod take them as options, FATROP
         from the solver's function cache (under the names it looks up)."""
+        # nlp_grad (f, g and the Lagrangian's gradients at the solution) goes to the
+        # cache of every plugin: derived by AD, it would differentiate the whole graph
+        cache = {"nlp_grad": self.function("nlp_grad")}
         if plugin == "ipopt":
             opts = {"grad_f": self.function("nlp_grad_f"), "jac_g": self.function("nlp_jac_g")}
             if exact_hessian:
@@ -260,14 +285,11 @@ class StageNLP:
             if exact_hessian:
                 opts["hess_lag"] = self.function("nlp_hess_l_full")
         elif plugin == "fatrop":
-            cache = {
-                "nlp_grad_f": self.function("nlp_grad_f_only"),
-                "nlp_jac_g": self.function("nlp_jac_g"),
-            }
+            cache["nlp_grad_f"] = self.function("nlp_grad_f_only")
+            cache["nlp_jac_g"] = self.function("nlp_jac_g")
             if exact_hessian:
                 cache["nlp_hess_l"] = self.function("nlp_hess_l")
-            opts = {"cache": cache}
+            opts = {}
         else:
             raise KeyError(f"unknown plugin {plugin!r}; valid: {', '.join(PLUGINS)}")
-        # lam_p would need d/dp of the Lagrangian, derived by AD of the whole graph
-        return {**opts, "expand": False, "calc_lam_p": False}
+        return {**opts, "cache": cache, "expand": False, "calc_lam_p": False}
