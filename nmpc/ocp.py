@@ -36,9 +36,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .assembly import apply_linear_map as _apply_linear_map
-from .assembly import linear_map as _linear_map
 from .errors import ConfigurationError
+from .gauss_newton import GaussNewtonQP
 from .stage_nlp import StageNLP
 
 __all__ = ["OCP", "StageDims", "discretize", "INTEGRATORS"]
@@ -114,7 +113,7 @@ def _as_bound(b, n: int, default: float, name: str) -> np.ndarray:
     return arr
 
 
-class OCP:
+class OCP(GaussNewtonQP):
     """The multiple-shooting NLP: symbolic expressions, layout, parameters, bounds.
 
     Args:
@@ -240,8 +239,34 @@ class OCP:
         function run in a loop and a few small linear functions: its size does not
         grow with the stage count the way a flattened expression does.
         """
+        nx, N = self.nx, self.N
+        nv = self._layout()
+        w = ca.SX.sym("w", self.n_w)
+        F_ph = ca.SX.sym("V", nx + self.nh, N)  # placeholders for [F(x_k, u_k); h(x_k, u_k)]
+        self._p_sizes = [nx, nx * (N + 1), self.nu * N, nx * N, N, N + 1, nx * nx]
+        self._p_sizes.append(self.ny * (N + 1))
+        self.n_p = int(sum(self._p_sizes))
+        p = ca.SX.sym("p", self.n_p)
+        g_tmpl, cost, lbg, ubg, ng = self._rows_and_cost(w, p, F_ph)
+        self.lbg = np.concatenate(lbg)
+        self.ubg = np.concatenate(ubg)
+        self.dims = StageDims(nx=[nx] * (N + 1), nu=nv, ng=ng)
+        self.n_g = g_tmpl.numel()
+        self.dynamics_rows = [
+            np.arange(k * nx, (k + 1) * nx) + self._rows_before(k) for k in range(N)
+        ]
+        self._templates(w, p, F_ph, g_tmpl, cost)
+        self._build_qp_assembly()
+        self._shift_indices()
+        # the flattened SX NLP (inspection and the constraint check)
+        self.w, self.p = w, p
+        self.g = self.rows(w, p)
+        self.cost = cost
+
+    def _layout(self) -> list[int]:
+        """Offsets of x_k and v_k = [u_k; slacks of stage k] in w; returns the stage
+        sizes of v_k (0 at stage N)."""
         nx, nu, N = self.nx, self.nu, self.N
-        # variable layout: offsets of x_k and v_k = [u_k; slacks of stage k]
         self.x_index, self.u_index, self.s_index = [], [], {}
         nv, offset = [], 0
         for k in range(N + 1):
@@ -259,18 +284,16 @@ class OCP:
             nv.append(stage_nv)
         nv.append(0)
         self.n_w = offset
-        w = ca.SX.sym("w", self.n_w)
-        nv_out = nx + self.nh
-        F_ph = ca.SX.sym("V", nv_out, N)  # placeholders for [F(x_k, u_k); h(x_k, u_k)]
+        return nv
+
+    def _rows_and_cost(self, w, p, F_ph):
+        """(g_tmpl, cost, lbg parts, ubg parts, ng per stage): the rows stage-wise (see
+        the module docstring) and the cost, with F_ph standing for the stage values."""
+        nx, N = self.nx, self.N
         X = [w[idx] for idx in self.x_index]
         U = [w[idx] for idx in self.u_index]
         S = {j: w[idx] for j, idx in self.s_index.items()}
-
-        self._p_sizes = [nx, nx * (N + 1), nu * N, nx * N, N, N + 1, nx * nx, self.ny * (N + 1)]
-        self.n_p = int(sum(self._p_sizes))
-        p = ca.SX.sym("p", self.n_p)
         x_init, x_ref, u_ref, w_dist, c_run, t_term, P, y_ref = self.split_parameters(p)
-
         g_parts, lbg, ubg, ng = [], [], [], []
         self.path_rows: dict[int, np.ndarray] = {}  # stage k -> its path rows
         self.slack_rows: dict[int, np.ndarray] = {}  # state j -> its slack rows
@@ -318,17 +341,12 @@ class OCP:
                 cost = cost + self.slack_quadratic * ca.sumsqr(S[j])
             ng.append(rows)
         ng.append(0)
-        g_tmpl = ca.vertcat(*g_parts)
+        return ca.vertcat(*g_parts), cost, lbg, ubg, ng
 
-        self.lbg = np.concatenate(lbg)
-        self.ubg = np.concatenate(ubg)
-        self.dims = StageDims(nx=[nx] * (N + 1), nu=nv, ng=ng)
-        self.n_g = g_tmpl.numel()
-        self.dynamics_rows = [
-            np.arange(k * nx, (k + 1) * nx) + self._rows_before(k) for k in range(N)
-        ]
-
-        # stage function and the templates
+    def _templates(self, w, p, F_ph, g_tmpl, cost) -> None:
+        """The stage functions, the row template and the Jacobian template."""
+        nx, nu, N = self.nx, self.nu, self.N
+        nv_out = nx + self.nh
         xs, us = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
         Fx = self.F(xs, us)
         if self.nh:
@@ -342,7 +360,6 @@ class OCP:
             ["V", "A", "B"],
         )
         self.g_template = ca.Function("g_tmpl", [w, p, F_ph], [g_tmpl])
-        self.cost_function = ca.Function("cost", [w, p], [cost])
         A_ph = ca.SX.sym("A", nv_out, nx * N)
         B_ph = ca.SX.sym("B", nv_out, nu * N)
         dF_dw = ca.SX(nv_out * N, self.n_w)
@@ -354,14 +371,6 @@ class OCP:
         self.jacobian_template = ca.Function("jac_g", [A_ph, B_ph], [J])
         self._x_sel = np.concatenate(self.x_index[:N])
         self._u_sel = np.concatenate(self.u_index)
-
-        self._build_qp_assembly()
-        self._shift_indices()
-
-        # the flattened SX NLP, for the in-process solvers
-        self.w, self.p = w, p
-        self.g = self.rows(w, p)
-        self.cost = cost
 
     def split_parameters(self, p):
         """(x_init, x_ref (nx, N+1), u_ref (nu, N), w (nx, N), c (N,), t (N+1,), P,
@@ -513,89 +522,6 @@ class OCP:
         self.shift_w, self.shift_g = shift, rows
 
     # ------------------------------------------------------------- inspection
-    # ----------------------------------------------------- Gauss-Newton QP data
-    def _build_qp_assembly(self) -> None:
-        """Stage functions of the least-squares cost and index maps that place stage
-        blocks into the QP's sparse matrices (for :meth:`gauss_newton_qp`)."""
-        nx, nu, N = self.nx, self.nu, self.N
-        Q, R = ca.DM(self.Q), ca.DM(self.R)
-        x, xr = ca.SX.sym("x", nx), ca.SX.sym("xr", nx)
-        u, ur = ca.SX.sym("u", nu), ca.SX.sym("ur", nu)
-        c, t, P = ca.SX.sym("c"), ca.SX.sym("t"), ca.SX.sym("P", nx, nx)
-        reg = ca.SX.sym("reg")
-        yr = ca.SX.sym("yr", self.ny)
-        Hxx = 2 * (c * Q + t * P)
-        gx = ca.mtimes(Hxx, x - xr)
-        if self.output is not None:  # Gauss-Newton on the output residual
-            y = self.output(x)
-            Jy = ca.jacobian(y, x)
-            JW = ca.mtimes(Jy.T, ca.DM(self.W))
-            Hxx = Hxx + 2 * (c + t) * ca.mtimes(JW, Jy)
-            gx = gx + 2 * (c + t) * ca.mtimes(JW, y - yr)
-        self._cost_x = ca.Function(
-            "cost_x", [x, xr, c, t, P, reg, yr], [Hxx + reg * ca.DM.eye(nx), gx]
-        )
-        Huu = 2 * c * R + reg * ca.DM.eye(nu)
-        self._cost_u = ca.Function(
-            "cost_u", [u, ur, c, reg], [Huu, ca.mtimes(Huu - reg * ca.DM.eye(nu), u - ur)]
-        )
-        n_s = nx * len(self.s_index)
-        s_slices = list(self.s_index.items())
-        self._s_sel = (
-            np.concatenate([idx for _, idx in s_slices]) if s_slices else np.zeros(0, dtype=int)
-        )
-        self._x_all_sel = np.concatenate(self.x_index)
-
-        # placeholders for the stage blocks, then the matrices they fill
-        Hx_ph = ca.SX.sym("Hx", nx, nx * (N + 1))
-        Hu_ph = ca.SX.sym("Hu", nu, nu * N)
-        Hs_ph = ca.SX.sym("Hs", n_s)
-        H = ca.SX(self.n_w, self.n_w)
-        gx_ph = ca.SX.sym("gx", nx, N + 1)
-        gu_ph = ca.SX.sym("gu", nu, N)
-        gs_ph = ca.SX.sym("gs", n_s)
-        grad = ca.SX(self.n_w, 1)
-        for k in range(N + 1):
-            xi = self.x_index[k]
-            H[xi, xi] = Hx_ph[:, k * nx : (k + 1) * nx]
-            grad[xi] = gx_ph[:, k]
-            if k < N:
-                ui = self.u_index[k]
-                H[ui, ui] = Hu_ph[:, k * nu : (k + 1) * nu]
-                grad[ui] = gu_ph[:, k]
-        if n_s:
-            H[self._s_sel, self._s_sel] = ca.diag(Hs_ph)
-            grad[self._s_sel] = gs_ph
-        A_ph = ca.SX.sym("A", nx + self.nh, nx * N)
-        B_ph = ca.SX.sym("B", nx + self.nh, nu * N)
-        J = self.jacobian_template(A_ph, B_ph)
-        self._H_map = _linear_map(H, [Hx_ph, Hu_ph, Hs_ph])
-        self._grad_map = _linear_map(grad, [gx_ph, gu_ph, gs_ph])
-        self._J_map = _linear_map(J, [A_ph, B_ph])
-
-    def gauss_newton_qp(self, w, p, regularization: float = 1e-9):
-        """(H, grad, J, g) of the Gauss-Newton QP at w, for MX w and p.
-
-        H is the exact Hessian of the least-squares cost (it depends on the weights in
-        p only) plus ``regularization`` on the diagonal; J stacks the stage Jacobians
-        A_k, B_k, evaluated by one mapped call of the stage function.
-        """
-        nx, nu, N = self.nx, self.nu, self.N
-        _, x_ref, u_ref, _, c, t, P, y_ref = self.split_parameters(p)
-        X = ca.reshape(w[self._x_all_sel], nx, N + 1)
-        U = ca.reshape(w[self._u_sel], nu, N)
-        F, A, B = self.stage_values(w)
-        c_all = ca.vertcat(c, 0)  # stage N has no running cost
-        Hx, gx = self._cost_x.map(N + 1)(X, x_ref, c_all.T, t.T, P, regularization, y_ref)
-        Hu, gu = self._cost_u.map(N)(U, u_ref, c.T, regularization)
-        s = w[self._s_sel]
-        Hs = (2 * self.slack_quadratic + regularization) * ca.MX.ones(s.numel())
-        gs = self.slack_weight + 2 * self.slack_quadratic * s
-        H = _apply_linear_map(self._H_map, [Hx, Hu, Hs])
-        grad = _apply_linear_map(self._grad_map, [gx, gu, gs])
-        J = _apply_linear_map(self._J_map, [A, B])
-        return H, grad, J, self.g_template(w, p, F)
-
     @property
     def stage_nlp(self) -> StageNLP:
         """The NLP built from per-stage functions (see :mod:`nmpc.stage_nlp`), built on
@@ -606,13 +532,11 @@ class OCP:
 
     def nlp(self, compact: bool = False) -> dict:
         """The NLP as a dict for ``casadi.nlpsol`` (x, p, f, g): flattened SX, or with
-        ``compact`` an MX graph that calls the stage function (for generated code)."""
+        ``compact`` the MX graph over mapped stage calls that the back ends solve
+        (:attr:`stage_nlp`)."""
         if not compact:
             return {"x": self.w, "p": self.p, "f": self.cost, "g": self.g}
-        w = ca.MX.sym("w", self.n_w)
-        p = ca.MX.sym("p", self.n_p)
-        F, _, _ = self.stage_values(w)
-        return {"x": w, "p": p, "f": self.cost_function(w, p), "g": self.g_template(w, p, F)}
+        return self.stage_nlp.nlp()
 
     def describe(self) -> dict:
         """Sizes and sparsity: variables, rows, parameters, Jacobian and Hessian nnz."""
