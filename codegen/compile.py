@@ -36,7 +36,14 @@ import casadi as ca
 from .errors import CodegenError, CompilerNotFound
 from .solver_stats import StatsReader, instrument
 
-__all__ = ["CompiledFunction", "compile_solver", "cache_dir", "find_compiler", "casadi_dirs"]
+__all__ = [
+    "CompiledFunction",
+    "compile_solver",
+    "generate_source",
+    "cache_dir",
+    "find_compiler",
+    "casadi_dirs",
+]
 
 CACHE_ENV = "FIVELINK_CACHE"
 _FORMAT = 1  # bump when the entry layout changes
@@ -201,21 +208,10 @@ def compile_solver(
     cc_version = _compiler_version(cc)
     root = cache or cache_dir()
     include, libdir = casadi_dirs()
+    funs = [fun, *companions]
+    source, solver = generate_source(fun, companions)
     with tempfile.TemporaryDirectory(dir=root, prefix=".gen-") as tmp:
         src_path = Path(tmp) / f"{fun.name()}.c"
-        cwd = os.getcwd()
-        funs = [fun, *companions]
-        try:  # generate() writes into the working folder
-            os.chdir(tmp)
-            # no comments: they list every index of every gather (tens of kB at N = 100)
-            gen = ca.CodeGenerator(src_path.name, {"with_header": False, "verbose": False})
-            for f in funs:
-                gen.add(f)
-            gen.generate()
-        finally:
-            os.chdir(cwd)
-        source = complete_hpipm_options(src_path.read_text())
-        source, solver = instrument(source, fun.name())
         src_path.write_text(source)
         flags = [opt_level, "-fPIC", "-shared", *extra_flags]
         libs = _libraries_for(source)
@@ -249,6 +245,26 @@ def compile_solver(
             cache_hit=hit,
             key=key,
         )
+
+
+def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) -> tuple:
+    """(C source, nlpsol plugin or None): what :func:`compile_solver` compiles for
+    ``fun`` and ``companions`` (HPIPM options completed, a generated nlpsol's last
+    solve recorded), without compiling it. Its length is the ``source_bytes``."""
+    with tempfile.TemporaryDirectory(prefix="fivelink-gen-") as tmp:
+        name = f"{fun.name()}.c"
+        cwd = os.getcwd()
+        try:  # generate() writes into the working folder
+            os.chdir(tmp)
+            # no comments: they list every index of every gather (tens of kB at N = 100)
+            gen = ca.CodeGenerator(name, {"with_header": False, "verbose": False})
+            for f in [fun, *companions]:
+                gen.add(f)
+            gen.generate()
+        finally:
+            os.chdir(cwd)
+        source = complete_hpipm_options((Path(tmp) / name).read_text())
+    return instrument(source, fun.name())
 
 
 def _build_entry(cc, flags, libs, include, libdir, src_path, entry, key, timeout_s, root) -> float:

@@ -4,7 +4,8 @@ CasADi's generated solvers keep their statistics in static memory that nothing
 exports (and IPOPT's iteration count is not kept at all), so a generated solver
 cannot say how many iterations it took or why it stopped. ``instrument`` adds to the
 generated source a small record of the last solve, filled where the solver finishes
-(IPOPT: an intermediate callback counts iterations and keeps the last residuals;
+(IPOPT: an intermediate callback counts iterations and keeps the last residuals,
+and the function evaluations in its callbacks are timed;
 FATROP: its own statistics; sqpmethod: the exit branch of its main loop), and one
 exported function ``<name>_solver_stats(double* out)`` that copies it out.
 :class:`StatsReader` reads and decodes it. Source that does not have the expected shape is left
@@ -61,16 +62,38 @@ _FATROP_TIMES = (
     "duinf_time",
 )
 
+_IPOPT_CALLBACKS = ("f", "g", "grad_f", "jac_g", "hess_l")  # timed into fl_stats[8 + i]
 _IPOPT_HELPERS = (
     _RECORD
-    + r"""static bool fl_ipopt_iterate(ipindex alg_mod, ipindex iter_count, ipnumber obj_value,
+    + r"""#include <time.h>
+static double fl_now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+typedef int (*fl_eval_t)(const casadi_real**, casadi_real**, casadi_int*, casadi_real*, int);
+static int fl_timed(fl_eval_t f, const casadi_real** arg, casadi_real** res, casadi_int* iw,
+    casadi_real* w, int slot) {
+  double t0 = fl_now();
+  int flag = f(arg, res, iw, w, 0);
+  fl_stats[8 + slot] += fl_now() - t0;
+  return flag;
+}
+static bool fl_ipopt_iterate(ipindex alg_mod, ipindex iter_count, ipnumber obj_value,
     ipnumber inf_pr, ipnumber inf_du, ipnumber mu, ipnumber d_norm, ipnumber reg_size,
     ipnumber alpha_du, ipnumber alpha_pr, ipindex ls_trials, UserDataPtr user_data) {
   fl_stats[1] = iter_count; fl_stats[4] = inf_pr; fl_stats[5] = inf_du; fl_stats[6] = mu;
   return 1;
 }
+static void fl_ipopt_start(void) {
+  int i;
+  for (i = 0; i < 16; ++i) fl_stats[i] = 0;
+  fl_stats[1] = -1;
+  fl_stats[7] = fl_now();
+}
 static void fl_ipopt_record(const struct casadi_ipopt_data* d) {
   fl_stats[0] = 1; fl_stats[2] = d->status; fl_stats[3] = d->success;
+  fl_stats[7] = fl_now() - fl_stats[7];
 }
 """
 )
@@ -102,16 +125,35 @@ def _once(source: str, old: str, new: str) -> str | None:
     return source.replace(old, new) if source.count(old) >= 1 else None
 
 
+_CALL = re.compile(r"if \((casadi_f\d+)\(d->arg, d->res, d->iw, d->w, 0\)\) return false;")
+
+
 def _ipopt(source: str) -> str | None:
     anchor = "int casadi_ipopt_init_mem("
-    if source.count(anchor) != 1 or "casadi_ipopt_presolve(d);\n" not in source:
+    if source.count(anchor) != 1 or source.count("  casadi_ipopt_presolve(d);\n") != 1:
         return None
     out = source.replace(anchor, _IPOPT_HELPERS + anchor)
     out = out.replace(
         "  casadi_ipopt_presolve(d);\n",
-        "  casadi_ipopt_presolve(d);\n  fl_stats[0] = 0; fl_stats[1] = -1;\n"
+        "  fl_ipopt_start();\n  casadi_ipopt_presolve(d);\n"
         "  SetIntermediateCallback(d->ipopt, fl_ipopt_iterate);\n",
     )
+    # time the evaluations in IPOPT's callbacks (one function call each)
+    for slot, name in enumerate(_IPOPT_CALLBACKS):
+        head = f"bool casadi_nlp_{name}0("
+        start = out.find(head)
+        if start < 0 or out.count(head) != 1:
+            return None
+        end = out.index("\n}\n", start)
+        body, n = _CALL.subn(
+            lambda m, slot=slot: (
+                f"if (fl_timed({m.group(1)}, d->arg, d->res, d->iw, d->w, {slot})) return false;"
+            ),
+            out[start:end],
+        )
+        if n != 1:
+            return None
+        out = out[:start] + body + out[end:]
     return _once(
         out, "  casadi_ipopt_solve(d);\n", "  casadi_ipopt_solve(d);\n  fl_ipopt_record(d);\n"
     )
@@ -186,7 +228,9 @@ class StatsReader:
     A call returns None when nothing is recorded (no solve yet, or the last one ended
     before its solver did). Keys: ``solver``, ``iterations``, ``return_status``
     (IPOPT's and sqpmethod's names, FATROP's number), ``success``; IPOPT also
-    ``inf_pr``, ``inf_du``, ``mu`` of the last iterate; FATROP its timings [s]
+    ``inf_pr``, ``inf_du``, ``mu`` of the last iterate, ``time_total`` [s] of the
+    solve and ``eval_time`` [s] of the function evaluations in it (``eval_<name>_time``
+    per callback: f, g, grad_f, jac_g, hess_l); FATROP its own timings [s]
     (``time_total``, ``compute_sd_time`` (the search direction: its Riccati linear
     algebra), ``eval_hess_time``, ...).
     """
@@ -209,7 +253,9 @@ def decode(v: list) -> dict | None:
     out = {"solver": kind, "iterations": int(v[1]), "success": bool(v[3])}
     if kind == "ipopt":
         out["return_status"] = IPOPT_STATUS.get(int(v[2]), f"status {int(v[2])}")
-        out.update(inf_pr=v[4], inf_du=v[5], mu=v[6])
+        out.update(inf_pr=v[4], inf_du=v[5], mu=v[6], time_total=v[7])
+        out.update({f"eval_{name}_time": v[8 + i] for i, name in enumerate(_IPOPT_CALLBACKS)})
+        out["eval_time"] = float(sum(v[8 : 8 + len(_IPOPT_CALLBACKS)]))
     elif kind == "fatrop":
         out["return_status"] = int(v[2])
         out.update({f: v[4 + i] for i, f in enumerate(_FATROP_TIMES)})

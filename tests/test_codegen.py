@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import re
 import warnings
 from pathlib import Path
 
@@ -57,18 +58,78 @@ def private_cache(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("backend", ["rti", "sqp", "ipopt", "fatrop"])
 def test_generated_solver_equals_in_process(backend, private_cache):
-    """Same inputs, same solution within 1e-8: the generated code runs the same
-    algorithm in the same arithmetic (only summation order may differ)."""
+    """Same inputs, same solution: the generated code runs the same algorithm on the
+    same functions; only the arithmetic's order may differ (compiled C against
+    CasADi's virtual machine). The RTI is one QP, so its point agrees to 1e-8. A
+    converged solver stops where its KKT error is below tol = 1e-8; a rounding
+    difference can move that stop by an iteration, and two points that both meet the
+    tolerance on this problem lie within 1e-6 of each other, the bound used. The
+    generated solvers report their own iterations and status, as in process."""
     inproc = _controller(backend, False)
     gen = _controller(backend, True)
     assert gen.generated and not inproc.generated
+    atol = 1e-8 if backend == "rti" else 1e-6
     x = np.array([1.0, 0.0])
     for k in range(5):  # warm starts too
         a, b = inproc.step(x, k), gen.step(x, k)
         assert a.success and b.success, (a.status, b.status)
-        np.testing.assert_allclose(b.X, a.X, atol=1e-8)
-        np.testing.assert_allclose(b.U, a.U, atol=1e-8)
+        np.testing.assert_allclose(b.X, a.X, atol=atol)
+        np.testing.assert_allclose(b.U, a.U, atol=atol)
+        assert b.iterations >= 1 and b.status == a.status
         x = a.X[:, 1]
+
+
+def _cart_pole() -> ca.Function:
+    """A cart-pole (x = [cart, angle, rates], u = force): a stage with some work."""
+    x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 1)
+    s, c = ca.sin(x[1]), ca.cos(x[1])
+    den = 1.0 + 0.1 * s**2
+    acc = (u + 0.1 * s * (0.5 * x[3] ** 2 + 9.81 * c)) / den
+    alpha = -(u * c + 0.05 * x[3] ** 2 * c * s + 1.1 * 9.81 * s) / (0.5 * den)
+    return ca.Function("f", [x, u], [ca.vertcat(x[2], x[3], acc, alpha)])
+
+
+def _qp_factor_tables(source: str) -> int:
+    """Bytes of the static tables qrqp keeps for its KKT matrix and sparse QR factors
+    (sp_kkt, sp_v, sp_r): the QP solver's own fill pattern, which grows with N."""
+    names = set(re.findall(r"p\.sp_(?:kkt|v|r) = (casadi_s\d+);", source))
+    total = 0
+    for name in names:
+        m = re.search(rf"static const casadi_int {name}\[\d+\] =\s*\{{", source)
+        total += source.index("};", m.end()) - m.start()
+    return total
+
+
+@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp"])
+def test_generated_code_size_does_not_grow_with_the_horizon(backend):
+    """The NLP is made of stage functions mapped over the stages: C at N = 100 is less
+    than twice the C at N = 10 (only index tables grow). Generated, not compiled.
+    sqpmethod's QP solver (qrqp) stores the fill pattern of its sparse QR of the whole
+    KKT matrix, which grows with N by itself; for sqp that pattern is left out."""
+    sizes = []
+    for N in (10, 100):
+        ctl = nmpc.RegulatorNMPC(
+            _cart_pole(),
+            4,
+            1,
+            0.02,
+            N,
+            Q=[10, 10, 1, 1],
+            R=0.1,
+            x_set=[0] * 4,
+            u_set=[0],
+            u_min=-20,
+            u_max=20,
+            x_min=[-2, -np.inf, -np.inf, -np.inf],
+            x_max=[2, np.inf, np.inf, np.inf],
+            integrator="rk4",
+            backend=backend,
+            codegen=False,
+        )
+        source, solver = codegen.generate_source(ctl.backend.solver)
+        assert solver == {"sqp": "sqpmethod"}.get(backend, backend)
+        sizes.append(len(source) - (_qp_factor_tables(source) if backend == "sqp" else 0))
+    assert sizes[1] < 2 * sizes[0], sizes
 
 
 def _small_function(scale: float = 2.0) -> ca.Function:

@@ -1,0 +1,155 @@
+"""The per-stage NLP of the converged back ends: the same function values and
+derivatives as the flattened NLP, FATROP on the stage structure, iteration and time
+caps that are reported, options that are refused."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import nmpc
+from nmpc.errors import ConfigurationError
+
+
+def pendulum() -> ca.Function:
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 1)
+    return ca.Function("f", [x, u], [ca.vertcat(x[1], -9.81 * ca.sin(x[0]) - 0.1 * x[1] + u)])
+
+
+def _rich_ocp() -> nmpc.OCP:
+    """Every kind of row and cost term: RK4, soft bounds (slacks, x_N's rows on the
+    prediction), nonlinear path rows, a nonlinear output cost."""
+    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
+    h = ca.Function("h", [x, u], [ca.vertcat(x[0] * u, ca.sin(x[1]))])
+    y = ca.Function("y", [x], [ca.vertcat(ca.cos(x[0]), x[0] * x[1])])
+    return nmpc.OCP(
+        pendulum(),
+        2,
+        1,
+        0.05,
+        5,
+        Q=[10.0, 1.0],
+        R=0.1,
+        integrator="rk4",
+        soft_bounds=True,
+        x_min=[-1, -2],
+        x_max=[1, 2],
+        path=h,
+        path_min=[-1, -1],
+        path_max=[1, 1],
+        output=y,
+        output_weight=[2.0, 3.0],
+    )
+
+
+def test_stage_functions_equal_the_flattened_nlp():
+    """f, grad f, g, its Jacobian, grad and Hessian of the Lagrangian (full and upper
+    triangle) from the stage functions equal CasADi's AD of the flattened NLP at a
+    random point (1e-10: the same expressions, summed in another order)."""
+    ocp = _rich_ocp()
+    stage = ocp.stage_nlp
+    rng = np.random.default_rng(0)
+    w, p = rng.normal(size=ocp.n_w), rng.normal(size=ocp.n_p)
+    lam, sigma = rng.normal(size=ocp.n_g), 0.7
+    nlp = ocp.nlp()
+    lf, lg = ca.SX.sym("lf"), ca.SX.sym("lg", ocp.n_g)
+    H, gL = ca.hessian(lf * nlp["f"] + ca.dot(lg, nlp["g"]), nlp["x"])
+    ref = ca.Function(
+        "ref",
+        [nlp["x"], nlp["p"], lf, lg],
+        [
+            nlp["f"],
+            ca.gradient(nlp["f"], nlp["x"]),
+            nlp["g"],
+            ca.jacobian(nlp["g"], nlp["x"]),
+            gL,
+            H,
+        ],
+    )
+    f0, gf0, g0, J0, gL0, H0 = (np.array(ca.densify(v)) for v in ref(w, p, sigma, lam))
+    f1, gf1, g1, J1 = (np.array(ca.densify(v)) for v in stage.function("nlp_jac_fg")(w, p))
+    gL1, H1 = (np.array(ca.densify(v)) for v in stage.function("nlp_hess_l")(w, p, sigma, lam))
+    H_triu = np.array(ca.densify(stage.function("nlp_hess_l_triu")(w, p, sigma, lam)))
+    grad = stage.function("nlp_grad")(w, p, sigma, lam)
+    for a, b in [(f1, f0), (gf1, gf0), (g1, g0), (J1, J0), (gL1, gL0), (H1, H0)]:
+        np.testing.assert_allclose(a, b, atol=1e-10)
+    np.testing.assert_allclose(H_triu, np.triu(H0), atol=1e-10)
+    np.testing.assert_allclose(np.array(grad[2]), gL0, atol=1e-10)
+    p_sym = nlp["p"]
+    grad_p = ca.Function(
+        "gp", [nlp["x"], p_sym, lf, lg], [ca.gradient(lf * nlp["f"] + ca.dot(lg, nlp["g"]), p_sym)]
+    )
+    np.testing.assert_allclose(np.array(grad[3]), np.array(grad_p(w, p, sigma, lam)), atol=1e-10)
+
+
+def _regulator(backend: str, **options) -> nmpc.RegulatorNMPC:
+    return nmpc.RegulatorNMPC(
+        pendulum(),
+        2,
+        1,
+        0.05,
+        12,
+        Q=[10.0, 1.0],
+        R=0.1,
+        x_set=[0, 0],
+        u_set=[0],
+        u_min=-4,
+        u_max=4,
+        x_min=[-np.inf, -3],
+        x_max=[np.inf, 3],
+        backend=backend,
+        codegen=False,
+        solver_options=options,
+    )
+
+
+def test_fatrop_runs_on_the_stage_structure():
+    """FATROP's own statistics: the N + 1 stages and their sizes are the OCP's, and its
+    search direction (the stage-wise Riccati factorization) took time."""
+    ctl = _regulator("fatrop")
+    res = ctl.step([1.0, 0.0])
+    assert res.success, res.status
+    stats = ctl.backend.solver.stats()
+    d = ctl.ocp.dims
+    assert stats["N"] == ctl.ocp.N
+    assert list(stats["nx"]) == d.nx and list(stats["nu"]) == d.nu and list(stats["ng"]) == d.ng
+    assert res.info["compute_sd_time"] > 0 and res.iterations >= 1
+
+
+@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp"])
+def test_iteration_cap_is_reported_and_the_loop_goes_on(backend):
+    ctl = _regulator(backend, max_iter=1)
+    res = ctl.step([1.0, 0.0])
+    assert not res.success and res.fallback
+    assert "iteration cap hit" in res.status, res.status
+    assert ctl.failed_solves == 1
+
+
+def test_time_cap_is_reported():
+    ctl = _regulator("ipopt", max_wall_time=1e-7)
+    res = ctl.step([1.0, 0.0])
+    assert not res.success and res.fallback
+    assert "time cap hit" in res.status, res.status
+
+
+def test_warm_start_needs_fewer_iterations():
+    """IPOPT re-entered at the shifted primal-dual solution with a small barrier
+    parameter: the second sample converges in fewer iterations than the first."""
+    ctl = _regulator("ipopt")
+    first = ctl.step([1.0, 0.0], 0)
+    second = ctl.step(first.X[:, 1], 1)
+    assert first.success and second.success
+    assert second.iterations < first.iterations
+
+
+def test_options_that_cannot_be_honoured_are_refused():
+    with pytest.raises(ConfigurationError, match="no time cap"):
+        _regulator("fatrop", max_wall_time=0.01)
+    with pytest.raises(ConfigurationError, match="no time cap"):
+        _regulator("sqp", max_wall_time=0.01)
+    with pytest.raises(ConfigurationError, match="max_iter is refused"):
+        _regulator("sqp", rti=True, max_iter=3)
+    with pytest.raises(ConfigurationError, match="unknown option"):
+        _regulator("fatrop", hessian="limited-memory")
