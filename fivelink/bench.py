@@ -2,15 +2,17 @@
 
 - Solve rows: the five-link TT-NMPC tracking the 0.05 m up gait (ΔT = 5 ms, the study's
   formulation: Q = Q_term = I, R = I, eq 14 bounds, no contact constraints) over one
-  whole step against the true walker, for every back end in process, N = 10, 30, 50,
-  100; generated as C: the RTI at every N, the whole-NLP solvers (ipopt, fatrop, sqp)
-  at N = 10 only (beyond, their C takes too long to compile; ``--quick``: the RTI
-  only, N = 10 only); the default controller of the commands (Gauss-Newton RTI,
-  generated, with the friction-cone constraints); the cart-pole R-NMPC of Table I
-  (N = 200; generated: the RTI). Per-step solve time (median, p95, max, from Python),
-  iterations, the closed loop's tracking error (a faster but worse controller shows as such), C size
-  and compile time, and the time of one call of the generated solver measured by the
-  C harness (no Python overhead).
+  whole step against the true walker, for every back end in process and generated as
+  C, N = 10, 30, 50, 100 (``--quick``: N = 10, generated: rti, ipopt, fatrop); the
+  default controller of the commands (Gauss-Newton RTI, generated, with the
+  friction-cone constraints); the cart-pole R-NMPC of Table I (N = 200; every back end
+  in process and generated; ``--quick``: generated rti only). The converged solvers
+  (ipopt, fatrop, sqp) stop at KKT tolerance ``CONVERGED_TOL``. Per-step solve time
+  (median, p95, max, from Python), iterations, the closed loop's tracking error (a
+  faster but worse controller shows as such), C size and compile time, the time of
+  one call of the generated solver measured by the C harness (no Python overhead),
+  and where a converged solver's time goes (medians per step: function evaluations,
+  the solver's own work, its linear algebra where it times it).
 - Eval rows: one evaluation of f(x, u) (stance-constrained dynamics) and of its
   Jacobian: generated C (C harness), CasADi's virtual machine (mapped, so without the
   per-call Python overhead), and Pinocchio's numerical algorithms from Python
@@ -36,15 +38,16 @@ from . import experiments as ex
 
 __all__ = ["run", "BACKEND_CASES"]
 
-NLPSOL_CODEGEN_N_MAX = 10  # largest horizon whose whole-NLP solvers the full run generates
+CONVERGED_TOL = 1e-6  # KKT tolerance of the converged rows (the definition of the targets)
+GENERATED_QUICK = ("rti", "ipopt", "fatrop")  # back ends ``--quick`` also generates
 
 # name in the rows -> (back end, solver options)
 BACKEND_CASES = {
     "rti": ("rti", {}),
     "sqp-rti": ("sqp", {"rti": True}),
-    "sqp": ("sqp", {}),
-    "fatrop": ("fatrop", {}),
-    "ipopt": ("ipopt", {}),
+    "sqp": ("sqp", {"tol": CONVERGED_TOL}),
+    "fatrop": ("fatrop", {"tol": CONVERGED_TOL}),
+    "ipopt": ("ipopt", {"tol": CONVERGED_TOL}),
 }
 SOLVE_KEYS = [
     "kind",
@@ -58,6 +61,9 @@ SOLVE_KEYS = [
     "solve_ms_max",
     "c_harness_us_median",
     "iters_median",
+    "eval_ms_median",
+    "solver_ms_median",
+    "linear_algebra_ms_median",
     "pos_err_rms",
     "failed_solves",
     "compile_s",
@@ -80,6 +86,17 @@ def _compile_figures(ctl) -> dict:
         "compile_s": float(sum(c.compile_s for c in info)),
         "c_bytes": int(sum(c.source_bytes for c in info)),
     }
+
+
+def _time_split(results) -> dict:
+    """Medians over the steps [ms] of where a converged solver's time went (the back
+    end's ``eval_s``, ``solver_s``, ``linear_algebra_s``; None where not reported)."""
+    out = {}
+    for key in ("eval", "solver", "linear_algebra"):
+        vals = [r.info.get(f"{key}_s") for r in results if r.info]
+        vals = [v for v in vals if v is not None]
+        out[f"{key}_ms_median"] = float(np.median(vals)) * 1e3 if vals else None
+    return out
 
 
 def _harness_us(ctl, x, k: int) -> float | None:
@@ -140,6 +157,7 @@ def _walker_row(N: int, name: str, generated: bool, default: bool = False) -> di
             )
         },
         **_compile_figures(ctl),
+        **_time_split(result.sim.results),
         "wall_s": time.perf_counter() - t0,
     }
     k_mid = result.u_ref.shape[1] // 2
@@ -196,6 +214,7 @@ def _cartpole_row(name: str, generated: bool, steps: int) -> dict:
             )
         },
         **_compile_figures(ctl),
+        **_time_split(sim.results),
         "wall_s": time.perf_counter() - t0,
     }
     row["c_harness_us_median"] = _harness_us(ctl, sim.x[:, min(200, steps - 1)], 0)
@@ -277,10 +296,7 @@ def run(quick: bool = False) -> tuple[list[dict], dict]:
     for N in horizons:
         for name in BACKEND_CASES:
             for generated in (False, True):
-                if generated and name != "rti" and (quick or N > NLPSOL_CODEGEN_N_MAX):
-                    # a whole generated nlpsol compiles for minutes at N = 10 and does
-                    # not finish in reasonable time beyond (N = 30 sqp-rti: > 3 min and
-                    # 3 GB of compiler memory at -O1); only the RTI is generated there
+                if generated and quick and name not in GENERATED_QUICK:
                     continue
                 _log(f"five-link N = {N}: {name}{' (generated C)' if generated else ''}")
                 rows.append(_walker_row(N, name, generated))
@@ -289,8 +305,8 @@ def run(quick: bool = False) -> tuple[list[dict], dict]:
     steps = 400 if quick else 2000
     for name in BACKEND_CASES:
         for generated in (False, True):
-            if generated and name != "rti":
-                continue  # N = 200: see NLPSOL_CODEGEN_N_MAX
+            if generated and quick and name != "rti":
+                continue
             _log(f"cart-pole N = 200: {name}{' (generated C)' if generated else ''}")
             rows.append(_cartpole_row(name, generated, steps))
     _log("evaluations of f and its Jacobian")
@@ -305,8 +321,44 @@ def run(quick: bool = False) -> tuple[list[dict], dict]:
             r["period_ratio"] = r["solve_ms_median"] / PERIOD_MS
             b = base.get((r["system"], r["N"]))
             r["speedup_vs_ipopt"] = b / r["solve_ms_median"] if b else None
-    metrics = _headline(rows)
+    metrics = {**_headline(rows), **_targets(rows)}
     return rows, metrics
+
+
+def _targets(rows: list[dict]) -> dict:
+    """The figures the converged solvers are held to, from this run: generated solve
+    time [ms] and speed-up over the same solver in process (five-link N = 10, 100;
+    cart-pole N = 200), the largest generated nlpsol C [bytes] and compile time [s] at
+    N <= 100, and per back end the ratio of its C at N = 100 to N = 10."""
+    solve = {
+        (r["system"], r["N"], r["backend"], r["generated"]): r
+        for r in rows
+        if r["kind"] == "solve" and not r["default"]
+    }
+    out = {}
+    for system, N in (("fivelink", 10), ("fivelink", 100), ("cartpole", 200)):
+        for name in ("fatrop", "ipopt", "sqp"):
+            gen, inp = solve.get((system, N, name, True)), solve.get((system, N, name, False))
+            if gen is None:
+                continue
+            out[f"{system}_N{N}_{name}_C_ms"] = gen["solve_ms_median"]
+            if inp is not None:
+                out[f"{system}_N{N}_{name}_speedup"] = (
+                    inp["solve_ms_median"] / gen["solve_ms_median"]
+                )
+    nlpsol = [
+        r
+        for (system, N, name, gen), r in solve.items()
+        if gen and system == "fivelink" and name != "rti" and N <= 100 and r["c_bytes"]
+    ]
+    if nlpsol:
+        out["nlpsol_c_bytes_max"] = max(r["c_bytes"] for r in nlpsol)
+        out["nlpsol_compile_s_max"] = max(r["compile_s"] for r in nlpsol)
+    for name in BACKEND_CASES:
+        a, b = solve.get(("fivelink", 10, name, True)), solve.get(("fivelink", 100, name, True))
+        if a and b and a["c_bytes"] and b["c_bytes"]:
+            out[f"c_bytes_ratio_N100_N10_{name}"] = b["c_bytes"] / a["c_bytes"]
+    return out
 
 
 def _headline(rows: list[dict]) -> dict:

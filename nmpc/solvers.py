@@ -21,6 +21,7 @@ iteration counts (-1) and its status comes from a check of the returned point.
 from __future__ import annotations
 
 import abc
+import time
 import warnings
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
@@ -127,7 +128,9 @@ class _NlpsolBackend(_Backend):
         lam_g0 = self._zeros_g if cold else data.lam_g0
         # nlpsol inputs (x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0), outputs (x, f, g,
         # lam_x, lam_g, lam_p)
+        t0 = time.perf_counter()
         sol = self._call(data.w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg, lam_x0, lam_g0)
+        call_s = time.perf_counter() - t0
         w = sol[0]
         out = RawSolution(w=w, lam_g=sol[4], lam_x=sol[3], status="", success=False, iterations=-1)
         if self.generated:
@@ -140,18 +143,47 @@ class _NlpsolBackend(_Backend):
                 out.success = bool(np.all(np.isfinite(w)) and viol <= FEAS_TOL)
                 out.status = "solved (checked)" if out.success else f"infeasible point ({viol:.2e})"
                 return out
-            status, iterations, info = stats["return_status"], stats["iterations"], stats
+            status, iterations, info = stats["return_status"], stats["iterations"], dict(stats)
         else:
             stats = self.solver.stats()
             status, iterations = stats.get("return_status", "unknown"), stats.get("iter_count", -1)
             info = dict(stats.get(self.plugin, {})) if self.plugin == "fatrop" else {}
+            info["t_wall_QP"] = stats.get("t_wall_QP")
+            info["eval_time"] = sum(v for k, v in stats.items() if k.startswith("t_wall_nlp"))
         out.status = _status_name(self.plugin, status)
         out.success = bool(stats.get("success", False))
         out.iterations = int(iterations)
-        out.info = {**info, "cap": _cap_hit(out.status)}
+        out.info = {**_time_split(self.plugin, info, call_s), "cap": _cap_hit(out.status)}
         if out.info["cap"]:
             out.status = f"{out.status} ({out.info['cap']} cap hit)"
         return out
+
+
+_FATROP_EVALS = (
+    "eval_hess_time",
+    "eval_jac_time",
+    "eval_grad_time",
+    "eval_cv_time",
+    "eval_obj_time",
+)
+
+
+def _time_split(plugin: str, info: dict, call_s: float) -> dict:
+    """info plus where the solve's time went [s]: ``eval_s`` (function evaluations),
+    ``solver_s`` (the rest: the solver's own work, and in process CasADi's interface
+    around it), ``linear_algebra_s`` where the solver times it (FATROP's search
+    direction, the Riccati factorization; sqpmethod's QP solves in process)."""
+    out = dict(info)
+    if plugin == "fatrop" and "time_total" in info:
+        out["eval_s"] = float(sum(info.get(k, 0.0) for k in _FATROP_EVALS))
+        out["solver_s"] = float(info["time_total"]) - out["eval_s"]
+        out["linear_algebra_s"] = float(info["compute_sd_time"])
+        return out
+    out["eval_s"] = float(info.get("eval_time", 0.0))
+    out["solver_s"] = float(info.get("time_total", call_s)) - out["eval_s"]
+    if info.get("t_wall_QP") is not None:
+        out["linear_algebra_s"] = float(info["t_wall_QP"])
+    return out
 
 
 # FATROP's return flags (fatrop::IpSolverReturnFlag, in order)

@@ -108,10 +108,13 @@ class StageNLP:
         V = ocp.stage_value(x, u)
         L = sigma * l_k + ca.dot(nu_k, V)
         H, gz = ca.hessian(L, z)
-        self.lag_stage_grad = ca.Function("lag_stage_grad", [x, u, nu_k, sigma, *par], [gz])
+        # common subexpressions merged: fewer instructions and less C for the largest
+        # functions of the NLP (the same operations on the same values)
+        cse = {"cse": True}
+        self.lag_stage_grad = ca.Function("lag_stage_grad", [x, u, nu_k, sigma, *par], [gz], cse)
         self.hess_sparsity = H.sparsity()
         self.lag_stage = ca.Function(
-            "lag_stage", [x, u, nu_k, sigma, *par], [gz, ca.vertcat(*H.nonzeros())]
+            "lag_stage", [x, u, nu_k, sigma, *par], [gz, ca.vertcat(*H.nonzeros())], cse
         )
         HN, gN = ca.hessian(sigma * l_N, x)
         self.lag_term_grad = ca.Function("lag_term_grad", [x, sigma, *term_par], [gN])
