@@ -99,6 +99,28 @@ def _compiler_version(cc: str) -> str:
     return out.stdout.splitlines()[0] if out.stdout else cc
 
 
+_NATIVE: dict[str, str] = {}
+
+
+def _native_target(cc: str) -> str:
+    """What ``-march=native`` means for ``cc`` on this machine: the compiler's list of
+    the target options it enables (a library built for one CPU must not be loaded on
+    another from a shared cache, so this goes into the cache key)."""
+    if cc not in _NATIVE:
+        try:
+            out = subprocess.run(
+                [cc, "-march=native", "-Q", "--help=target"],
+                capture_output=True,
+                text=True,
+                timeout=30,
+            )
+            text = out.stdout if out.returncode == 0 else f"unknown {out.returncode}"
+        except (OSError, subprocess.TimeoutExpired) as err:
+            text = f"unknown {err}"
+        _NATIVE[cc] = hashlib.sha256(text.encode()).hexdigest()
+    return _NATIVE[cc]
+
+
 def cache_dir() -> Path:
     """The private cache folder (created with mode 0700 if missing)."""
     env = os.environ.get(CACHE_ENV)
@@ -215,9 +237,10 @@ def compile_solver(
         src_path.write_text(source)
         flags = [opt_level, "-fPIC", "-shared", *extra_flags]
         libs = _libraries_for(source)
-        key_text = "\n".join(
-            [f"format {_FORMAT}", cc_version, " ".join(flags + libs), ca.__version__, source]
-        )
+        parts = [f"format {_FORMAT}", cc_version, " ".join(flags + libs), ca.__version__, source]
+        if any(f.startswith("-march=native") for f in flags):
+            parts.insert(2, _native_target(cc))
+        key_text = "\n".join(parts)
         key = hashlib.sha256(key_text.encode()).hexdigest()
         entry = root / f"{fun.name()}-{key[:32]}"
         t0 = time.perf_counter()

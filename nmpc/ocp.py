@@ -576,6 +576,13 @@ class OCP(GaussNewtonQP):
             return np.zeros((0, self.N))
         return np.array(self.path.map(self.N)(np.asarray(X)[:, : self.N], U))
 
+    def previews(self, p) -> np.ndarray:
+        """(nx, N): the right-hand sides w_k of the dynamics rows in the parameter
+        vector p (n_p,) (previews and disturbance estimate)."""
+        start = int(sum(self._p_sizes[:3]))
+        block = np.asarray(p, float).reshape(-1)[start : start + self.nx * self.N]
+        return block.reshape(self.N, self.nx).T
+
     def dynamics_residual(self, w, p) -> np.ndarray:
         """(nx, N): x_{k+1} - F(x_k, u_k) at w (equals the preview w_k at a solution)."""
         X, U, _ = self.unpack(w)

@@ -5,17 +5,27 @@
   the previous primal-dual point, a small initial barrier parameter and
   ``warm_start_init_point``; a solve with no previous solution (the first, and any
   after a failure) starts from the reference window with zero multipliers.
-- ``fatrop``: stage-structured interior point (Riccati-based), exact Hessian.
+- ``fatrop``: stage-structured interior point (Riccati-based), exact Hessian, given
+  the OCP's stage sizes. It takes a primal start only: warm starts give it the
+  shifted solution and a small initial barrier parameter.
 - ``sqp``: CasADi ``sqpmethod`` with the ``qrqp`` QP solver, exact Hessian; with
   ``rti=True`` one SQP iteration per sample (real-time iteration).
+
+These three solve the per-stage NLP of :mod:`nmpc.stage_nlp` (its derivatives are
+stage functions mapped over the horizon, so generated C does not grow with N), in
+process and generated alike; a warm start's last state is predicted from the last
+stage (``_complete_shift``). Generated, they are compiled for this machine's CPU.
 - ``rti``: Gauss-Newton real-time iteration. The cost is least squares, so its Hessian is
   exact and constant; the constraint curvature is dropped. Each sample solves one QP
   by HPIPM's Riccati recursion (``iterations`` > 1 repeats the Gauss-Newton step). The
   whole step (linearization, QP, update) is one casadi.Function, so generated as C it
   is one call.
 
-Every back end returns a :class:`RawSolution`; a generated solver reports no
-iteration counts (-1) and its status comes from a check of the returned point.
+Every back end returns a :class:`RawSolution` with the solver's own status and
+iteration count (a generated solver's from the record its code keeps, see
+:mod:`codegen.solver_stats`), and for the converged solvers where the time went
+(``info``: ``eval_s``, ``solver_s``, ``linear_algebra_s``). A solve stopped by an
+iteration or time cap fails with a status that names the cap.
 """
 
 from __future__ import annotations
@@ -52,7 +62,7 @@ class RawSolution:
     lam_x: np.ndarray  # (n_w,) bound multipliers
     status: str
     success: bool
-    iterations: int  # -1 when the solver does not report it (generated code)
+    iterations: int  # -1 when the solver does not report it
     info: dict = field(default_factory=dict)
     violation: float | None = None  # largest row / bound violation, when computed
 
@@ -110,13 +120,31 @@ class _NlpsolBackend(_Backend):
         self.solver = ca.nlpsol(f"{name.replace('-', '_')}_N{ocp.N}", plugin, stage.nlp(), options)
         self._call = self._in_process  # (a buffer call would leave solver.stats() empty)
         if codegen:
-            opts = {"opt_level": "-O2", **(codegen_options or {})}
+            # built for this machine's CPU (FMA, AVX): the stage Hessian runs about a
+            # third faster; the cache keeps one library per CPU type
+            opts = {
+                "opt_level": "-O2",
+                "extra_flags": ("-march=native",),
+                **(codegen_options or {}),
+            }
             compiled = _compile(self.solver, opts)
             if compiled is not None:
                 self.generated = True
                 self.compile_info = [compiled]
                 self._call = FastCall(compiled.function)
         self._zeros_w, self._zeros_g = np.zeros(ocp.n_w), np.zeros(ocp.n_g)
+        self._step = FastCall(ocp.F)
+
+    def _complete_shift(self, data: ProblemData) -> np.ndarray:
+        """The shifted guess with its last state predicted, x_N = F(x_{N-1}, u_{N-1}) +
+        w_{N-1}, instead of the old x_N repeated: the shift leaves every other
+        dynamics row as consistent as the previous solution was, and this one too."""
+        ocp = self.ocp
+        w0 = np.array(data.w0, float)
+        last = ocp.N - 1
+        x_next = self._step(w0[ocp.x_index[last]], w0[ocp.u_index[last]])[0]
+        w0[ocp.x_index[ocp.N]] = x_next + ocp.previews(data.p)[:, last]
+        return w0
 
     def _in_process(self, *args) -> list[np.ndarray]:
         sol = self.solver.call(list(args))
@@ -126,10 +154,11 @@ class _NlpsolBackend(_Backend):
         cold = data.lam_g0 is None  # no previous solution: zero multipliers
         lam_x0 = self._zeros_w if cold else data.lam_x0
         lam_g0 = self._zeros_g if cold else data.lam_g0
+        w0 = self._complete_shift(data) if data.warm else data.w0
         # nlpsol inputs (x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0), outputs (x, f, g,
         # lam_x, lam_g, lam_p)
         t0 = time.perf_counter()
-        sol = self._call(data.w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg, lam_x0, lam_g0)
+        sol = self._call(w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg, lam_x0, lam_g0)
         call_s = time.perf_counter() - t0
         w = sol[0]
         out = RawSolution(w=w, lam_g=sol[4], lam_x=sol[3], status="", success=False, iterations=-1)
@@ -231,9 +260,10 @@ class _SqpBackend(_NlpsolBackend):
     def solve(self, data: ProblemData) -> RawSolution:
         out = super().solve(data)
         if self.rti and np.all(np.isfinite(out.w)):
-            # one iteration by design: "maximum iterations" is the normal outcome
-            if self.generated or out.status in ("Maximum_Iterations_Exceeded", "Solve_Succeeded"):
+            # one iteration by design: stopping at the iteration cap is the normal outcome
+            if out.status.startswith(("Maximum_Iterations_Exceeded", "Solve_Succeeded")):
                 out.success, out.status = True, "rti"
+                out.info["cap"] = None
         return out
 
 

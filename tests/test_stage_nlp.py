@@ -153,3 +153,21 @@ def test_options_that_cannot_be_honoured_are_refused():
         _regulator("sqp", rti=True, max_iter=3)
     with pytest.raises(ConfigurationError, match="unknown option"):
         _regulator("fatrop", hessian="limited-memory")
+
+
+def test_sqp_rti_stops_at_its_one_iteration_by_design():
+    ctl = _regulator("sqp", rti=True)
+    res = ctl.step([1.0, 0.0])
+    assert res.success and res.status == "rti" and res.iterations == 1
+
+
+def test_warm_start_predicts_the_last_state():
+    """The shifted guess repeats x_N; the converged back ends replace it with
+    F(x_{N-1}, u_{N-1}) + w_{N-1}, so the last dynamics row holds at the start."""
+    ctl = _regulator("ipopt")
+    first = ctl.step([1.0, 0.0], 0)
+    data = ctl.problem_data(first.X[:, 1], 1)
+    assert data.warm
+    w0 = ctl.backend._complete_shift(data)
+    residual = ctl.ocp.dynamics_residual(w0, data.p)
+    np.testing.assert_allclose(residual[:, -1], ctl.ocp.previews(data.p)[:, -1], atol=1e-12)
