@@ -208,7 +208,9 @@ def _time_split(plugin: str, info: dict, call_s: float) -> dict:
         out["solver_s"] = float(info["time_total"]) - out["eval_s"]
         out["linear_algebra_s"] = float(info["compute_sd_time"])
         return out
-    out["eval_s"] = float(info.get("eval_time", 0.0))
+    if "eval_time" not in info:  # generated sqpmethod: no timers in its code
+        return out
+    out["eval_s"] = float(info["eval_time"])
     out["solver_s"] = float(info.get("time_total", call_s)) - out["eval_s"]
     if info.get("t_wall_QP") is not None:
         out["linear_algebra_s"] = float(info["t_wall_QP"])

@@ -24,10 +24,15 @@ Every function takes w (n_w,) and p (n_p,); the Hessians also sigma (the cost's 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import casadi as ca
 import numpy as np
 
 from .assembly import apply_linear_map, scatter_map
+
+if TYPE_CHECKING:
+    from .ocp import OCP
 
 __all__ = ["StageNLP", "PLUGINS"]
 
@@ -47,7 +52,7 @@ class StageNLP:
     under the names and signatures it expects.
     """
 
-    def __init__(self, ocp):
+    def __init__(self, ocp: OCP):
         self.ocp = ocp
         self._row_matrices()
         self._stage_functions()
@@ -273,9 +278,12 @@ class StageNLP:
         return fun
 
     def solver_options(self, plugin: str, exact_hessian: bool = True) -> dict:
-        """The nlpsol options that hand ``plugin`` these functions instead of letting
-        it differentiate the NLP: IPOPT and sqpmethod take them as options, FATROP
-        from the solver's function cache (under the names it looks up)."""
+        """The nlpsol options that hand ``plugin`` ("ipopt", "fatrop", "sqpmethod")
+        these functions instead of letting it differentiate the NLP: IPOPT and
+        sqpmethod take them as options, FATROP from the solver's function cache (under
+        the names it looks up). ``exact_hessian`` False leaves the Hessian out (for a
+        quasi-Newton solver). The graph is not expanded to SX (that would flatten it)
+        and lam_p is not computed."""
         # nlp_grad (f, g and the Lagrangian's gradients at the solution) goes to the
         # cache of every plugin: derived by AD, it would differentiate the whole graph
         cache = {"nlp_grad": self.function("nlp_grad")}

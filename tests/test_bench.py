@@ -1,0 +1,30 @@
+"""The benchmark's problems: the five-link converged solvers' generated C does not grow
+with the horizon (sizes, never times; the benchmark reports the times)."""
+
+from __future__ import annotations
+
+import pytest
+from test_codegen import _qp_factor_tables
+
+import codegen
+from fivelink import experiments as ex
+from fivelink.bench import BACKEND_CASES
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ipopt", "fatrop", "sqp"])
+def test_five_link_generated_code_size_does_not_grow_with_the_horizon(name):
+    """The study's TT-NMPC (stance coordinates, 10 states): generated C at N = 100 is
+    less than twice the C at N = 10 (for sqp without qrqp's own KKT and QR fill
+    patterns, see tests/test_codegen.py). Generated, not compiled."""
+    backend, options = BACKEND_CASES[name]
+    sizes = []
+    for N in (10, 100):
+        cfg = ex.TrackConfig(
+            N=N, backend=backend, codegen=False, contact_constraints=False, solver_options=options
+        )
+        x_ref, u_ref = ex.reference(cfg)
+        ctl = ex._controller(cfg, ex._walker(), x_ref, u_ref)
+        source, _ = codegen.generate_source(ctl.backend.solver)
+        sizes.append(len(source) - (_qp_factor_tables(source) if name == "sqp" else 0))
+    assert sizes[1] < 2 * sizes[0], sizes
