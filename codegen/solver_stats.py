@@ -141,6 +141,8 @@ def _ipopt(source: str) -> str | None:
     # time the evaluations in IPOPT's callbacks (one function call each)
     for slot, name in enumerate(_IPOPT_CALLBACKS):
         head = f"bool casadi_nlp_{name}0("
+        if name == "hess_l" and head not in out:
+            continue  # limited-memory Hessian: no Hessian callback
         start = out.find(head)
         if start < 0 or out.count(head) != 1:
             return None
