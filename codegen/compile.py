@@ -28,15 +28,23 @@ import stat
 import subprocess
 import tempfile
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
 
 from .errors import CodegenError, CompilerNotFound
+from .solver_stats import StatsReader, instrument
 
-__all__ = ["CompiledFunction", "compile_solver", "cache_dir", "find_compiler", "casadi_dirs"]
+__all__ = [
+    "CompiledFunction",
+    "compile_solver",
+    "generate_source",
+    "cache_dir",
+    "find_compiler",
+    "casadi_dirs",
+]
 
 DEFAULT_APP = "casadi-codegen"
 """the cache folder's name when the caller does not name its application"""
@@ -46,7 +54,8 @@ _FORMAT = 1  # bump when the entry layout changes
 
 @dataclass
 class CompiledFunction:
-    """A loaded library and what it cost. ``function`` is the casadi.external."""
+    """A loaded library and what it cost. ``function`` is the casadi.external of the
+    first function, ``functions`` those of all the functions generated into it."""
 
     function: ca.Function
     library: Path  # the shared library [file]
@@ -55,6 +64,18 @@ class CompiledFunction:
     load_s: float  # time to find, verify and load the library [s]
     cache_hit: bool
     key: str  # SHA-256 of the entry
+    functions: list = field(default_factory=list)
+    solver: str | None = None  # the nlpsol plugin whose last solve ``solver_stats`` reads
+    _stats: StatsReader | None = field(default=None, repr=False)
+
+    def solver_stats(self) -> dict | None:
+        """Iterations, status and timings of the last solve of a generated nlpsol in
+        this library (see :mod:`codegen.solver_stats`); None when not recorded."""
+        if self.solver is None:
+            return None
+        if self._stats is None:
+            self._stats = StatsReader(self.library, self.function.name())
+        return self._stats()
 
 
 def casadi_dirs() -> tuple[Path, Path]:
@@ -79,6 +100,28 @@ def _compiler_version(cc: str) -> str:
     except (OSError, subprocess.TimeoutExpired) as err:
         raise CompilerNotFound(f"C compiler {cc!r} does not run: {err}") from None
     return out.stdout.splitlines()[0] if out.stdout else cc
+
+
+_NATIVE: dict[str, str] = {}
+
+
+def _native_target(cc: str) -> str:
+    """What ``-march=native`` means for ``cc`` on this machine: the compiler's list of
+    the target options it enables (a library built for one CPU must not be loaded on
+    another from a shared cache, so this goes into the cache key)."""
+    if cc not in _NATIVE:
+        try:
+            out = subprocess.run(
+                [cc, "-march=native", "-Q", "--help=target"],
+                capture_output=True,
+                text=True,
+                timeout=30,
+            )
+            text = out.stdout if out.returncode == 0 else f"unknown {out.returncode}"
+        except (OSError, subprocess.TimeoutExpired) as err:
+            text = f"unknown {err}"
+        _NATIVE[cc] = hashlib.sha256(text.encode()).hexdigest()
+    return _NATIVE[cc]
 
 
 def cache_dir(app: str = DEFAULT_APP, env: str | None = DEFAULT_ENV) -> Path:
@@ -146,9 +189,9 @@ def complete_hpipm_options(source: str) -> str:
     def add(match: re.Match) -> str:
         indent, var = match.group(1), match.group(2)
         lines = [match.group(0)]
-        for field, value in _HPIPM_MISSING_DEFAULTS.items():
-            if f"{var}.hpipm_options.{field} =" not in source:
-                lines.append(f"{indent}{var}.hpipm_options.{field} = {value};")
+        for name, value in _HPIPM_MISSING_DEFAULTS.items():
+            if f"{var}.hpipm_options.{name} =" not in source:
+                lines.append(f"{indent}{var}.hpipm_options.{name} = {value};")
         return "\n".join(lines)
 
     return _HPIPM_MODE_LINE.sub(add, source)
@@ -200,8 +243,13 @@ def compile_solver(
     extra_flags: tuple[str, ...] = (),
     timeout_s: float = 900.0,
     cache: Path | Callable[[], Path] | None = None,
+    companions: Sequence[ca.Function] = (),
 ) -> CompiledFunction:
     """Generate, compile (or find in the cache), verify and load ``fun`` as C.
+
+    ``companions``: more functions generated into the same library (functions they
+    share with ``fun``, by identity, are generated once). A generated nlpsol gets a
+    record of its last solve (``CompiledFunction.solver_stats``).
 
     Raises CompilerNotFound when there is no compiler and CodegenError when the
     compiler fails (with its message); callers fall back to the in-process function.
@@ -212,21 +260,17 @@ def compile_solver(
     # failure (the caller falls back to the in-process function), not a crash before it
     root = cache() if callable(cache) else (cache or cache_dir())
     include, libdir = casadi_dirs()
+    funs = [fun, *companions]
+    source, solver = generate_source(fun, companions)
     with tempfile.TemporaryDirectory(dir=root, prefix=".gen-") as tmp:
         src_path = Path(tmp) / f"{fun.name()}.c"
-        cwd = os.getcwd()
-        try:  # generate() writes into the working folder
-            os.chdir(tmp)
-            fun.generate(src_path.name, {"with_header": False})
-        finally:
-            os.chdir(cwd)
-        source = complete_hpipm_options(src_path.read_text())
         src_path.write_text(source)
         flags = [opt_level, "-fPIC", "-shared", *extra_flags]
         libs = _libraries_for(source)
-        key_text = "\n".join(
-            [f"format {_FORMAT}", cc_version, " ".join(flags + libs), ca.__version__, source]
-        )
+        parts = [f"format {_FORMAT}", cc_version, " ".join(flags + libs), ca.__version__, source]
+        if any(f.startswith("-march=native") for f in flags):
+            parts.insert(2, _native_target(cc))
+        key_text = "\n".join(parts)
         key = hashlib.sha256(key_text.encode()).hexdigest()
         entry = root / f"{fun.name()}-{key[:32]}"
         t0 = time.perf_counter()
@@ -241,10 +285,12 @@ def compile_solver(
         t1 = time.perf_counter()
         if not _entry_ok(entry):
             raise CodegenError(f"cache entry {entry} failed its hash check right after building")
-        function = ca.external(fun.name(), str(entry / "lib.so"))
+        loaded = [ca.external(f.name(), str(entry / "lib.so")) for f in funs]
         load_s = time.perf_counter() - t1 + (t1 - t0 if hit else 0.0)
         return CompiledFunction(
-            function=function,
+            function=loaded[0],
+            functions=loaded,
+            solver=solver,
             library=entry / "lib.so",
             source_bytes=len(source.encode()),
             compile_s=compile_s,
@@ -252,6 +298,26 @@ def compile_solver(
             cache_hit=hit,
             key=key,
         )
+
+
+def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) -> tuple:
+    """(C source, nlpsol plugin or None): what :func:`compile_solver` compiles for
+    ``fun`` and ``companions`` (HPIPM options completed, a generated nlpsol's last
+    solve recorded), without compiling it. Its length is the ``source_bytes``."""
+    with tempfile.TemporaryDirectory(prefix="fivelink-gen-") as tmp:
+        name = f"{fun.name()}.c"
+        cwd = os.getcwd()
+        try:  # generate() writes into the working folder
+            os.chdir(tmp)
+            # no comments: they list every index of every gather (tens of kB at N = 100)
+            gen = ca.CodeGenerator(name, {"with_header": False, "verbose": False})
+            for f in [fun, *companions]:
+                gen.add(f)
+            gen.generate()
+        finally:
+            os.chdir(cwd)
+        source = complete_hpipm_options((Path(tmp) / name).read_text())
+    return instrument(source, fun.name())
 
 
 def _build_entry(cc, flags, libs, include, libdir, src_path, entry, key, timeout_s, root) -> float:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
+from pendulum import pendulum, pendulum_regulator
 
 import nmpc
 from nmpc.errors import ConfigurationError, NMPCError
@@ -19,13 +20,6 @@ def double_integrator() -> ca.Function:
     x = ca.SX.sym("x", 2)
     u = ca.SX.sym("u", 1)
     return ca.Function("f", [x, u], [ca.vertcat(x[1], u)])
-
-
-def pendulum() -> ca.Function:
-    """A damped pendulum, nonlinear: x = [angle, rate], u = torque."""
-    x = ca.SX.sym("x", 2)
-    u = ca.SX.sym("u", 1)
-    return ca.Function("f", [x, u], [ca.vertcat(x[1], -9.81 * ca.sin(x[0]) - 0.1 * x[1] + u)])
 
 
 def one_solve(ctl, x0, k=0):
@@ -117,25 +111,7 @@ def test_slacks_give_the_least_violating_solution(backend):
 
 
 def _same_problem(backend, **options):
-    ctl = nmpc.RegulatorNMPC(
-        pendulum(),
-        2,
-        1,
-        0.05,
-        15,
-        Q=[10.0, 1.0],
-        R=0.1,
-        x_set=[0.0, 0.0],
-        u_set=[0.0],
-        u_min=-4.0,
-        u_max=4.0,
-        x_min=[-np.inf, -3.0],
-        x_max=[np.inf, 3.0],
-        backend=backend,
-        codegen=False,
-        solver_options=options,
-    )
-    return ctl.step([1.0, 0.0])
+    return pendulum_regulator(backend, N=15, solver_options=options).step([1.0, 0.0])
 
 
 def test_every_back_end_finds_the_same_solution():
@@ -287,23 +263,15 @@ def test_output_cost_same_point_for_exact_and_gauss_newton():
     y = ca.Function("y", [xs], [ca.sin(xs[0])])
 
     def solve(backend, weight, **options):
-        ctl = nmpc.RegulatorNMPC(
-            pendulum(),
-            2,
-            1,
-            0.05,
+        ctl = pendulum_regulator(
+            backend,
             15,
-            Q=[1.0, 0.1],
-            R=0.1,
-            x_set=[0.0, 0.0],
-            u_set=[0.0],
-            u_min=-4.0,
-            u_max=4.0,
-            backend=backend,
-            codegen=False,
+            Q=(1.0, 0.1),
             solver_options=options,
             output=y,
             output_weight=weight,
+            x_min=None,
+            x_max=None,
         )
         return ctl.step([1.0, 0.0])
 
@@ -322,23 +290,8 @@ def test_path_constraints_hold_and_back_ends_agree():
     h = ca.Function("h", [xs, us], [us + 0.5 * xs[1]])
 
     def solve(backend, **options):
-        ctl = nmpc.RegulatorNMPC(
-            pendulum(),
-            2,
-            1,
-            0.05,
-            15,
-            Q=[10.0, 1.0],
-            R=0.1,
-            x_set=[0.0, 0.0],
-            u_set=[0.0],
-            u_min=-4.0,
-            u_max=4.0,
-            backend=backend,
-            codegen=False,
-            solver_options=options,
-            path=h,
-            path_max=[1.5],
+        ctl = pendulum_regulator(
+            backend, 15, solver_options=options, path=h, path_max=[1.5], x_min=None, x_max=None
         )
         return ctl, ctl.step([-1.0, 0.0])
 

@@ -105,13 +105,15 @@ def test_strong_torque_noise_finishes_on_the_studys_ground():
 def test_bad_input_is_refused_clearly():
     with pytest.raises(GaitLibraryError, match=r"0\.07.*available"):
         track(TrackConfig(height=0.07))
-    with pytest.raises(ConfigError, match="N must be an integer >= 1, got 0"):
+    with pytest.raises(ConfigError, match="N is 0; it must be an integer >= 1"):
         track(TrackConfig(N=0))
-    with pytest.raises(ConfigError, match="torque noise sigma must be >= 0"):
+    with pytest.raises(
+        ConfigError, match="torque noise sigma is -0.1; it must be a finite number >= 0"
+    ):
         track(TrackConfig(torque_noise=-0.1))
     with pytest.raises(ConfigError, match="direction 'sideways'"):
         track(TrackConfig(direction="sideways"))
-    with pytest.raises(ConfigError, match="ground friction must be > 0, got 0"):
+    with pytest.raises(ConfigError, match="ground friction is 0.0; it must be a finite number > 0"):
         track(TrackConfig(ground_friction=0.0))
     with pytest.raises(ConfigError, match="give start_from"):
         track(TrackConfig(recover=True))
