@@ -85,12 +85,21 @@ def casadi_dirs() -> tuple[Path, Path]:
 
 
 def find_compiler() -> str:
-    """Path of the C compiler: $CC, else gcc, else cc."""
-    for cand in (os.environ.get("CC"), "gcc", "cc"):
-        if cand:
-            path = shutil.which(cand)
-            if path:
-                return path
+    """Path of the C compiler: $CC when set (CompilerNotFound when it names none:
+    another compiler would silently stand in for the one asked for), else gcc, else cc."""
+    chosen = os.environ.get("CC")
+    if chosen:
+        path = shutil.which(chosen)
+        if path is None:
+            raise CompilerNotFound(
+                f"$CC is {chosen!r}, which is not a program on PATH; set CC to a C compiler "
+                f"or unset it (gcc, then cc, are used)"
+            )
+        return path
+    for cand in ("gcc", "cc"):
+        path = shutil.which(cand)
+        if path:
+            return path
     raise CompilerNotFound("no C compiler found (looked for $CC, gcc and cc on PATH)")
 
 

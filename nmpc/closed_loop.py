@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 import scipy.integrate
 
+from .checks import integer, nonnegative, positive
 from .controller import SolveResult
 from .errors import ConfigurationError
 from .ocp import discretize
@@ -53,10 +54,9 @@ class Plant:
             raise ConfigurationError(
                 f"unknown plant method {method!r}; valid: {', '.join(METHODS)}"
             )
-        if input_noise < 0:
-            raise ConfigurationError(f"input_noise must be >= 0, got {input_noise}")
-        if not dt > 0:
-            raise ConfigurationError(f"dt must be > 0, got {dt}")
+        input_noise = nonnegative(input_noise, "input_noise")
+        dt = positive(dt, "dt")
+        substeps = integer(substeps, "substeps", 1)
         self.f, self.dt, self.method = f, float(dt), method
         self.nx, self.nu = f.numel_in(0), f.numel_in(1)
         self.u_min = (
@@ -131,6 +131,8 @@ def simulate(
     ``stop(x_next, k)`` may end the run early by returning a reason (kept in
     ``stop_reason``); a non-finite plant state also ends it ("plant state not finite").
     """
+    steps = integer(steps, "steps", 0)
+    k0 = integer(k0, "k0", 0)
     x = np.asarray(x0, float).reshape(-1).copy()
     xs, us, ucmd, results = [x.copy()], [], [], []
     reason = None

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .checks import integer, nonnegative, vector
 from .errors import ConfigurationError, NMPCError
 from .ocp import OCP
 from .solvers import make_backend
@@ -135,6 +136,7 @@ class _RecedingHorizon(abc.ABC):
             )
         self.ocp = OCP(f, nx, nu, dt, N, Q, R, **ocp_options)
         output = self.ocp.output
+        N, dt = self.ocp.N, self.ocp.dt
         self._y_window = None if output is None else output.map(N + 1)
         if codegen is None:  # the fastest thing that works (see nmpc.solvers)
             codegen = backend in ("rti", "sqp")
@@ -160,11 +162,14 @@ class _RecedingHorizon(abc.ABC):
             isinstance(terminal_cost, str) and terminal_cost in ("lqr", "tvlqr")
         ):
             return terminal_cost
-        P = np.asarray(terminal_cost, float)
-        if P.shape != (self.nx, self.nx):
-            raise ConfigurationError(
-                f"terminal_cost must be None, 'lqr', 'tvlqr' or a ({self.nx}, {self.nx}) matrix"
-            )
+        valid = f"None, 'lqr', 'tvlqr' or a finite ({self.nx}, {self.nx}) matrix"
+        try:
+            P = None if isinstance(terminal_cost, str) else np.asarray(terminal_cost, float)
+        except (TypeError, ValueError):
+            P = None
+        if P is None or P.shape != (self.nx, self.nx) or not np.all(np.isfinite(P)):
+            shown = repr(terminal_cost) if P is None else f"a {P.shape} array"
+            raise ConfigurationError(f"terminal_cost is {shown}; valid: {valid}")
         return P
 
     def _check_terminal_constraint(self, tc):
@@ -180,10 +185,22 @@ class _RecedingHorizon(abc.ABC):
                 )
             return (np.zeros(self.nx), np.zeros(self.nx))
         if np.isscalar(tc):
-            tol = float(tc)
+            tol = nonnegative(tc, "terminal_constraint (a tolerance)")
             return (-tol * np.ones(self.nx), tol * np.ones(self.nx))
-        lo, hi = tc
-        return (np.asarray(lo, float).reshape(self.nx), np.asarray(hi, float).reshape(self.nx))
+        try:
+            lo, hi = tc
+        except (TypeError, ValueError):
+            raise ConfigurationError(
+                f"terminal_constraint is {tc!r}; valid: None, 'equality', a tolerance >= 0 "
+                f"or a (lo, hi) pair of ({self.nx},) offsets"
+            ) from None
+        lo = vector(lo, self.nx, "terminal_constraint's lo")
+        hi = vector(hi, self.nx, "terminal_constraint's hi")
+        if np.any(lo > hi):
+            raise ConfigurationError(
+                f"terminal_constraint: lo {lo.tolist()} exceeds hi {hi.tolist()}"
+            )
+        return lo, hi
 
     @property
     def generated(self) -> bool:
@@ -406,7 +423,8 @@ class TrackingNMPC(_RecedingHorizon):
 
     def set_preview(self, k_abs: int, w) -> None:
         """Eq 17: the dynamics row from sample k_abs to k_abs + 1 gets right-hand side w."""
-        self._preview[int(k_abs)] = np.asarray(w, float).reshape(self.nx)
+        k_abs = integer(k_abs, "preview sample k_abs", 0)
+        self._preview[k_abs] = vector(w, self.nx, "preview w")
 
     def clear_preview(self) -> None:
         self._preview = {}
@@ -420,8 +438,7 @@ class TrackingNMPC(_RecedingHorizon):
 
     def _window(self, k: int):
         N, T = self.N, self.T
-        if k < 0:
-            raise ConfigurationError(f"sample index k must be >= 0, got {k}")
+        k = integer(k, "sample index k", 0)
         remaining = T - k
         if not self.shrinking or remaining >= N:
             live = N
@@ -446,8 +463,8 @@ class RegulatorNMPC(_RecedingHorizon):
         self.set_point(x_set, u_set)
 
     def set_point(self, x_set, u_set) -> None:
-        self.x_set = np.asarray(x_set, float).reshape(self.nx)
-        self.u_set = np.asarray(u_set, float).reshape(self.nu)
+        self.x_set = vector(x_set, self.nx, "x_set")
+        self.u_set = vector(u_set, self.nu, "u_set")
         self._P_cache = {}
 
     def _window(self, k: int):

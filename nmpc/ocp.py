@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .checks import integer, nonnegative, positive
 from .errors import ConfigurationError
 from .gauss_newton import GaussNewtonQP
 from .stage_nlp import StageNLP
@@ -83,7 +84,12 @@ class StageDims:
 
 
 def _as_matrix(M, n: int, name: str) -> np.ndarray:
-    A = np.asarray(M, dtype=float)
+    try:
+        A = np.asarray(M, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(
+            f"{name} is {M!r}; it must be a number, {n} diagonal entries or an ({n}, {n}) matrix"
+        ) from None
     if A.ndim == 0:
         A = A * np.eye(n)
     elif A.ndim == 1:
@@ -104,7 +110,10 @@ def _as_matrix(M, n: int, name: str) -> np.ndarray:
 def _as_bound(b, n: int, default: float, name: str) -> np.ndarray:
     if b is None:
         return np.full(n, default)
-    arr = np.asarray(b, dtype=float).reshape(-1)
+    try:
+        arr = np.asarray(b, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} is {b!r}; it must be a number or {n} numbers") from None
     if arr.size == 1:
         arr = np.full(n, float(arr[0]))
     if arr.size != n:
@@ -161,10 +170,12 @@ class OCP(GaussNewtonQP):
         path_min=None,
         path_max=None,
     ):
-        if int(N) != N or N < 1:
-            raise ConfigurationError(f"horizon N must be an integer >= 1, got {N}")
-        if not dt > 0:
-            raise ConfigurationError(f"sampling period dt must be > 0, got {dt}")
+        N = integer(N, "horizon N", 1)
+        dt = positive(dt, "sampling period dt")
+        if not isinstance(f, ca.Function):
+            raise ConfigurationError(
+                f"f is {f!r}; it must be a casadi.Function (x ({nx},), u ({nu},)) -> dx/dt"
+            )
         if f.n_in() != 2 or f.numel_in(0) != nx or f.numel_in(1) != nu or f.numel_out(0) != nx:
             raise ConfigurationError(f"f must map (x ({nx},), u ({nu},)) to dx/dt ({nx},); got {f}")
         self.f, self.nx, self.nu, self.dt, self.N = f, int(nx), int(nu), float(dt), int(N)
@@ -181,8 +192,8 @@ class OCP(GaussNewtonQP):
                 raise ConfigurationError(
                     f"{name}_min[{k}] = {lo[k]} exceeds {name}_max[{k}] = {hi[k]}"
                 )
-        if slack_weight <= 0 or slack_quadratic < 0:
-            raise ConfigurationError("slack_weight must be > 0 and slack_quadratic >= 0")
+        slack_weight = positive(slack_weight, "slack_weight")
+        slack_quadratic = nonnegative(slack_quadratic, "slack_quadratic")
         self.output = output
         self.ny = 0 if output is None else int(output.numel_out(0))
         if output is not None:

@@ -209,7 +209,7 @@ def test_errors_name_the_bad_value():
         r"ipopt, fatrop, sqp, rti",
     ):
         nmpc.RegulatorNMPC(f, 2, 1, 0.1, 5, 1.0, 1.0, [0, 0], [0], backend="osqp")
-    with pytest.raises(ConfigurationError, match="horizon N must be an integer >= 1, got 0"):
+    with pytest.raises(ConfigurationError, match="horizon N is 0; it must be an integer >= 1"):
         nmpc.OCP(f, 2, 1, 0.1, 0, 1.0, 1.0)
     with pytest.raises(ConfigurationError, match=r"x_min\[1\] = 2.0 exceeds x_max\[1\] = 1.0"):
         nmpc.OCP(f, 2, 1, 0.1, 5, 1.0, 1.0, x_min=[0, 2], x_max=[1, 1])
