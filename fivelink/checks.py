@@ -5,19 +5,11 @@ from __future__ import annotations
 
 import math
 
+from nmpc.checks import number  # one reading of what a number is, for both packages
+
 from .errors import StateError
 
 __all__ = ["number", "finite", "positive", "nonnegative", "integer", "one_of"]
-
-
-def number(value) -> float:
-    """value as a float, nan when it is not a real number (a string, None, a bool)."""
-    if isinstance(value, (str, bytes, bool)) or value is None:
-        return math.nan
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 def _require(value, name: str, unit: str, error, ok, what: str) -> float:

@@ -7,6 +7,8 @@ result, not its bookkeeping.
 
 from __future__ import annotations
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -299,18 +301,8 @@ def test_direction_and_validation():
         gait.sample(0.0)
     with pytest.raises(ConfigError, match="nodes"):
         GaitOptions(nodes=2)
-    with pytest.raises(Exception, match="shape"):
-        Gait(
-            height=0.0,
-            t=gait.t,
-            x=gait.x[:, :-1],
-            u=gait.u,
-            x_mid=gait.x_mid,
-            u_mid=gait.u_mid,
-            dx=gait.dx,
-            lam=gait.lam,
-            bezier=gait.bezier,
-        )
+    with pytest.raises(StateError, match=r"Gait.x has shape \(14, 20\); expected \(14, 21\)"):
+        dataclasses.replace(gait, x=gait.x[:, :-1])
 
 
 # ----------------------------------------------------------------- optimizer

@@ -8,26 +8,14 @@ located directly.
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
+from erd_robots import ROBOTS, needs_erd
 
 from fivelink.robot.symbolic import SymbolicModel
 
-
-def _robots_dir() -> Path | None:
-    for entry in sys.path:
-        cand = Path(entry) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if cand.is_dir():
-            return cand
-    return None
-
-
-ROBOTS = _robots_dir()
 CASES = [
     "ur_description/urdf/ur5_robot.urdf",  # revolute, fixed
     "panda_description/urdf/panda.urdf",  # revolute, prismatic fingers, fixed
@@ -35,10 +23,6 @@ CASES = [
     "kinova_description/robots/kinova.urdf",  # continuous and revolute, rotated frames
     "z1_description/urdf/z1.urdf",  # revolute arm, rotated axes
 ]
-
-needs_erd = pytest.mark.skipif(
-    ROBOTS is None, reason="example-robot-data is not installed (pip install '.[test]')"
-)
 
 
 def _rel(a, b):
