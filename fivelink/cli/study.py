@@ -1,17 +1,19 @@
-"""The study's commands: ``track``, ``table2``-``table4``, ``regulate``, ``robustness``,
-``noise``, ``compare-io`` and ``bench``."""
+"""The study's commands: ``study`` (every experiment, one report), ``track``,
+``table2``-``table4``, ``regulate``, ``robustness``, ``noise``, ``compare-io`` and
+``bench``."""
 
 from __future__ import annotations
 
 import argparse
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from .. import limits
 from ..errors import ConfigError
-from ..fileio import write_result
+from ..fileio import check_output, write_result
 from .common import (
     add_output_options,
     add_solver_options,
@@ -34,12 +36,13 @@ def _track_config(args: argparse.Namespace, **overrides):
     cfg = dict(
         height=getattr(args, "height", 0.05),
         direction=getattr(args, "direction", "up"),
-        input_scale=args.input_scale,
+        input_scale=getattr(args, "input_scale", 1.0),
         start_from=getattr(args, "start_from", None),
         torque_limit=args.torque_limit,
-        slack=args.slack,
+        slack=getattr(args, "slack", False),
         contact_constraints=not args.no_contact_constraints,
         ground_friction=args.ground_friction,
+        coordinates=args.coordinates,
         **{k: v for k, v in run_settings(args).items() if v is not None},
     )
     if getattr(args, "recover", False):
@@ -52,11 +55,30 @@ def _track_config(args: argparse.Namespace, **overrides):
     return TrackConfig(**cfg)
 
 
+def _shared_params(configs) -> dict:
+    """The JSON params of a table or sweep: the settings every row shares; a setting
+    that differs between rows is in each row, not here."""
+    from ..study.track import config_params
+
+    all_params = [config_params(c) for c in configs]
+    return {k: v for k, v in all_params[0].items() if all(p[k] == v for p in all_params)}
+
+
+def _check_picture(path: str | None, option: str) -> None:
+    """An extra picture a command writes: writable, a known format, before any work."""
+    if path:
+        from ..viz.figures import check_image_format
+
+        check_output(path, option)
+        check_image_format(path, option)
+
+
 def cmd_track(args: argparse.Namespace) -> int:
     from ..robot.model import default_walker
     from ..study.track import TRACK_KEYS, config_params, padded_reference, track
     from ..viz.figures import plot_track
 
+    _check_picture(args.filmstrip, "--filmstrip")
     cfg = _track_config(args)
     result = track(cfg, progress=not args.quiet)
     m = result.metrics
@@ -80,6 +102,11 @@ def cmd_track(args: argparse.Namespace) -> int:
             title=f"{cfg.height:g} m {cfg.direction}, N = {cfg.N}",
         )
         print(f"  plot: {args.plot}")
+    if args.filmstrip:
+        from ..study.figures import fig_filmstrip
+
+        title = f"Fig 7: the walker over the {cfg.height:g} m {cfg.direction} step"
+        print(f"  filmstrip: {fig_filmstrip(args.filmstrip, result, default_walker(), title)}")
     if args.json:
         write_result(args.json, "track", config_params(cfg), m)
     return 0  # a fall is a result (reported above and in the JSON), not an error
@@ -87,7 +114,6 @@ def cmd_track(args: argparse.Namespace) -> int:
 
 def _run_table(args: argparse.Namespace, name: str) -> int:
     from ..study import tables
-    from ..study.track import config_params
 
     base = _track_config(args)
     if name == "table4":
@@ -108,9 +134,9 @@ def _run_table(args: argparse.Namespace, name: str) -> int:
 
     rows = tables.run_rows(configs, progress)
     for row, cfg in zip(rows, configs):
+        row["swing_foot_weight"] = cfg.swing_foot_weight
         if cfg.preview_from is not None:
             row["old_height"] = cfg.preview_from
-            row["swing_foot_weight"] = cfg.swing_foot_weight
     print(tables.format_rows(rows, name))
     if args.plot:
         from ..viz.figures import plot_table
@@ -122,7 +148,7 @@ def _run_table(args: argparse.Namespace, name: str) -> int:
         write_result(
             args.json,
             name,
-            config_params(base),
+            _shared_params(configs),
             {
                 "touchdown_error_m_max": worst,
                 "failed_solves": sum(r["failed_solves"] for r in rows),
@@ -158,6 +184,8 @@ def cmd_regulate(args: argparse.Namespace) -> int:
         backend=args.solver,
         codegen=False if args.no_codegen else None,
         terminal=args.terminal_cost,
+        contact_constraints=not args.no_contact_constraints,
+        ground_friction=args.ground_friction,
         progress=not args.quiet,
     )
     m = res.metrics
@@ -205,6 +233,8 @@ def cmd_regulate(args: argparse.Namespace) -> int:
                 "terminal_cost": args.terminal_cost,
                 "backend": args.solver or "rti",
                 "codegen": not args.no_codegen,
+                "contact_constraints": not args.no_contact_constraints,
+                "ground_friction": args.ground_friction,
                 "x_set": res.x_set,
                 "u_set": res.u_set,
             },
@@ -215,13 +245,19 @@ def cmd_regulate(args: argparse.Namespace) -> int:
 
 def cmd_robustness(args: argparse.Namespace) -> int:
     from ..study.robustness import convergence, robustness_configs
-    from ..study.track import config_params, track
+    from ..study.track import config_params, reference, track
 
-    rows = []
-    for label, cfg in robustness_configs(_track_config(args)):
+    base = _track_config(args)
+    cases = robustness_configs(base)
+    x_gait = reference(replace(cases[0][1], start_from=None, recover=False))[0]
+    rows, curves = [], []
+    for _, cfg in cases:
+        cfg.check()  # every case checked before the first runs
+    for label, cfg in cases:
         result = track(cfg)
         row = {"case": label, **config_params(cfg), **result.metrics, **convergence(result)}
         rows.append(row)
+        curves.append((label, *result.error_norms(x_gait)))
         if not args.quiet:
             print(f"  {label}: done", file=sys.stderr)
     print(
@@ -230,17 +266,34 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
+        ratio = f"{r['error_ratio']:.3f}" if r["initial_error"] > 0 else "- (no initial error)"
         print(
             f"| {r['case']} | {r['initial_error']:.4f} | {r['touchdown_state_error']:.4f} | "
-            f"{r['error_ratio']:.3f} | {r['pos_err_rms']:.4f} | {r['vel_err_rms']:.4f} | "
+            f"{ratio} | {r['pos_err_rms']:.4f} | {r['vel_err_rms']:.4f} | "
             f"{1e3 * r['touchdown_error_m']:.2f} | {r['failure'] or '-'} |"
         )
+    if args.plot:
+        from ..study.figures import fig_error_norms
+
+        styles = [{"color": f"C{i}"} for i in range(len(curves))]
+        fig_error_norms(
+            args.plot,
+            [(label, t, p, v, st) for (label, t, p, v), st in zip(curves, styles)],
+            "Figs 9-11: perturbed starts and model mismatch, 0.05 m up",
+            reference="gait",
+        )
+        print(f"plot: {args.plot}")
     if args.json:
         write_result(
             args.json,
             "robustness",
-            {"N": args.N},
-            {"falls": sum(r["failure"] is not None for r in rows)},
+            _shared_params([cfg for _, cfg in cases]),
+            {
+                "falls": sum(r["failure"] is not None for r in rows),
+                "cases": len(rows),
+                "touchdown_error_m_max": max(r["touchdown_error_m"] for r in rows),
+                "failed_solves": sum(r["failed_solves"] for r in rows),
+            },
             rows,
         )
     return 0
@@ -254,7 +307,13 @@ def cmd_noise(args: argparse.Namespace) -> int:
     base = _track_config(args)
     for sigma in args.sigmas:  # every sigma checked before the first run
         replace(base, torque_noise=sigma).check()
-    rows = noise_study(sigmas=args.sigmas, seeds=range(args.seeds), base=base)
+    seeds = range(args.seed, args.seed + args.seeds)
+    for mu in args.grounds:
+        replace(base, ground_friction=mu).check()
+    series = []
+    rows = noise_study(
+        sigmas=args.sigmas, seeds=seeds, base=base, grounds=tuple(args.grounds), series=series
+    )
     print(
         "| ground mu | sigma [N m] | seeds | falls | pos rms | vel rms | touchdown err [mm] | "
         "friction needed |"
@@ -270,46 +329,113 @@ def cmd_noise(args: argparse.Namespace) -> int:
             f"{1e3 * r['touchdown_error_m_mean']:.2f} ± {1e3 * r['touchdown_error_m_std']:.2f} | "
             f"{r['max_friction_ratio_mean']:.2f} ± {r['max_friction_ratio_std']:.2f} |"
         )
+    if args.plot:
+        from ..study.figures import fig_noise
+
+        fig_noise(args.plot, {"": series}, "Fig 12: torque noise, mean ± std over the seeds")
+        print(f"plot: {args.plot}")
     if args.json:
+        params = _shared_params(
+            [
+                replace(base, torque_noise=sigma, seed=seed, ground_friction=mu)
+                for sigma in args.sigmas
+                for seed in seeds
+                for mu in args.grounds
+            ]
+        )
+        params.update(sigmas=args.sigmas, seeds=list(seeds), grounds=args.grounds)
         write_result(
             args.json,
             "noise",
-            {"sigmas": args.sigmas, "seeds": args.seeds},
-            {"falls": sum(r["falls"] for r in rows)},
+            params,
+            {"falls": sum(r["falls"] for r in rows), "runs": sum(r["seeds"] for r in rows)},
             rows,
         )
     return 0
 
 
 def cmd_compare_io(args: argparse.Namespace) -> int:
+    from ..gaits.library import GaitLibrary
     from ..study.compare_io import compare_io
 
-    rows = compare_io(
-        args.torque_limit,
+    if args.torque_limit is not None and args.torque_limit_fraction is not None:
+        raise ConfigError(
+            f"--torque-limit {args.torque_limit:g} and --torque-limit-fraction "
+            f"{args.torque_limit_fraction:g} both set the limit; give one"
+        )
+    absolute = args.torque_limit
+    if absolute is None and args.torque_limit_fraction is None:
+        absolute = DEFAULT_IO_LIMIT
+    library = None if args.gait_library is None else GaitLibrary.load(args.gait_library)
+    base = _track_config(args, torque_limit=None)
+    comp = compare_io(
+        absolute,
         args.height,
         args.direction,
-        base=_track_config(args, torque_limit=args.torque_limit),
+        base=base,
+        fraction=args.torque_limit_fraction,
+        slack=not args.hard_state_bounds,
+        library=library,
     )
-    print(f"torques saturated at ±{args.torque_limit:g} N m, {args.height:g} m {args.direction}")
+    print(
+        f"torques saturated at ±{comp.torque_limit:.3f} N m "
+        f"({100 * comp.torque_limit / comp.reference_peak:.0f} % of the reference's peak "
+        f"{comp.reference_peak:.3f} N m), {args.height:g} m {args.direction}"
+    )
     print(
         "| controller | joint err rms [rad] | joint err max [rad] | state bound violation | "
-        "touchdown err [mm] | failure |"
+        "failed solves | touchdown err [mm] | failure |"
     )
-    print("|---|---|---|---|---|---|")
-    for r in rows:
+    print("|---|---|---|---|---|---|---|")
+    for r in comp.rows:
         print(
             f"| {r['controller']} | {r['joint_err_rms']:.4f} | {r['joint_err_max']:.4f} | "
-            f"{r['state_bound_violation']:.3g} | {1e3 * r['touchdown_error_m']:.2f} | "
-            f"{r['failure'] or '-'} |"
+            f"{r['state_bound_violation']:.3g} | {r['failed_solves']} | "
+            f"{1e3 * r['touchdown_error_m']:.2f} | {r['failure'] or '-'} |"
         )
+    if args.plot:
+        from ..study.figures import fig_io
+
+        title = (
+            f"Figs 13-14: torques saturated at ±{comp.torque_limit:.3f} N m "
+            f"({100 * comp.torque_limit / comp.reference_peak:.0f} % of the peak)"
+        )
+        fig_io(args.plot, {"": comp}, title)
+        print(f"plot: {args.plot}")
     if args.json:
-        write_result(
-            args.json,
-            "compare-io",
-            {"torque_limit": args.torque_limit, "height": args.height, "direction": args.direction},
-            {},
-            rows,
+        params = _shared_params([comp.nmpc.config])
+        params.update(
+            torque_limit=comp.torque_limit,
+            torque_limit_fraction=args.torque_limit_fraction,
+            slack=not args.hard_state_bounds,
+            gait_library=args.gait_library,
         )
+        write_result(args.json, "compare-io", params, comp.metrics(), comp.rows)
+    return 0
+
+
+DEFAULT_IO_LIMIT = 0.45
+"""[N m] compare-io's torque limit when neither --torque-limit nor its fraction is given
+(the study's first case)"""
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from ..study.reproduce import run_study, stderr_log, write_study
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out '{out}' is a file; give a folder for the report")
+    check_output(out / "study.md", "--out")
+    run = run_study(out, args.setup, args.quick, log=None if args.quiet else stderr_log)
+    command = "fivelink study --out DIR --setup " + args.setup + (" --quick" if args.quick else "")
+    md, js = write_study(run, out, command)
+    print(f"report: {md}")
+    print(f"rows: {js}")
+    for sec in run.sections:
+        print(f"  {sec.title}: {sec.seconds:.0f} s, figures: {', '.join(sec.figures) or '-'}")
+    if args.json:
+        doc = run.as_json()
+        write_result(args.json, "study", doc["params"], doc["metrics"], doc["rows"])
     return 0
 
 
@@ -324,8 +450,18 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _add_track_options(
-    p: argparse.ArgumentParser, single: bool, horizon: bool = True, swing: float = 0.0
+    p: argparse.ArgumentParser,
+    single: bool,
+    horizon: bool = True,
+    swing: float = 0.0,
+    scales: bool = True,
+    noise: bool = True,
+    slack: bool = True,
+    ground: bool = True,
 ) -> None:
+    """The options of a tracked step. ``horizon``, ``scales`` (plant D and B), ``noise``
+    (torque noise and its seed), ``slack``, ``ground`` (the plant's friction): False for
+    a command that sets them itself (it then has no such option to be ignored)."""
     if single:
         p.add_argument("--height", type=finite_float, default=0.05, help="stair rise [m]")
         p.add_argument("--direction", choices=("up", "down"), default="up")
@@ -344,23 +480,40 @@ def _add_track_options(
     if horizon:  # Table III sets the horizon itself
         p.add_argument("--N", type=positive_int, default=10, help="horizon (study: 10)")
     add_solver_options(p)
-    p.add_argument("--mass-scale", type=finite_float, default=1.0, help="plant D scaled")
-    p.add_argument("--input-scale", type=finite_float, default=1.0, help="plant B scaled")
-    p.add_argument("--torque-noise", type=finite_float, default=0.0, help="sigma [N m]")
-    p.add_argument("--seed", type=nonnegative_int, default=0)
-    p.add_argument("--torque-limit", type=finite_float, default=None, help="±limit [N m]")
     p.add_argument(
-        "--ground-friction",
-        type=finite_float,
-        default=limits.GROUND_FRICTION,
-        help=f"the plant's friction coefficient ({limits.NO_SLIP:g}: the study's ground, no slip)",
+        "--coordinates",
+        choices=("stance", "full"),
+        default="stance",
+        help="the controller's state: the 10 stance coordinates (default) or all 14 (the study's)",
     )
-    p.add_argument("--slack", action="store_true", help="soft state bounds (L1 slacks)")
+    if scales:
+        p.add_argument("--mass-scale", type=finite_float, default=1.0, help="plant D scaled")
+        p.add_argument("--input-scale", type=finite_float, default=1.0, help="plant B scaled")
+    else:
+        p.set_defaults(mass_scale=1.0, input_scale=1.0)
+    if noise:
+        p.add_argument("--torque-noise", type=finite_float, default=0.0, help="sigma [N m]")
+        p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the noise")
+    else:
+        p.set_defaults(torque_noise=0.0)
+    p.add_argument("--torque-limit", type=finite_float, default=None, help="±limit [N m]")
+    if ground:
+        p.add_argument(
+            "--ground-friction",
+            type=finite_float,
+            default=limits.GROUND_FRICTION,
+            help=f"the plant's friction coefficient ({limits.NO_SLIP:g}: the study's ground, "
+            "no slip)",
+        )
+    else:
+        p.set_defaults(ground_friction=limits.GROUND_FRICTION)
+    if slack:
+        p.add_argument("--slack", action="store_true", help="soft state bounds (L1 slacks)")
     p.add_argument(
         "--swing-foot-weight",
         type=finite_float,
         default=swing,
-        help=f"weight of the swing-toe position cost (default {swing:g})",
+        help=f"weight of the swing-toe position cost (default {swing:g}; 0: none, the study's)",
     )
     p.add_argument(
         "--no-contact-constraints",
@@ -388,15 +541,70 @@ def _add_regulate(sub) -> None:
         default="lqr",
         help="terminal cost: the LQR cost-to-go (default) or none (the study's R-NMPC)",
     )
+    p.add_argument(
+        "--no-contact-constraints",
+        action="store_true",
+        help="the study's NMPC: no friction cone on the predicted stance force",
+    )
+    p.add_argument(
+        "--ground-friction",
+        type=finite_float,
+        default=limits.GROUND_FRICTION,
+        help=f"the plant's friction coefficient ({limits.NO_SLIP:g}: the study's ground, no slip)",
+    )
     add_solver_options(p)
     add_output_options(p)
     p.set_defaults(func=cmd_regulate)
 
 
+def _add_compare_io(sub) -> None:
+    p = sub.add_parser("compare-io", help="TT-NMPC vs input-output linearization (VII)")
+    _add_track_options(p, single=False, slack=False)
+    p.add_argument(
+        "--torque-limit-fraction",
+        type=finite_float,
+        default=None,
+        help="the limit as a fraction of the reference's peak torque (the study's cases: "
+        "0.94 and 0.72); instead of --torque-limit (default: --torque-limit "
+        f"{DEFAULT_IO_LIMIT:g})",
+    )
+    p.add_argument(
+        "--hard-state-bounds",
+        action="store_true",
+        help="hard state bounds in the NMPC, as the study ran it (default: soft, L1 slacks)",
+    )
+    p.add_argument("--gait-library", help="a gait library folder (default: the shipped one)")
+    p.add_argument("--height", type=finite_float, default=0.05)
+    p.add_argument("--direction", choices=("up", "down"), default="up")
+    p.set_defaults(func=cmd_compare_io)
+
+
+def _add_study(sub) -> None:
+    p = sub.add_parser(
+        "study", help="every experiment of the study, its numbers beside ours, as a report"
+    )
+    p.add_argument("--out", required=True, help="folder for study.md, study.json and the PNGs")
+    p.add_argument(
+        "--setup",
+        choices=("study", "ours", "both"),
+        default="both",
+        help="the study's choices (IPOPT, 14 states, no friction rows, no-slip ground, "
+        "no swing-foot or terminal cost), our defaults, or both (default)",
+    )
+    p.add_argument(
+        "--quick", action="store_true", help="a subset of every experiment (a few minutes)"
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", help="write every row as JSON (also in DIR/study.json)")
+    p.set_defaults(func=cmd_study)
+
+
 def register(sub) -> None:
     """Add the study's commands to the command parsers."""
+    _add_study(sub)
     p = sub.add_parser("track", help="one step of TT-NMPC on a stair (the study's setting)")
     _add_track_options(p, single=True)
+    p.add_argument("--filmstrip", help="write the walker's stick figure over the step (Fig 7)")
     p.set_defaults(func=cmd_track)
     p = sub.add_parser("table2", help="Table II: every stair height, up and down")
     _add_track_options(p, single=False)
@@ -409,19 +617,23 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_table4)
     _add_regulate(sub)
     p = sub.add_parser("robustness", help="perturbed starts and model mismatch (VI-A, VI-B)")
-    _add_track_options(p, single=False)
+    _add_track_options(p, single=False, scales=False)  # the cases set D and B themselves
     p.set_defaults(func=cmd_robustness)
     p = sub.add_parser("noise", help="torque noise, several seeds (VI-C)")
-    _add_track_options(p, single=False)
+    _add_track_options(p, single=False, noise=False, ground=False)  # its own sigmas, grounds
     p.add_argument("--sigmas", type=finite_float, nargs="+", default=[0.1, 0.5])
     p.add_argument("--seeds", type=positive_int, default=10, help=f"at most {MAX_SEEDS}")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="the first seed")
+    p.add_argument(
+        "--grounds",
+        type=finite_float,
+        nargs="+",
+        default=[limits.GROUND_FRICTION, limits.NO_SLIP],
+        help=f"the plant's friction coefficients, one row each (default: "
+        f"{limits.GROUND_FRICTION:g}, ours, and {limits.NO_SLIP:g}, the study's no-slip ground)",
+    )
     p.set_defaults(func=cmd_noise)
-    p = sub.add_parser("compare-io", help="TT-NMPC vs input-output linearization (VII)")
-    _add_track_options(p, single=False)
-    p.set_defaults(torque_limit=0.45)
-    p.add_argument("--height", type=finite_float, default=0.05)
-    p.add_argument("--direction", choices=("up", "down"), default="up")
-    p.set_defaults(func=cmd_compare_io)
+    _add_compare_io(sub)
     p = sub.add_parser("bench", help="solve and evaluation times, generated C vs in process")
     p.add_argument("--quick", action="store_true", help="N = 10 only, shorter runs")
     p.add_argument("--json", help="write every row as JSON")

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .. import limits
 from .track import STUDY_SETTING, TrackConfig, track
 
-__all__ = ["NOISE_KEYS", "noise_study"]
+__all__ = ["NOISE_KEYS", "noise_study", "NoiseSeries"]
 
 NOISE_KEYS = (
     "pos_err_rms",
@@ -21,31 +21,58 @@ NOISE_KEYS = (
 )
 
 
+@dataclass
+class NoiseSeries:
+    """The error norms of one noise row's runs against time, for its figure."""
+
+    torque_noise: float
+    """[N m] sigma"""
+    ground_friction: float
+    t: list = field(default_factory=list)
+    """per run: (n,) [s] up to the touchdown"""
+    pos: list = field(default_factory=list)
+    """per run: (n,) |q - q_ref|"""
+    vel: list = field(default_factory=list)
+    """per run: (n,) |dq - dq_ref|"""
+
+
 def noise_study(
     sigmas=(0.1, 0.5),
     seeds=range(10),
     base: TrackConfig = STUDY_SETTING,
     progress=None,
     grounds=(limits.GROUND_FRICTION, limits.NO_SLIP),
+    series: list | None = None,
 ) -> list[dict]:
     """Torque noise N(0, sigma^2) on every applied torque, several seeds, on each
     ground (friction coefficient; NO_SLIP: the study's plant, whose toe never slips):
     mean and standard deviation of the errors and of the friction the stance force
     needed (max |lam_x| / lam_z), falls counted. Both grounds, because strong noise
     slips the toe on the finite-friction ground by itself, before any feedback can act
-    (docs/decisions.md, "Torque noise on two grounds")."""
+    (docs/decisions.md, "Torque noise on two grounds"). ``series``: a list that gets
+    one :class:`NoiseSeries` per row (the error norms of every run against time)."""
     rows = []
     for ground in grounds:
         for sigma in sigmas:
-            rows.append(_noise_row(base, sigma, seeds, ground, progress))
+            kept = NoiseSeries(sigma, ground)
+            rows.append(_noise_row(base, sigma, seeds, ground, progress, kept))
+            if series is not None:
+                series.append(kept)
     return rows
 
 
-def _noise_row(base: TrackConfig, sigma: float, seeds, ground: float, progress) -> dict:
+def _noise_row(
+    base: TrackConfig, sigma: float, seeds, ground: float, progress, kept: NoiseSeries
+) -> dict:
     runs = []
     for seed in seeds:
         cfg = replace(base, torque_noise=sigma, seed=seed, ground_friction=ground)
-        runs.append(track(cfg).metrics)
+        result = track(cfg)
+        runs.append(result.metrics)
+        t, pos, vel = result.error_norms()
+        kept.t.append(t)
+        kept.pos.append(pos)
+        kept.vel.append(vel)
         if progress:
             progress(sigma, seed, runs[-1])
     row = {

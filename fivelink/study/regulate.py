@@ -15,6 +15,7 @@ from ..control.stance_nmpc import friction_cone
 from ..errors import ConfigError, FiveLinkError
 from ..fileio import codegen_options
 from ..gaits.library import default_library
+from ..plant.events import FailureLimits
 from ..plant.hybrid import HybridPlant
 from ..robot.coordinates import NU, NX
 from ..robot.model import Walker, default_walker
@@ -84,12 +85,16 @@ def regulate(
     codegen: bool | None = None,
     terminal: str = "lqr",
     contact_constraints: bool = True,
+    ground_friction: float = limits.GROUND_FRICTION,
     progress: bool = False,
 ) -> RegulateResult:
     """R-NMPC (eq 3) to a static pose of the gait, terminal cost from the LQR of the
     constrained linearization (the modes of the pinned toe, which no input reaches,
     keep Q). The walker starts at the set point with every actuated joint off by
-    ``perturbation`` [rad] and must reach it and hold it for ``duration`` [s]."""
+    ``perturbation`` [rad] and must reach it and hold it for ``duration`` [s].
+    ``terminal="none"``: Q_term = I only (the study's R-NMPC); ``contact_constraints``:
+    the controller's friction-cone rows (not in the study); ``ground_friction``: the
+    plant's mu (:data:`~fivelink.limits.NO_SLIP`: the study's ground)."""
     integer(N, "horizon N", 1, 1000, ConfigError)
     positive(duration, "duration", "s", ConfigError)
     if not DT <= duration <= MAX_DURATION:
@@ -102,6 +107,7 @@ def regulate(
             f"rad (an offset of the set point, not a new pose)"
         )
     one_of(terminal, "terminal", ("lqr", "none"), ConfigError)
+    positive(ground_friction, "ground friction", "1", ConfigError)
     walker, lib = default_walker(), default_library()
     gait = lib.get(height, direction)
     x_set, u_set, t_pose = equilibrium_pose(walker, gait)
@@ -131,7 +137,14 @@ def regulate(
         **extra,
     )
     signed = height if direction == "up" else -height
-    plant = HybridPlant(walker, DT, Staircase.from_rises([signed]), u_min=-U_MAX, u_max=U_MAX)
+    plant = HybridPlant(
+        walker,
+        DT,
+        Staircase.from_rises([signed]),
+        u_min=-U_MAX,
+        u_max=U_MAX,
+        limits=FailureLimits(friction=ground_friction),
+    )
     x0 = x_set.copy()
     x0[3:7] += perturbation
     x0[:2] -= np.array(walker.p_stance(x0[:7])).ravel()  # keep the stance toe at the origin

@@ -1,0 +1,153 @@
+"""Gaits made with other settings than the shipped library's, and what they cost: a bound
+on the swing toe's height (a natural swing), lower-torque gaits for Section VII.
+
+The shipped gaits lift the swing toe 0.42-0.45 m with the swing knee on its 2.0 rad
+bound; the study's FROST gaits lift it 0.27-0.36 m. :class:`SwingBoundProblem` is the
+periodic gait NLP with one more row family: at every node and midpoint the swing toe
+stays at most ``swing_height_max`` above the highest of the three treads (behind,
+stance, ahead). It is a measurement, not the library's NLP: the option lives here so
+that the shipped gaits, their options and their content keys stay as they are.
+
+The lower-torque search solves the gait of one rise under a sequence of decreasing
+torque bounds (each from the previous solution) and reports the smallest bound IPOPT
+can meet, with the cost (integral of ||u||^2) there.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from ..checks import number
+from ..errors import ConfigError, GaitError
+from ..gaits.gait import Gait, GaitOptions
+from ..gaits.problems import GaitProblem, gait_problem
+from ..robot.coordinates import NQ
+
+__all__ = [
+    "SwingBoundOptions",
+    "SwingBoundProblem",
+    "swing_height",
+    "torque_ladder",
+    "LADDER",
+    "LOW_TORQUE_VARIANTS",
+]
+
+LADDER = (1.2, 1.0, 0.8, 0.7, 0.6, 0.55, 0.5, 0.48, 0.45, 0.4)
+"""torque bounds [N m] tried in turn by :func:`torque_ladder` (0.48: the bound whose
+0.94 is the study's 0.45 N m)"""
+
+LOW_TORQUE_VARIANTS = {
+    "library": {},
+    "step 1.2 s (0.625 m/s)": {"duration": 1.2, "speed_for_step": True},
+    "step 1.5 s (0.5 m/s)": {"duration": 1.5, "speed_for_step": True},
+    "pitch <= 1.2 rad": {"pitch_max": 1.2},
+    "pitch in [-0.1, 0.12] rad (upright)": {"pitch_max": 0.12},
+    "knees >= 0 rad": {"knee_min": 0.0},
+    "knee <= 1.2 rad": {"knee_max": 1.2},
+    "step 1.5 s, pitch <= 1.2 rad": {"duration": 1.5, "speed_for_step": True, "pitch_max": 1.2},
+}
+"""the lower-torque gaits searched: GaitOptions changes (``speed_for_step``: the speed
+that keeps the library's step length, so that the stairs stay the same)"""
+
+
+@dataclass(frozen=True)
+class SwingBoundOptions(GaitOptions):
+    """:class:`GaitOptions` with a bound on the swing toe's height."""
+
+    swing_height_max: float = math.inf
+    """largest height [m] of the swing toe above the highest tread, at every node and
+    midpoint (inf: no bound, the library's NLP)"""
+
+    def _valid_ranges(self):
+        return [
+            *super()._valid_ranges(),
+            ("swing_height_max", "> 0 m (inf: no bound)", lambda v: v > 0),
+        ]
+
+
+class SwingBoundProblem(GaitProblem):
+    """The periodic gait NLP with the swing toe at most ``swing_height_max`` above the
+    highest of the treads behind, under and ahead of the stance toe."""
+
+    _name = "gait_swing_bound"
+
+    def _swing_rows(self, v: dict, behind, ahead, shift, rows) -> None:
+        super()._swing_rows(v, behind, ahead, shift, rows)
+        bound = getattr(self.options, "swing_height_max", math.inf)
+        if not math.isfinite(bound):
+            return
+        K = self.options.nodes - 1
+        toe = self._toe_swing_q
+        z = ca.horzcat(toe.map(K + 1)(v["x"][:NQ, :]), toe.map(K)(v["x_mid"][:NQ, :]))[1, :]
+        top = ca.fmax(ca.fmax(0.0, -behind), ahead)
+        rows.add(z - top, -ca.inf, bound)
+
+
+def swing_height(walker, gait: Gait, samples: int = 401) -> float:
+    """[m] the swing toe's largest height above the highest tread (behind: -h, stance:
+    0, ahead: h) over the step, on ``samples`` instants of its interpolant."""
+    t = np.linspace(0.0, gait.duration, samples)
+    q = gait.state_at(t)[:NQ]
+    z = np.array(walker.p_swing.map(samples)(q))[1]
+    return float(z.max() - max(0.0, abs(gait.height)))
+
+
+def variant_options(base: GaitOptions, changes: dict) -> GaitOptions:
+    """base with ``changes`` (GaitOptions fields; ``speed_for_step``: keep base's step
+    length at the new duration)."""
+    changes = dict(changes)
+    if changes.pop("speed_for_step", False):
+        changes["speed"] = base.step_length / number(changes.get("duration", base.duration))
+    unknown = sorted(set(changes) - set(SwingBoundOptions.__dataclass_fields__))
+    if unknown:
+        raise ConfigError(f"unknown gait option(s) {', '.join(unknown)}")
+    return replace(base, **changes)
+
+
+def _solve(walker, options: GaitOptions, height: float, initial: Gait) -> Gait:
+    if isinstance(options, SwingBoundOptions):
+        return SwingBoundProblem(walker, options).solve(height, initial)
+    return gait_problem(walker, options).solve(height, initial)
+
+
+def torque_ladder(
+    walker, start: Gait, options: GaitOptions, ladder=LADDER, stop_below: float = 0.0
+) -> dict:
+    """The gait of ``start``'s rise with ``options``, solved from ``start``, then under
+    each torque bound of ``ladder`` below its peak, each from the previous solution,
+    until one is infeasible or the bound falls below ``stop_below`` [N m]: the free
+    optimum's cost and peak, every bound tried (cost, or None when infeasible), the
+    lowest bound met and the gait there. GaitError when the free optimum fails."""
+    t0 = time.perf_counter()
+    free = _solve(walker, options, start.height, start)
+    out = {
+        "free_cost": free.meta["cost"],
+        "free_peak_Nm": free.meta["max_abs_u"],
+        "free_pitch_range_rad": free.meta["pitch_range_rad"],
+        "free_knee_range_rad": free.meta["knee_range_rad"],
+        "swing_height_m": swing_height(walker, free),
+        "tried": [],
+        "lowest_bound_Nm": None,
+        "lowest_cost": None,
+    }
+    gait, best = free, free
+    for bound in ladder:
+        if bound >= gait.meta["max_abs_u"] or bound < stop_below:
+            continue
+        try:
+            gait = _solve(walker, replace(options, torque_max=bound), start.height, gait)
+        except GaitError as err:
+            out["tried"].append({"bound_Nm": bound, "cost": None, "status": err.status})
+            break
+        best = gait
+        out["tried"].append({"bound_Nm": bound, "cost": gait.meta["cost"], "status": "ok"})
+        out["lowest_bound_Nm"], out["lowest_cost"] = bound, gait.meta["cost"]
+    out["lowest_pitch_range_rad"] = best.meta["pitch_range_rad"]
+    out["seconds"] = time.perf_counter() - t0
+    out["gait"] = best
+    return out
