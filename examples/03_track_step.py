@@ -1,10 +1,11 @@
-"""One step of TT-NMPC on a stair (Section V, like Fig 8 of the study).
+"""One step of TT-NMPC on a stair (Section V, like Figs 7-8 of the study).
 
 The controller tracks the library gait of a 0.05 m step up with the study's settings
 (dt = 5 ms, N = 10, Q = Q_term = I, R = I, the bounds of eq 14) against the true
 walker, until the swing toe touches the tread. The PNG shows the joint angles against
 the reference, the swing toe's path over the stair, the motor torques, the error
-norms and the hip height.
+norms and the hip height (Fig 8); the second PNG, the walker's stick figure at ten
+instants of the step over the stairs (Fig 7).
 
     python examples/03_track_step.py [--out DIR] [--height M] [--direction up|down] [--N N]
 """
@@ -17,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from fivelink import Walker
+from fivelink.study.figures import fig_filmstrip
 from fivelink.study.track import TrackConfig, track
 from fivelink.viz.figures import plot_track
 
@@ -67,6 +69,9 @@ def main(argv: list[str] | None = None) -> int:
         title=f"TT-NMPC, one step {args.height:g} m {args.direction}, N = {args.N}",
     )
     print(f"wrote {path}")
+    film = args.out / f"03_track_step_{args.height:g}_{args.direction}_filmstrip.png"
+    title = f"the walker over the {args.height:g} m {args.direction} step"
+    print(f"wrote {fig_filmstrip(film, result, walker, title)}")
     return 0
 
 

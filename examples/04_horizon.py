@@ -1,4 +1,4 @@
-"""Longer horizons (Table III, Fig 9 of the study): N = 10, 30, 50 and 100.
+"""Longer horizons (Table III of the study): N = 10, 30, 50 and 100.
 
 One step of TT-NMPC on 0.05 m up for each horizon. Prints our figures beside the
 study's (its error norms are not the same measure: ours are RMS over the step, the

@@ -1,4 +1,4 @@
-"""Perturbed initial condition (Section VI-A, Figs 10-11 of the study).
+"""Perturbed initial condition (Section VI-A, Figs 9-10 of the study).
 
 TT-NMPC on the 0.05 m up stair starting from the first state of the 0.04 m and of
 the 0.06 m up gaits (and, for comparison, from the gait's own first state): tracking
@@ -39,9 +39,10 @@ def main(argv: list[str] | None = None) -> int:
     for label, cfg in cases:
         result = track(cfg)
         c, m = convergence(result), result.metrics
+        ratio = "-" if c["error_ratio"] is None else f"{c['error_ratio']:.3f}"  # no start error
         print(
             f"| {label} | {c['initial_error']:.4f} | {c['touchdown_state_error']:.4f} | "
-            f"{c['error_ratio']:.3f} | {1e3 * m['touchdown_error_m']:.2f} | {m['failure'] or '-'} |"
+            f"{ratio} | {1e3 * m['touchdown_error_m']:.2f} | {m['failure'] or '-'} |"
         )
         t, e_q, e_v = result.error_norms(x_gait)
         name = label if cfg.start_from is None else f"from the {cfg.start_from:g} m gait's start"

@@ -1,4 +1,4 @@
-"""Model mismatch (Section VI-B, Fig 12 of the study).
+"""Model mismatch (Section VI-B, Fig 11 of the study).
 
 The plant's mass matrix D and input matrix B are scaled by 0.9 and 1.1 while the
 controller keeps the nominal model; TT-NMPC tracks the 0.05 m up gait. Prints the

@@ -1,4 +1,4 @@
-"""Torque noise (Section VI-C, Fig 13 of the study).
+"""Torque noise (Section VI-C, Fig 12 of the study).
 
 White noise N(0, sigma^2) is added to every applied motor torque, sigma = 0.1 and
 0.5 N m, for a few noise seeds; TT-NMPC tracks the 0.05 m up gait. Prints the mean and

@@ -266,7 +266,7 @@ def cmd_robustness(args: argparse.Namespace) -> int:
     )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
-        ratio = f"{r['error_ratio']:.3f}" if r["initial_error"] > 0 else "- (no initial error)"
+        ratio = "- (no initial error)" if r["error_ratio"] is None else f"{r['error_ratio']:.3f}"
         print(
             f"| {r['case']} | {r['initial_error']:.4f} | {r['touchdown_state_error']:.4f} | "
             f"{ratio} | {r['pos_err_rms']:.4f} | {r['vel_err_rms']:.4f} | "
@@ -311,8 +311,18 @@ def cmd_noise(args: argparse.Namespace) -> int:
     for mu in args.grounds:
         replace(base, ground_friction=mu).check()
     series = []
+
+    def progress(sigma, seed, m):
+        if not args.quiet:
+            print(f"  sigma {sigma:g}, seed {seed}: {m['failure'] or 'ok'}", file=sys.stderr)
+
     rows = noise_study(
-        sigmas=args.sigmas, seeds=seeds, base=base, grounds=tuple(args.grounds), series=series
+        sigmas=args.sigmas,
+        seeds=seeds,
+        base=base,
+        progress=progress,
+        grounds=tuple(args.grounds),
+        series=series,
     )
     print(
         "| ground mu | sigma [N m] | seeds | falls | pos rms | vel rms | touchdown err [mm] | "
@@ -376,6 +386,7 @@ def cmd_compare_io(args: argparse.Namespace) -> int:
         fraction=args.torque_limit_fraction,
         slack=not args.hard_state_bounds,
         library=library,
+        progress=not args.quiet,
     )
     print(
         f"torques saturated at ±{comp.torque_limit:.3f} N m "
@@ -400,7 +411,8 @@ def cmd_compare_io(args: argparse.Namespace) -> int:
             f"Figs 13-14: torques saturated at ±{comp.torque_limit:.3f} N m "
             f"({100 * comp.torque_limit / comp.reference_peak:.0f} % of the peak)"
         )
-        fig_io(args.plot, {"": comp}, title)
+        bounds = "hard state bounds" if args.hard_state_bounds else "soft state bounds"
+        fig_io(args.plot, {bounds: comp}, title)
         print(f"plot: {args.plot}")
     if args.json:
         params = _shared_params([comp.nmpc.config])

@@ -117,19 +117,21 @@ def compare_io(
     fraction: float | None = None,
     slack: bool = True,
     library: GaitLibrary | None = None,
+    progress: bool = False,
 ) -> IOComparison:
     """TT-NMPC and input-output linearization on the same gait, both with the torques
     saturated at +-torque_limit [N m] or at ``fraction`` of the reference's peak torque:
     actuated-joint errors, state bound violations, the NMPC's failed solves. ``slack``:
     soft state bounds in the NMPC (the study's proposed fix; False: hard bounds, as the
-    study ran it). The plant's ground is ``base.ground_friction``'s for both."""
+    study ran it). The plant's ground is ``base.ground_friction``'s for both.
+    ``progress``: a progress bar on stderr for each run."""
     walker, lib = default_walker(), library or default_library()
     gait = lib.get(height, direction)
     x_ref, u_ref = gait.sample(base.dt)
     limit, peak = io_torque_limit(u_ref, torque_limit, fraction)
     cfg = replace(base, height=height, direction=direction, torque_limit=limit, slack=slack)
     cfg.check()
-    ctl_result = track(cfg, walker=walker, library=lib)
+    ctl_result = track(cfg, walker=walker, library=lib, progress=progress)
     io = IOController(walker, gait, torque_limit=limit, dt=cfg.dt)
     plant = HybridPlant(
         walker,
@@ -143,7 +145,8 @@ def compare_io(
     def stop(x, k):
         return "touchdown" if plant.last_event is not None else plant.stop_on_failure(x, k)
 
-    sim = nmpc.simulate(io, plant, x_ref[:, 0], u_ref.shape[1] + EXTRA_SAMPLES, stop=stop)
+    steps = u_ref.shape[1] + EXTRA_SAMPLES
+    sim = nmpc.simulate(io, plant, x_ref[:, 0], steps, stop=stop, progress=progress)
     io_result = TrackResult(cfg, sim, x_ref, u_ref, plant)
     io_result.metrics = track_metrics(io_result, walker)
     nmpc_row = {"controller": "nmpc", **_joint_figures(ctl_result, limit)}

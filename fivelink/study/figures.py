@@ -189,7 +189,8 @@ def fig_noise(path, series: dict, title: str) -> Path:
             colour = f"C{i}"
             i += 1
             ground = "no slip" if row.ground_friction >= 1e5 else f"mu {row.ground_friction:g}"
-            label = f"{setup}, sigma {row.torque_noise:g} N m, {ground}"
+            label = f"sigma {row.torque_noise:g} N m, {ground}"
+            label = f"{setup}, {label}" if setup else label
             for ax, values in ((axes[0, 0], row.pos), (axes[0, 1], row.vel)):
                 stack = np.array([v[:n] for v in values])
                 mean, std = stack.mean(axis=0), stack.std(axis=0)
@@ -202,12 +203,13 @@ def fig_noise(path, series: dict, title: str) -> Path:
 def fig_io(path, comparisons: dict, title: str) -> Path:
     """Figs 13-14: the actuated joints' errors and the torques against time, one column
     per controller (TT-NMPC of each setup, then the I/O controller).
-    ``comparisons``: {setup name: IOComparison} at the same torque-limit fraction."""
+    ``comparisons``: {label of the NMPC's setting: IOComparison} at the same torque
+    limit (the I/O column is the first comparison's)."""
     columns = []
-    for setup, comp in comparisons.items():
-        columns.append((f"TT-NMPC, {setup} setup", comp.nmpc, comp.torque_limit))
-    setup, comp = next(iter(comparisons.items()))
-    columns.append((f"I/O linearization ({setup} ground)", comp.io, comp.torque_limit))
+    for label, comp in comparisons.items():
+        columns.append((f"TT-NMPC, {label}", comp.nmpc, comp.torque_limit))
+    label, comp = next(iter(comparisons.items()))
+    columns.append((f"I/O linearization ({label})", comp.io, comp.torque_limit))
     fig, axes = new_figure(2, len(columns), size=(4.6 * len(columns) + 1.0, 7.0))
     for col, (name, result, limit) in enumerate(columns):
         t, err = result.errors()

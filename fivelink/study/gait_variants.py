@@ -15,6 +15,7 @@ can meet, with the cost (integral of ||u||^2) there.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, replace
@@ -45,6 +46,7 @@ LOW_TORQUE_VARIANTS = {
     "library": {},
     "step 1.2 s (0.625 m/s)": {"duration": 1.2, "speed_for_step": True},
     "step 1.5 s (0.5 m/s)": {"duration": 1.5, "speed_for_step": True},
+    "speed 0.6 m/s (1.0 s, 0.6 m step)": {"speed": 0.6},
     "pitch <= 1.2 rad": {"pitch_max": 1.2},
     "pitch in [-0.1, 0.12] rad (upright)": {"pitch_max": 0.12},
     "knees >= 0 rad": {"knee_min": 0.0},
@@ -52,7 +54,9 @@ LOW_TORQUE_VARIANTS = {
     "step 1.5 s, pitch <= 1.2 rad": {"duration": 1.5, "speed_for_step": True, "pitch_max": 1.2},
 }
 """the lower-torque gaits searched: GaitOptions changes (``speed_for_step``: the speed
-that keeps the library's step length, so that the stairs stay the same)"""
+that keeps the library's step length, so that the stairs stay the same; a speed alone
+changes the step length, and the gait's stairs with it: a cost figure only, no
+staircase of the library's treads fits it)"""
 
 
 @dataclass(frozen=True)
@@ -122,7 +126,9 @@ def torque_ladder(
     each torque bound of ``ladder`` below its peak, each from the previous solution,
     until one is infeasible or the bound falls below ``stop_below`` [N m]: the free
     optimum's cost and peak, every bound tried (cost, or None when infeasible), the
-    lowest bound met and the gait there. GaitError when the free optimum fails."""
+    lowest bound met and the gait there (``best_peak_Nm``, ``best_cost``: that gait's
+    peak and cost; the free optimum's when no bound was below its peak). GaitError when
+    the free optimum fails."""
     t0 = time.perf_counter()
     free = _solve(walker, options, start.height, start)
     out = {
@@ -148,6 +154,56 @@ def torque_ladder(
         out["tried"].append({"bound_Nm": bound, "cost": gait.meta["cost"], "status": "ok"})
         out["lowest_bound_Nm"], out["lowest_cost"] = bound, gait.meta["cost"]
     out["lowest_pitch_range_rad"] = best.meta["pitch_range_rad"]
+    out["best_peak_Nm"] = best.meta["max_abs_u"]
+    out["best_cost"] = best.meta["cost"]
     out["seconds"] = time.perf_counter() - t0
     out["gait"] = best
     return out
+
+
+LOW_TORQUE_SET = {"duration": 1.5, "speed_for_step": True, "pitch_max": 0.8}
+"""the settings of the alternative gait set: a 1.5 s step (0.5 m/s, the library's step
+length) and a torso lean of up to 0.8 rad"""
+LOW_TORQUE_BOUND = 0.48
+"""[N m] the alternative set's torque bound: the study's 0.45 N m is 94 % of it"""
+
+
+def build_low_torque_set(
+    walker, library, heights, out=None, changes=LOW_TORQUE_SET, bound=LOW_TORQUE_BOUND, log=None
+) -> tuple[list[Gait], dict]:
+    """The gaits of ``heights`` (signed rises [m]) with the settings ``changes`` and
+    |u| <= ``bound`` [N m], each solved from the library's gait of its rise down the
+    torque ladder; a rise whose ladder stops above ``bound`` is left out. Returns (the
+    gaits, {rise: ladder result without its gait}); with ``out``, writes them as a gait
+    library there (index.json records the settings as ``variant``)."""
+    from ..gaits.storage import write_index, write_library
+
+    gaits, results = [], {}
+    ladder = tuple(b for b in LADDER if b > bound) + (bound,)
+    for h in heights:
+        start = library.get(h)
+        options = variant_options(GaitOptions(**start.meta["options"]), changes)
+        try:
+            res = torque_ladder(walker, start, options, ladder=ladder, stop_below=bound)
+        except GaitError as err:
+            results[h] = {"error": str(err)}
+            continue
+        gait = res.pop("gait")
+        results[h] = res
+        if res["best_peak_Nm"] <= bound * (1 + 1e-6):  # IPOPT's bound, to its tolerance
+            gaits.append(gait)
+        if log:
+            log(f"{h:+g} m: lowest bound {res['lowest_bound_Nm']}, cost {res['lowest_cost']}")
+    if out is not None and gaits:
+        index_path = write_library(gaits, out)
+        index = json.loads(index_path.read_text())
+        index["description"] = (
+            "RABBIT stair gaits with a lower peak torque (an alternative set for Section VII "
+            "of the study, not the shipped library)"
+        )
+        index["variant"] = {**changes, "torque_max": bound}
+        index["left_out"] = {
+            f"{h:+g}": r for h, r in results.items() if h not in [g.height for g in gaits]
+        }
+        write_index(out, index)
+    return gaits, results

@@ -33,9 +33,10 @@ class Section:
     def table(self, head: Sequence[str], rows: Sequence[Sequence]) -> None:
         self.blocks.append(md_table(head, rows))
 
-    def figure(self, name: str, caption: str) -> None:
-        self.figures.append(name)
-        self.blocks.append(f"![{caption}]({name})\n\n*{caption}*")
+    def figure(self, name: str, caption: str, folder: str = "study_figures") -> None:
+        """A figure written as ``folder/name`` beside the report."""
+        self.figures.append(f"{folder}/{name}")
+        self.blocks.append(f"![{caption}]({folder}/{name})\n\n*{caption}*")
 
     def markdown(self) -> str:
         return f"## {self.title}\n\n" + "\n\n".join(self.blocks) + "\n"
@@ -70,11 +71,12 @@ def trend(xs: Sequence[float], ys: Sequence[float]) -> int:
     pts = [(x, y) for x, y in zip(xs, ys) if y is not None and np.isfinite(y)]
     if len(pts) < 3:
         return 0
-    x = np.argsort(np.argsort([p[0] for p in pts]))
-    y = np.argsort(np.argsort([p[1] for p in pts]))
-    if np.std(x) == 0 or np.std(y) == 0:
+    from scipy.stats import spearmanr
+
+    x, y = [p[0] for p in pts], [p[1] for p in pts]
+    if np.ptp(x) == 0 or np.ptp(y) == 0:
         return 0
-    rho = float(np.corrcoef(x, y)[0, 1])
+    rho = float(spearmanr(x, y).statistic)  # ties get their mean rank
     return 1 if rho > 0.5 else (-1 if rho < -0.5 else 0)
 
 

@@ -30,6 +30,8 @@ from . import cartpole as cps
 from . import figures as figs
 from .compare_io import STUDY_FRACTIONS, compare_io
 from .gait_variants import (
+    LADDER,
+    LOW_TORQUE_BOUND,
     LOW_TORQUE_VARIANTS,
     SwingBoundOptions,
     swing_height,
@@ -46,6 +48,8 @@ from .track import TrackResult, track
 
 __all__ = ["Plan", "FULL", "QUICK", "StudyRun", "run_study", "SECTIONS", "LOW_TORQUE_DIR"]
 
+FIGURES = "study_figures"
+"""subfolder of the report's folder with its PNGs"""
 LOW_TORQUE_DIR = Path(__file__).resolve().parents[1] / "data" / "gaits_low_torque"
 """the alternative gait set of Section VII (not the shipped library)"""
 
@@ -78,6 +82,8 @@ class Plan:
     low_torque: tuple = tuple(LOW_TORQUE_VARIANTS)
     swing_heights: tuple = (0.0,) + tuple(s * h for h in HEIGHTS for s in (1, -1))
     swing_bound_m: float = 0.20
+    ladder: tuple = LADDER
+    io_sweep: tuple = (0.6, 0.5, 0.4)
 
 
 FULL = Plan("full")
@@ -86,15 +92,17 @@ QUICK = Plan(
     table2=((0.05, "up"), (0.05, "down")),
     table3=(10, 30),
     table4=((0.04, 0.06),),
-    regulate_s=1.0,
+    regulate_s=5.0,
     robustness=("start 0.06", "start 0.06, transition", "D x 1.1"),
     sigmas=(0.5,),
     seeds=2,
     io_absolute=(),
     cartpole_examples=(1,),
-    cartpole_s=3.0,
-    low_torque=("library", "step 1.5 s, pitch <= 1.2 rad"),
+    cartpole_s=2.0,
+    low_torque=("step 1.5 s, pitch <= 1.2 rad",),
     swing_heights=(0.05,),
+    ladder=(0.6, 0.48),
+    io_sweep=(),
 )
 
 
@@ -132,6 +140,11 @@ class _Context:
     library: GaitLibrary = None
     kept: dict = field(default_factory=dict)
     """results other sections draw on (the tracked 0.05 m up step of each setup)"""
+
+    @property
+    def figures(self) -> Path:
+        """the folder of the figures"""
+        return self.out / FIGURES
 
     def names(self) -> list[str]:
         return [s.name for s in self.setups]
@@ -187,30 +200,35 @@ def _cartpole(ctx: _Context) -> Section:
                     ]
                 )
     sec.table(head, table)
-    words = []
+    words, all_ok = [], True
     for setup in ctx.names():
-        regs = [r for r in sec.rows if r["setup"] == setup and r["mode"] == "regulate"]
-        ok = all(r["final_error"] < 1e-2 and r["failed_solves"] == 0 for r in regs)
-        sat = sorted({s for r in regs for s in r["saturated"]})
         mine = [r for r in sec.rows if r["setup"] == setup]
+        regs = [r for r in mine if r["mode"] == "regulate"]
+        ok = all(r["final_error"] < 1e-2 and r["failed_solves"] == 0 for r in regs)
+        all_ok &= ok
+        sat = sorted({s for r in regs for s in r["saturated"]})
         reg_end = span([r["final_error"] for r in regs], ".1e")
         track_end = span([r["final_error"] for r in mine if r["mode"] == "track"], ".1e")
-        viol = span([r["max_bound_violation"] for r in mine], ".1e")
+        viol = max(r["max_bound_violation"] for r in mine)
         words.append(
             f"{setup} setup: the regulation {'reaches' if ok else 'does not reach'} the set "
-            f"point{'s' if len(regs) > 1 else ''} (final error {reg_end}) "
-            f"with {', '.join(sat) or 'nothing'} saturated; tracking ends {track_end} "
-            f"from the reference's end, bounds left by at most {viol}"
+            f"point{'s' if len(regs) > 1 else ''} within {ctx.plan.cartpole_s:g} s (final "
+            f"error {reg_end}) with {', '.join(sat) or 'nothing'} saturated; the tracking ends "
+            f"{track_end} from the reference's end; the bounds are left by at most {viol:.1e}"
         )
+    verdict = "Agrees with" if all_ok else "Differs from"
     sec.add(
-        "Agrees with the study where it says the examples stabilize and the signals "
-        f"saturate ({'; '.join(words)}). In the study's setup (Euler predictions) the "
-        "true plant leaves the velocity bounds by the amount in the bound column, where "
-        "the controller believes it rides on them; RK4 predictions (ours) keep them."
+        f"{verdict} the study, which says both examples stabilize with dx, dtheta and u "
+        f"saturating on the way: {'; '.join(words)}. With Euler predictions (the study's "
+        "setup) the true plant leaves the velocity bounds by the amount in the bound "
+        "column where the controller believes it rides on them; RK4 predictions (ours) "
+        "keep them."
     )
     fig2, fig3 = "fig02_cartpole_regulation.png", "fig03_cartpole_tracking.png"
-    figs.fig_cartpole(ctx.out / fig2, runs["regulate"], "Fig 2: cart-pole R-NMPC (Table I)")
-    figs.fig_cartpole(ctx.out / fig3, runs["track"], "Fig 3: cart-pole TT-NMPC of the R-NMPC runs")
+    figs.fig_cartpole(ctx.figures / fig2, runs["regulate"], "Fig 2: cart-pole R-NMPC (Table I)")
+    figs.fig_cartpole(
+        ctx.figures / fig3, runs["track"], "Fig 3: cart-pole TT-NMPC of the R-NMPC runs"
+    )
     sec.figure(fig2, "Fig 2: R-NMPC of the cart-pole, every setup (set point dashed green)")
     sec.figure(fig3, "Fig 3: TT-NMPC of the R-NMPC closed loops from a perturbed start")
     return sec
@@ -528,7 +546,7 @@ def _table4(ctx: _Context) -> Section:
     if len(ctx.setups) > 1 or ctx.setups[0].name == "study":
         name = "table4_preview.png"
         figs.fig_preview(
-            ctx.out / name,
+            ctx.figures / name,
             results,
             ctx.walker,
             "Table IV: swing toe height, reference switched at t_d = 0.055 s",
@@ -617,7 +635,7 @@ def _regulate(ctx: _Context) -> Section:
         "regulation test's criteria)."
     )
     name = "regulate_walker.png"
-    figs.fig_regulate(ctx.out / name, runs, "R-NMPC of the walker: distance to the set point")
+    figs.fig_regulate(ctx.figures / name, runs, "R-NMPC of the walker: distance to the set point")
     sec.figure(name, "The walker's R-NMPC: distance to the set point, every run")
     return sec
 
@@ -714,7 +732,7 @@ def _robustness(ctx: _Context) -> tuple[Section, Section]:
                 continue
             name = f"fig{fig:02d}_perturbed_start_{start:g}.png"
             figs.fig_error_norms(
-                ctx.out / name,
+                ctx.figures / name,
                 [
                     (f"{s}: {lbl}", *v, _curve_style(s, "transition" in lbl))
                     for (s, lbl), v in chosen
@@ -768,7 +786,7 @@ def _robustness(ctx: _Context) -> tuple[Section, Section]:
         name = "fig11_model_mismatch.png"
         chosen = [(k, v) for k, v in curves.items() if k[1][0] in "DB"]
         figs.fig_error_norms(
-            ctx.out / name,
+            ctx.figures / name,
             [
                 (f"{s}: {lbl}", *v, {"color": f"C{i}", "ls": "-" if s == "ours" else "--"})
                 for i, ((s, lbl), v) in enumerate(chosen)
@@ -780,7 +798,7 @@ def _robustness(ctx: _Context) -> tuple[Section, Section]:
 
 
 def _ratio(row: dict) -> str:
-    if not row["initial_error"] > 0:
+    if row["error_ratio"] is None:
         return "- (no initial error)"
     return num(row["error_ratio"], ".3f")
 
@@ -852,7 +870,7 @@ def _noise(ctx: _Context) -> Section:
         "feedback, can ask for more friction than the ground has."
     )
     name = "fig12_torque_noise.png"
-    figs.fig_noise(ctx.out / name, series, "Fig 12: torque noise, mean ± std over the seeds")
+    figs.fig_noise(ctx.figures / name, series, "Fig 12: torque noise, mean ± std over the seeds")
     sec.figure(name, "Fig 12: error norms under torque noise (mean and one std over seeds)")
     return sec
 
@@ -882,12 +900,13 @@ def _io(ctx: _Context) -> Section:
     )
     cases = [("fraction", f) for f in ctx.plan.io_fractions]
     cases += [("limit", u) for u in ctx.plan.io_absolute]
+    cases += [("sweep", f) for f in ctx.plan.io_sweep]
     table = []
     for kind, value in cases:
         comps = {}
         for setup in ctx.setups:
             ctx.log(f"I/O comparison, {kind} {value:g}, {setup.name} setup")
-            kw = {"fraction": value} if kind == "fraction" else {"torque_limit": value}
+            kw = {"torque_limit": value} if kind == "limit" else {"fraction": value}
             comp = compare_io(
                 height=0.05,
                 direction="up",
@@ -896,16 +915,16 @@ def _io(ctx: _Context) -> Section:
                 library=ctx.library,
                 **kw,
             )
-            comps[setup.name] = comp
+            comps[f"{setup.name} setup"] = comp
             for r in comp.rows:
                 sec.rows.append({"setup": setup.name, "case": f"{kind} {value:g}", **r})
                 table.append(_io_cells(kind, value, setup.name, r))
-        if kind == "fraction":
+        if kind == "fraction" and value in ctx.plan.io_fractions[:2]:
             fig = 13 if value == ctx.plan.io_fractions[0] else 14
             name = f"fig{fig}_io_{value:g}.png"
             comp = next(iter(comps.values()))
             figs.fig_io(
-                ctx.out / name,
+                ctx.figures / name,
                 comps,
                 f"Fig {fig}: torques saturated at ±{comp.torque_limit:.3f} N m "
                 f"({100 * value:.0f} % of the reference's peak {comp.reference_peak:.3f} N m)",
@@ -939,7 +958,7 @@ def _io(ctx: _Context) -> Section:
 
 
 def _io_cells(kind: str, value: float, setup: str, r: dict) -> list:
-    limit = f"{100 * value:.0f} % of peak" if kind == "fraction" else f"{value:g} N m"
+    limit = f"{value:g} N m" if kind == "limit" else f"{100 * value:.0f} % of peak"
     ctl = "TT-NMPC" + (" (soft bounds)" if r.get("slack") else " (hard bounds)")
     if r["controller"] == "io":
         ctl = "I/O linearization"
@@ -982,16 +1001,37 @@ def _io_words(ctx: _Context, rows: list[dict]) -> str:
                 f"state bounds {kept}{feas}, "
                 f"{'touchdown' if r['failure'] is None else r['failure']}"
             )
+        first = f == STUDY_FRACTIONS[0]
         study = (
             "both track with errors ~1e-3"
-            if f == STUDY_FRACTIONS[0]
+            if first
             else "the TT-NMPC is infeasible and the I/O controller leaves the state bounds"
         )
+        if first:
+            agrees = all(r["failure"] is None and r["joint_err_rms"] < 1e-2 for r in case)
+        else:
+            hard = [r for r in case if r["controller"] == "nmpc" and not r["slack"]]
+            io = [r for r in case if r["controller"] == "io"]
+            agrees = bool(hard and io) and all(r["failed_solves"] > 0 for r in hard)
+            agrees = agrees and all(r["state_bound_violation"] > 0 for r in io)
         lines.append(
             f"- **{100 * f:.0f} % of the peak.** The study: {study}. Here: "
             + "; ".join(parts)
-            + "."
+            + f". {'Agrees' if agrees else 'Differs'}."
         )
+    sweep = [r for r in rows if r["case"].startswith("sweep")]
+    if sweep:
+        parts = []
+        for f in ctx.plan.io_sweep:
+            case = [r for r in sweep if r["case"] == f"sweep {f:g}"]
+            cells = []
+            for r in case:
+                who = "I/O" if r["controller"] == "io" else f"TT-NMPC ({r['setup']})"
+                end = r["failure"] or "touchdown"
+                extra = f", {r['failed_solves']} failed solves" if r["failed_solves"] else ""
+                cells.append(f"{who} {end}{extra}")
+            parts.append(f"{100 * f:.0f} %: " + ", ".join(cells))
+        lines.append("- **Lower limits**, to find where each breaks: " + "; ".join(parts) + ".")
     for u in ctx.plan.io_absolute:
         case = [r for r in rows if r["case"] == f"limit {u:g}"]
         if case:
@@ -1025,14 +1065,14 @@ def _low_torque(ctx: _Context) -> Section:
         ctx.log(f"lower-torque gait: {name}")
         opts = variant_options(options, LOW_TORQUE_VARIANTS[name])
         try:
-            res = torque_ladder(ctx.walker, base, opts)
+            res = torque_ladder(ctx.walker, base, opts, ladder=ctx.plan.ladder)
         except Exception as err:  # a variant whose free optimum fails is a result
             sec.rows.append({"variant": name, "error": str(err)})
             table.append([name, "-", "-", "-", "-", "-", f"free optimum failed: {err}"])
             continue
         res.pop("gait")
         sec.rows.append({"variant": name, **res})
-        fits = res["lowest_bound_Nm"] is not None and res["lowest_bound_Nm"] <= 0.48
+        fits = res["best_peak_Nm"] <= LOW_TORQUE_BOUND * (1 + 1e-6)
         table.append(
             [
                 name,
@@ -1105,7 +1145,7 @@ def _io_low_torque(ctx: _Context) -> Section | None:
         for setup in ctx.setups:
             ctx.log(f"I/O comparison on the lower-torque gait, ±{u:g} N m, {setup.name} setup")
             comp = compare_io(u, 0.05, "up", setup.track, slack=setup.io_slack, library=lib)
-            comps[setup.name] = comp
+            comps[f"{setup.name} setup"] = comp
             for r in comp.rows:
                 sec.rows.append({"setup": setup.name, "case": f"low-torque gait, {u:g} N m", **r})
                 table.append(_io_cells("limit", u, setup.name, r))
@@ -1128,7 +1168,9 @@ def _io_low_torque(ctx: _Context) -> Section | None:
     )
     for u, comps in comps_by_limit.items():
         name = f"io_low_torque_{u:g}.png"
-        figs.fig_io(ctx.out / name, comps, f"lower-torque gait, torques saturated at ±{u:g} N m")
+        figs.fig_io(
+            ctx.figures / name, comps, f"lower-torque gait, torques saturated at ±{u:g} N m"
+        )
         sec.figure(name, f"The lower-torque gait at ±{u:g} N m: joint errors and torques")
     return sec
 
@@ -1255,12 +1297,12 @@ def _step_figures(ctx: _Context) -> Section:
     first_name, first = next(iter(steps.items()))
     fig7, fig8 = "fig07_stick_figure.png", "fig08_tracked_step.png"
     figs.fig_filmstrip(
-        ctx.out / fig7,
+        ctx.figures / fig7,
         first,
         ctx.walker,
         f"Fig 7: the walker over the 0.05 m up step ({first_name} setup)",
     )
-    figs.fig_track(ctx.out / fig8, steps, ctx.walker, "Fig 8: one step of TT-NMPC, 0.05 m up")
+    figs.fig_track(ctx.figures / fig8, steps, ctx.walker, "Fig 8: one step of TT-NMPC, 0.05 m up")
     sec.add("The 0.05 m up step of Table II (`fivelink track --filmstrip PNG --plot PNG`).")
     sec.figure(fig7, f"Fig 7: stick figure of the walker over the step, {first_name} setup")
     sec.figure(
@@ -1301,7 +1343,7 @@ def run_study(
     chosen = setups(which)
     plan = QUICK if quick else FULL
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    (out / FIGURES).mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
 
     def say(text: str) -> None:

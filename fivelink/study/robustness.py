@@ -58,5 +58,5 @@ def convergence(result: TrackResult, library: GaitLibrary | None = None) -> dict
     return {
         "initial_error": initial,
         "touchdown_state_error": final,
-        "error_ratio": final / initial if initial > 0 else 0.0,
+        "error_ratio": final / initial if initial > 0 else None,  # no start error: no ratio
     }
