@@ -1068,11 +1068,13 @@ def _low_torque(ctx: _Context) -> Section:
             res = torque_ladder(ctx.walker, base, opts, ladder=ctx.plan.ladder)
         except Exception as err:  # a variant whose free optimum fails is a result
             sec.rows.append({"variant": name, "error": str(err)})
-            table.append([name, "-", "-", "-", "-", "-", f"free optimum failed: {err}"])
+            table.append([name, "-", "-", "-", "-", "-", "-", f"free optimum failed: {err}", "-"])
             continue
         res.pop("gait")
         sec.rows.append({"variant": name, **res})
+        ctx.kept.setdefault("low_torque", {})[name] = res
         fits = res["best_peak_Nm"] <= LOW_TORQUE_BOUND * (1 + 1e-6)
+        stop = next((t["bound_Nm"] for t in res["tried"] if t["cost"] is None), None)
         table.append(
             [
                 name,
@@ -1081,6 +1083,7 @@ def _low_torque(ctx: _Context) -> Section:
                 mm(res["swing_height_m"], ".0f"),
                 num(res["lowest_bound_Nm"], "g"),
                 num(res["lowest_cost"], ".3f"),
+                num(stop, "g"),
                 "yes" if fits else "no",
                 f"{res['seconds']:.0f}",
             ]
@@ -1093,6 +1096,7 @@ def _low_torque(ctx: _Context) -> Section:
             "swing toe over tread [mm]",
             "lowest bound met [N m]",
             "cost there",
+            "infeasible at [N m]",
             "fits ±0.45 at 94 %",
             "solve s",
         ],
@@ -1102,19 +1106,25 @@ def _low_torque(ctx: _Context) -> Section:
     if lib is not None:
         idx = json.loads((LOW_TORQUE_DIR / "index.json").read_text())
         rows = [
-            [f"{g['height']:+g}", num(g["cost"], ".3f"), num(g["max_abs_u"], ".3f")]
+            [_rise(g["height"]), num(g["cost"], ".3f"), num(g["max_abs_u"], ".3f")]
             for g in idx["gaits"]
         ]
+        left = ", ".join(idx.get("left_out", {})) or "none"
         where = LOW_TORQUE_DIR.relative_to(LOW_TORQUE_DIR.parents[2])
         sec.add(
             f"The alternative gait set in `{where}` "
             "(not the shipped library; `fivelink compare-io --gait-library DIR` tracks it) "
             "holds every rise whose gait met the bound 0.48 N m with "
             + ", ".join(f"{k} = {v}" for k, v in idx.get("variant", {}).items())
-            + ":"
+            + f" (`examples/11_low_torque_gaits.py` builds it; left out: {left} m, whose "
+            "ladders stopped above the bound):"
         )
         sec.table(["rise [m]", "cost", "peak [N m]"], rows)
     return sec
+
+
+def _rise(h: float) -> str:
+    return "0 (flat)" if h == 0 else f"{h:+g}"
 
 
 def _low_torque_library() -> GaitLibrary | None:
@@ -1166,6 +1176,39 @@ def _io_low_torque(ctx: _Context) -> Section | None:
         ],
         table,
     )
+    parts = []
+    for u in comps_by_limit:
+        case = [r for r in sec.rows if r["case"] == f"low-torque gait, {u:g} N m"]
+        cells = []
+        for r in case:
+            who = "I/O" if r["controller"] == "io" else "TT-NMPC"
+            end = "lands" if r["failure"] is None else r["failure"]
+            cells.append(
+                f"{who} ({r['setup']}) {end}, joint error RMS {num(r['joint_err_rms'], '.2e')}, "
+                f"{r['failed_solves']} failed solves, state bounds "
+                + (
+                    "kept"
+                    if r["state_bound_violation"] <= 0
+                    else f"left by {num(r['state_bound_violation'], '.2g')}"
+                )
+            )
+        parts.append(f"- **±{u:g} N m**: " + "; ".join(cells) + ".")
+    hard = [r for r in sec.rows if r["controller"] == "nmpc" and not r["slack"]]
+    reached = [r for r in sec.rows if r["state_bound_violation"] > 0]
+    note = (
+        "- The study: comparable errors at ±0.45; at ±0.35 the TT-NMPC infeasible and the "
+        "I/O controller beyond the state bounds. Eq 14's state bounds are wide (pitch "
+        "1.3 rad, knees 2.3 rad, rates 20 rad/s)"
+    )
+    if hard and not reached and all(r["failed_solves"] == 0 for r in hard):
+        note += (
+            ": no run here reaches them, and no hard-bounded solve failed; a limit that "
+            "is too low shows as a fall instead (differs)."
+        )
+    else:
+        note += f": {len(reached)} runs here leave them; see the table."
+    parts.append(note)
+    sec.add("\n".join(parts))
     for u, comps in comps_by_limit.items():
         name = f"io_low_torque_{u:g}.png"
         figs.fig_io(
@@ -1206,7 +1249,7 @@ def _natural_swing(ctx: _Context) -> Section:
             sec.rows.append(row)
             table.append(
                 [
-                    f"{h:+g}",
+                    _rise(h),
                     mm(row["swing_before_m"], ".0f"),
                     "-",
                     "-",
@@ -1242,7 +1285,7 @@ def _natural_swing(ctx: _Context) -> Section:
         tb, ta = row.get("track_before", {}), row.get("track_after", {})
         table.append(
             [
-                f"{h:+g}",
+                _rise(h),
                 mm(row["swing_before_m"], ".0f"),
                 mm(row["swing_after_m"], ".0f"),
                 f"{row['cost_before']:.3f} -> {row['cost_after']:.3f}",
@@ -1282,6 +1325,15 @@ def _natural_swing(ctx: _Context) -> Section:
             f"{len(sec.rows) - len(done)} of {len(sec.rows)} rises infeasible with the bound. "
             "Adopting it would mean rebuilding the shipped library and its 210 transition "
             "steps, which changes every other figure in this report."
+        )
+    knee, lib = (ctx.kept.get("low_torque", {}).get(k) for k in ("knee <= 1.2 rad", "library"))
+    if knee and lib:
+        sec.add(
+            f"A knee bound instead (0.05 m up, knees <= 1.2 rad, from the lower-torque table): "
+            f"cost {lib['free_cost']:.3f} -> {knee['free_cost']:.3f} "
+            f"({100 * (knee['free_cost'] / lib['free_cost'] - 1):+.1f} %), peak "
+            f"{lib['free_peak_Nm']:.3f} -> {knee['free_peak_Nm']:.3f} N m, and the toe still "
+            f"rises {mm(knee['swing_height_m'], '.0f')} mm over the tread."
         )
     return sec
 
@@ -1415,6 +1467,14 @@ def _header(run: StudyRun, command: str) -> str:
         "its error norms (matrix 2-norms of a mis-sliced error matrix: we print the "
         "spectral norm of the 7 x T error matrix beside our RMS). The plant is the hybrid "
         "walker of the full model in every row (RK4, 10 substeps, touchdowns located).",
+        "",
+        "The study's setup from the single commands: `fivelink track|table2|table3|table4|"
+        "robustness|noise --solver ipopt --coordinates full --no-contact-constraints "
+        "--ground-friction 1e6 --swing-foot-weight 0` (`noise`: `--grounds 1e6` for the "
+        "ground), `fivelink regulate --terminal-cost "
+        "none --N 10 --solver ipopt --no-contact-constraints --ground-friction 1e6`, "
+        "`fivelink compare-io --torque-limit-fraction 0.72 --hard-state-bounds` (with the "
+        "same controller flags), `fivelink cartpole --solver ipopt --integrator euler`.",
         "",
         "Figure numbers are the study's: Figs 2-3 cart-pole, 7 stick figure, 8 one step, "
         "9-10 perturbed starts, 11 model mismatch, 12 torque noise, 13-14 the I/O "
