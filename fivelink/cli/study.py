@@ -203,6 +203,7 @@ def cmd_regulate(args: argparse.Namespace) -> int:
             "solve_ms_p95",
             "failed_solves",
             "failure",
+            "generated",
         ],
     )
     if args.plot:
@@ -232,7 +233,7 @@ def cmd_regulate(args: argparse.Namespace) -> int:
                 "perturbation_rad": args.perturbation,
                 "terminal_cost": args.terminal_cost,
                 "backend": args.solver or "rti",
-                "codegen": not args.no_codegen,
+                "codegen": False if args.no_codegen else None,  # None: where it pays
                 "contact_constraints": not args.no_contact_constraints,
                 "ground_friction": args.ground_friction,
                 "x_set": res.x_set,

@@ -165,6 +165,7 @@ def regulate(
     out["hold_error_max"] = float(np.max(np.linalg.norm(hold, axis=0)))  # last 0.5 s
     out["failure"] = plant.metrics()["failure"]
     out["pose_time_s"] = t_pose
+    out["generated"] = ctl.generated
     out["settling_time_s"] = settling_time(sim.t, np.linalg.norm(sim.x - x_set[:, None], axis=0))
     return RegulateResult(sim, x_set, u_set, t_pose, plant, out)
 

@@ -90,14 +90,16 @@ def trend_words(xs, ys, spec: str = ".3g") -> str:
 
 
 def span(values, spec: str = ".3g", scale: float = 1.0) -> str:
-    """'a-b' of the finite values (scaled), '-' when there are none."""
+    """'a-b' (or 'a to b' when a < 0) of the finite values (scaled), '-' when there are
+    none."""
     v = [scale * x for x in values if x is not None and np.isfinite(x)]
     if not v:
         return "-"
     lo, hi = min(v), max(v)
-    return (
-        num(lo, spec) if math.isclose(lo, hi, rel_tol=1e-3) else f"{num(lo, spec)}-{num(hi, spec)}"
-    )
+    if math.isclose(lo, hi, rel_tol=1e-3):
+        return num(lo, spec)
+    sep = " to " if lo < 0 else "-"  # "-2 to 11", not "-2-11"
+    return f"{num(lo, spec)}{sep}{num(hi, spec)}"
 
 
 def ratio_span(numerators, denominators, spec: str = ".2g") -> str:

@@ -84,6 +84,7 @@ class Plan:
     swing_bound_m: float = 0.20
     ladder: tuple = LADDER
     io_sweep: tuple = (0.6, 0.5, 0.4)
+    swing_sweep: tuple = (0.30, 0.25, 0.20, 0.15)
 
 
 FULL = Plan("full")
@@ -103,6 +104,7 @@ QUICK = Plan(
     swing_heights=(0.05,),
     ladder=(0.6, 0.48),
     io_sweep=(),
+    swing_sweep=(0.30,),
 )
 
 
@@ -459,7 +461,9 @@ def _table4(ctx: _Context) -> Section:
         "The old gait is tracked until t_d = 0.055 s, then the correct one, with the "
         "preview of eq 17 on the dynamics row at t_d. The study's setup has no swing-foot "
         "cost (its failure: the foot misses the stair by 3-95 mm); ours adds the "
-        "swing-foot cost (the study's proposed fix) with the weight in the table."
+        "swing-foot cost (the study's proposed fix) with the weight in the table. The "
+        "errors are against the switched reference, which jumps at t_d by the difference "
+        "of the two gaits: the walker cannot be on it at once, hence their size."
     )
     results = {}
     table = []
@@ -543,15 +547,14 @@ def _table4(ctx: _Context) -> Section:
         + "; ".join(parts)
         + "."
     )
-    if len(ctx.setups) > 1 or ctx.setups[0].name == "study":
-        name = "table4_preview.png"
-        figs.fig_preview(
-            ctx.figures / name,
-            results,
-            ctx.walker,
-            "Table IV: swing toe height, reference switched at t_d = 0.055 s",
-        )
-        sec.figure(name, "Table IV: the swing toe's height against time for each pair")
+    name = "table4_preview.png"
+    figs.fig_preview(
+        ctx.figures / name,
+        results,
+        ctx.walker,
+        "Table IV: swing toe height, reference switched at t_d = 0.055 s",
+    )
+    sec.figure(name, "Table IV: the swing toe's height against time for each pair")
     return sec
 
 
@@ -1237,6 +1240,7 @@ def _natural_swing(ctx: _Context) -> Section:
         ctx.log(f"natural swing: {h:+g} m")
         row = {
             "height": h,
+            "swing_bound_m": bound,
             "swing_before_m": swing_height(ctx.walker, gait),
             "cost_before": gait.meta["cost"],
             "peak_before_Nm": gait.meta["max_abs_u"],
@@ -1318,13 +1322,66 @@ def _natural_swing(ctx: _Context) -> Section:
         changes = [r["cost_after"] / r["cost_before"] - 1 for r in done]
         total = sum(r["cost_after"] for r in done) / sum(r["cost_before"] for r in done) - 1
         worst = max(done, key=lambda r: r["cost_after"] / r["cost_before"])
+        idle = [r for r in done if r["swing_before_m"] < bound - 1e-3]
+        moved = [r for r in idle if abs(r["cost_after"] / r["cost_before"] - 1) > 5e-3]
+        drift = ""
+        if moved:
+            drift = (
+                f"Where the bound is inactive ({len(idle)} rises, whose toes stay below it) "
+                f"the re-solve still moves {len(moved)} gaits, by "
+                f"{span([r['cost_after'] / r['cost_before'] - 1 for r in moved], '.2g', 100)} "
+                "% in cost: IPOPT, restarted from the stored optimum with new rows, settles "
+                "on a nearby local optimum; those changes are the NLP's, not the bound's. "
+            )
         sec.add(
             f"Cost change {span(changes, '.3g', 100)} % per gait ({100 * total:+.1f} % summed "
             f"over the {len(done)} gaits; worst {worst['height']:+g} m), peak torque "
             f"{span([r['peak_after_Nm'] / r['peak_before_Nm'] - 1 for r in done], '.3g', 100)} %; "
             f"{len(sec.rows) - len(done)} of {len(sec.rows)} rises infeasible with the bound. "
-            "Adopting it would mean rebuilding the shipped library and its 210 transition "
-            "steps, which changes every other figure in this report."
+            + drift
+            + "Adopting it would mean rebuilding the shipped "
+            "library and its 210 transition steps, which changes every other figure in "
+            "this report."
+        )
+    base = ctx.library.get(0.05, "up")
+    sweep = []
+    for b in ctx.plan.swing_sweep:
+        ctx.log(f"natural swing: bound {b:g} m on 0.05 m up")
+        options = SwingBoundOptions(**base.meta["options"], swing_height_max=b)
+        try:
+            g = torque_ladder(ctx.walker, base, options, ladder=())["gait"]
+        except Exception as err:
+            sweep.append([f"{b:g}", "-", "-", "-", "-", f"infeasible: {err}"])
+            sec.rows.append({"height": 0.05, "swing_bound_m": b, "error": str(err)})
+            continue
+        m = g.meta
+        sec.rows.append(
+            {
+                "height": 0.05,
+                "swing_bound_m": b,
+                "cost_after": m["cost"],
+                "peak_after_Nm": m["max_abs_u"],
+                "swing_after_m": swing_height(ctx.walker, g),
+            }
+        )
+        sweep.append(
+            [
+                f"{b:g}",
+                f"{m['cost']:.3f} ({100 * (m['cost'] / base.meta['cost'] - 1):+.1f} %)",
+                f"{m['max_abs_u']:.3f} "
+                f"({100 * (m['max_abs_u'] / base.meta['max_abs_u'] - 1):+.1f} %)",
+                f"{m['knee_range_rad'][1]:.2f}",
+                mm(swing_height(ctx.walker, g), ".0f"),
+                "-",
+            ]
+        )
+    if sweep:
+        sec.add(
+            f"The bound's price on 0.05 m up (library: cost {base.meta['cost']:.3f}, peak "
+            f"{base.meta['max_abs_u']:.3f} N m, each solved from the library gait):"
+        )
+        sec.table(
+            ["bound [m]", "cost", "peak [N m]", "knee max [rad]", "swing [mm]", "note"], sweep
         )
     knee, lib = (ctx.kept.get("low_torque", {}).get(k) for k in ("knee <= 1.2 rad", "library"))
     if knee and lib:

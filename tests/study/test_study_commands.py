@@ -81,8 +81,10 @@ def test_regulate_without_terminal_cost_builds_none(tmp_path, monkeypatch):
     ]
     assert main(argv) == 0
     assert built[0]["terminal_cost"] is None and "path" not in built[0]
-    params = _json(out)["params"]
+    doc = _json(out)
+    params = doc["params"]
     assert params["terminal_cost"] == "none" and params["ground_friction"] == 1e6
+    assert doc["metrics"]["generated"] is True  # the default back end, generated C
     assert params["contact_constraints"] is False
 
 
