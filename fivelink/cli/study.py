@@ -596,7 +596,11 @@ def _add_study(sub) -> None:
     p = sub.add_parser(
         "study", help="every experiment of the study, its numbers beside ours, as a report"
     )
-    p.add_argument("--out", required=True, help="folder for study.md, study.json and the PNGs")
+    p.add_argument(
+        "--out",
+        required=True,
+        help="folder for study.md, study.json and the PNGs (in study_figures/)",
+    )
     p.add_argument(
         "--setup",
         choices=("study", "ours", "both"),
