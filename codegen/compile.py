@@ -9,12 +9,21 @@ inside the installed ``casadi`` wheel (with an rpath, so nothing needs
 Cache: one folder per user and application (:func:`cache_dir`: the application's
 environment variable, else ``$XDG_CACHE_HOME/<app>``, else ``~/.cache/<app>``; the
 caller names both), one entry per SHA-256 of (generated source, compiler version,
-flags, casadi version). Loading a library runs its code, so the folder must be private
-(created with mode 0700; refused if group or others can write it, or if another user
-owns it), and a library is loaded only when the SHA-256 recorded beside it matches the
-file. An entry is built in a temporary folder and renamed into place, so two processes
-building the same entry at once both end with a complete one; a corrupt or truncated
-entry is detected by its hash and rebuilt.
+flags, casadi version, the folder of the casadi libraries it links to). The folder is
+in the key because the library finds those libraries through its rpath: two
+environments with the same casadi version get one entry each, and an entry whose
+environment has been deleted is never handed to another one. Loading a library runs
+its code, so the folder must be private (created with mode 0700; refused if group or
+others can write it, or if another user owns it), and a library is loaded only when the
+SHA-256 recorded beside it matches the file. An entry is built in a temporary folder
+and renamed into place, so two processes building the same entry at once both end with
+a complete one. A damaged entry (library truncated or changed, its record missing or
+unreadable, or a library that passes its hash but does not load) is removed and built
+again, with a :class:`~codegen.errors.CacheWarning`; a library that does not load even
+when freshly built is removed and reported as a CodegenError, on which callers fall
+back to the in-process function. Temporary folders that killed compiles left behind
+(``.build-*``, ``.gen-*``, ``.trash-*``) are removed by the next compile once they are
+older than :data:`STALE_AFTER_S`.
 """
 
 from __future__ import annotations
@@ -28,13 +37,14 @@ import stat
 import subprocess
 import tempfile
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
 
-from .errors import CodegenError, CompilerNotFound
+from .errors import CacheWarning, CodegenError, CompilerNotFound
 from .solver_stats import StatsReader, instrument
 
 __all__ = [
@@ -44,12 +54,18 @@ __all__ = [
     "cache_dir",
     "find_compiler",
     "casadi_dirs",
+    "remove_stale",
+    "STALE_AFTER_S",
 ]
 
 DEFAULT_APP = "casadi-codegen"
 """the cache folder's name when the caller does not name its application"""
 DEFAULT_ENV = "CASADI_CODEGEN_CACHE"
-_FORMAT = 1  # bump when the entry layout changes
+_FORMAT = 2  # bump when the entry layout changes
+STALE_AFTER_S = 3600.0
+"""[s] age past which a temporary folder in the cache is a killed compile's leftover
+(a compile in progress is younger: the compiler's timeout is 15 min by default)"""
+_TEMPORARY_PREFIXES = (".build-", ".gen-", ".trash-", ".harness-")
 
 
 @dataclass
@@ -226,14 +242,32 @@ def _sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
-def _entry_ok(entry: Path) -> bool:
-    """True when the entry's library exists and matches its recorded hash."""
+def _entry_fault(entry: Path) -> str | None:
+    """What is wrong with a cache entry (None when its library exists and matches the
+    SHA-256 recorded in its meta.json)."""
     lib, meta = entry / "lib.so", entry / "meta.json"
     try:
-        recorded = json.loads(meta.read_text())["library_sha256"]
-    except (OSError, ValueError, KeyError):
-        return False
-    return lib.is_file() and _sha256_file(lib) == recorded
+        text = meta.read_text()
+    except FileNotFoundError:
+        return "has no meta.json"
+    except OSError as err:
+        return f"has a meta.json that cannot be read ({err.strerror})"
+    try:
+        recorded = json.loads(text)["library_sha256"]
+    except (ValueError, KeyError, TypeError):
+        return "has a damaged meta.json (no recorded SHA-256 of its library)"
+    if not lib.is_file():
+        return "has no lib.so"
+    try:
+        actual = _sha256_file(lib)
+    except OSError as err:
+        return f"has a lib.so that cannot be read ({err.strerror})"
+    if actual != recorded:
+        return (
+            f"has a lib.so ({lib.stat().st_size} bytes) that does not match the SHA-256 "
+            f"recorded at build time (truncated or changed)"
+        )
+    return None
 
 
 def _discard(entry: Path) -> None:
@@ -243,7 +277,64 @@ def _discard(entry: Path) -> None:
         os.rename(entry, trash)
     except FileNotFoundError:
         return
-    shutil.rmtree(trash, ignore_errors=True)
+    if trash.is_dir() and not trash.is_symlink():
+        shutil.rmtree(trash, ignore_errors=True)
+    else:
+        trash.unlink(missing_ok=True)
+
+
+def remove_stale(root: Path, now: float | None = None) -> list[Path]:
+    """Remove the temporary folders of killed compiles in the cache folder ``root``
+    (``.build-*``, ``.gen-*``, ``.trash-*``, ``.harness-*``) older than
+    :data:`STALE_AFTER_S` (younger ones may belong to a compile in progress). Returns
+    what was removed."""
+    now = time.time() if now is None else now
+    try:
+        items = sorted(root.iterdir())
+    except OSError:
+        return []
+    removed = []
+    for item in items:
+        if not item.name.startswith(_TEMPORARY_PREFIXES):
+            continue
+        try:
+            age = now - item.lstat().st_mtime
+        except OSError:  # removed meanwhile by another process
+            continue
+        if age <= STALE_AFTER_S:
+            continue
+        if item.is_dir() and not item.is_symlink():
+            shutil.rmtree(item, ignore_errors=True)
+        else:
+            try:
+                item.unlink()
+            except OSError:
+                continue
+        removed.append(item)
+    return removed
+
+
+def _load_reason(lib: Path, err: RuntimeError) -> str:
+    """The dynamic loader's own message for a library that casadi could not load (its
+    RuntimeError lists every folder it tried); casadi's last line when the loader
+    itself accepts the library."""
+    import ctypes
+
+    try:
+        ctypes.CDLL(str(lib), mode=os.RTLD_LOCAL)
+    except OSError as loader:
+        return str(loader)
+    lines = [line.strip() for line in str(err).splitlines() if line.strip()]
+    return lines[-1][:300] if lines else type(err).__name__
+
+
+def _load(lib: Path, funs: Sequence[ca.Function]) -> list:
+    """casadi.external of each function in ``lib``; CodegenError naming the library and
+    the loader's message when it does not load."""
+    try:
+        return [ca.external(f.name(), str(lib)) for f in funs]
+    except RuntimeError as err:
+        raise CodegenError(f"library {lib} does not load: {_load_reason(lib, err)}") from None
 
 
 def compile_solver(
@@ -260,60 +351,87 @@ def compile_solver(
     share with ``fun``, by identity, are generated once). A generated nlpsol gets a
     record of its last solve (``CompiledFunction.solver_stats``).
 
-    Raises CompilerNotFound when there is no compiler and CodegenError when the
-    compiler fails (with its message); callers fall back to the in-process function.
+    A damaged cache entry is removed and built again with a CacheWarning. Raises
+    CompilerNotFound when there is no compiler, and CodegenError when the compiler
+    fails (with its message) or the library it built does not load (naming the library
+    and the loader's message; the entry is removed); callers fall back to the
+    in-process function.
     """
     cc = find_compiler()
     cc_version = _compiler_version(cc)
     # a callable is asked only now, so a cache folder that cannot be used is a compile
     # failure (the caller falls back to the in-process function), not a crash before it
     root = cache() if callable(cache) else (cache or cache_dir())
+    remove_stale(root)
     include, libdir = casadi_dirs()
     funs = [fun, *companions]
     source, solver = generate_source(fun, companions)
-    with tempfile.TemporaryDirectory(dir=root, prefix=".gen-") as tmp:
-        src_path = Path(tmp) / f"{fun.name()}.c"
-        src_path.write_text(source)
-        flags = [opt_level, "-fPIC", "-shared", *extra_flags]
-        libs = _libraries_for(source)
-        parts = [f"format {_FORMAT}", cc_version, " ".join(flags + libs), ca.__version__, source]
-        if any(f.startswith("-march=native") for f in flags):
-            parts.insert(2, _native_target(cc))
-        key_text = "\n".join(parts)
-        key = hashlib.sha256(key_text.encode()).hexdigest()
-        entry = root / f"{fun.name()}-{key[:32]}"
-        t0 = time.perf_counter()
-        if entry.exists() and not _entry_ok(entry):
-            _discard(entry)
-        hit = entry.exists()
-        compile_s = 0.0
-        if not hit:
-            compile_s = _build_entry(
-                cc, flags, libs, include, libdir, src_path, entry, key, timeout_s, root
-            )
-        t1 = time.perf_counter()
-        if not _entry_ok(entry):
-            raise CodegenError(f"cache entry {entry} failed its hash check right after building")
-        loaded = [ca.external(f.name(), str(entry / "lib.so")) for f in funs]
-        load_s = time.perf_counter() - t1 + (t1 - t0 if hit else 0.0)
-        return CompiledFunction(
-            function=loaded[0],
-            functions=loaded,
-            solver=solver,
-            library=entry / "lib.so",
-            source_bytes=len(source.encode()),
-            compile_s=compile_s,
-            load_s=load_s,
-            cache_hit=hit,
-            key=key,
+    flags = [opt_level, "-fPIC", "-shared", *extra_flags]
+    libs = _libraries_for(source)
+    parts = [
+        f"format {_FORMAT}",
+        cc_version,
+        " ".join(flags + libs),
+        ca.__version__,
+        f"casadi libraries {libdir}",  # the rpath: see the module's docstring
+        source,
+    ]
+    if any(f.startswith("-march=native") for f in flags):
+        parts.insert(2, _native_target(cc))
+    key = hashlib.sha256("\n".join(parts).encode()).hexdigest()
+    entry = root / f"{fun.name()}-{key[:32]}"
+
+    def build() -> float:
+        return _build_entry(
+            cc, flags, libs, include, libdir, source, fun.name(), entry, key, timeout_s, root
         )
+
+    t0 = time.perf_counter()
+    fault = _entry_fault(entry) if entry.exists() else None
+    if fault is not None:
+        warnings.warn(
+            f"cache entry {entry} {fault}; it is removed and built again",
+            CacheWarning,
+            stacklevel=2,
+        )
+        _discard(entry)
+    hit = entry.exists()
+    compile_s = 0.0 if hit else build()
+    t1 = time.perf_counter()
+    try:
+        loaded = _load(entry / "lib.so", funs)
+    except CodegenError as err:
+        _discard(entry)
+        if not hit:
+            raise CodegenError(f"{err} (removed from the cache)") from None
+        warnings.warn(f"{err}; it is removed and built again", CacheWarning, stacklevel=2)
+        hit = False
+        compile_s = build()
+        t1 = time.perf_counter()
+        try:
+            loaded = _load(entry / "lib.so", funs)
+        except CodegenError as again:
+            _discard(entry)
+            raise CodegenError(f"{again} (removed from the cache)") from None
+    load_s = time.perf_counter() - t1 + (t1 - t0 if hit else 0.0)
+    return CompiledFunction(
+        function=loaded[0],
+        functions=loaded,
+        solver=solver,
+        library=entry / "lib.so",
+        source_bytes=len(source.encode()),
+        compile_s=compile_s,
+        load_s=load_s,
+        cache_hit=hit,
+        key=key,
+    )
 
 
 def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) -> tuple:
     """(C source, nlpsol plugin or None): what :func:`compile_solver` compiles for
     ``fun`` and ``companions`` (HPIPM options completed, a generated nlpsol's last
     solve recorded), without compiling it. Its length is the ``source_bytes``."""
-    with tempfile.TemporaryDirectory(prefix="fivelink-gen-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="casadi-codegen-") as tmp:
         name = f"{fun.name()}.c"
         cwd = os.getcwd()
         try:  # generate() writes into the working folder
@@ -329,11 +447,15 @@ def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) ->
     return instrument(source, fun.name())
 
 
-def _build_entry(cc, flags, libs, include, libdir, src_path, entry, key, timeout_s, root) -> float:
-    """Compile into a fresh temporary folder, then rename it to ``entry``."""
+def _build_entry(
+    cc, flags, libs, include, libdir, source, name, entry, key, timeout_s, root
+) -> float:
+    """Compile into a fresh temporary folder, check the result, then rename the folder
+    to ``entry``. Returns the compiler's wall time [s]."""
     build = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
     try:
-        lib = build / "lib.so"
+        src_path, lib = build / f"{name}.c", build / "lib.so"
+        src_path.write_text(source)
         cmd = [
             cc,
             *flags,
@@ -357,20 +479,29 @@ def _build_entry(cc, flags, libs, include, libdir, src_path, entry, key, timeout
             raise CodegenError(
                 f"{Path(cc).name} failed (exit {out.returncode}): " + " | ".join(msg)
             )
+        src_path.unlink()  # the entry keeps the library, not its (large) source
         meta = {
+            "format": _FORMAT,
             "key": key,
             "library_sha256": _sha256_file(lib),
             "command": cmd,
             "compile_s": compile_s,
             "casadi": ca.__version__,
+            "casadi_libraries": str(libdir),
         }
         (build / "meta.json").write_text(json.dumps(meta, indent=1))
+        fault = _entry_fault(build)
+        if fault is not None:
+            raise CodegenError(f"the library just built in {build} {fault}")
         try:
             os.rename(build, entry)  # atomic; fails if another process got there first
         except OSError:
-            if not _entry_ok(entry):
+            if _entry_fault(entry) is not None:
                 _discard(entry)
-                os.rename(build, entry)
+                try:
+                    os.rename(build, entry)
+                except OSError as err:
+                    raise CodegenError(f"cache entry {entry} cannot be written: {err}") from None
         return compile_s
     finally:
         if build.exists():

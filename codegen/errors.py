@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["CodegenError", "CompilerNotFound"]
+__all__ = ["CodegenError", "CompilerNotFound", "CacheWarning"]
 
 
 class CodegenError(Exception):
@@ -11,3 +11,7 @@ class CodegenError(Exception):
 
 class CompilerNotFound(CodegenError):
     """No working C compiler on this machine."""
+
+
+class CacheWarning(RuntimeWarning):
+    """A damaged cache entry was found: it is removed and made again."""

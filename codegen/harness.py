@@ -4,22 +4,44 @@ From Python every CasADi call costs tens of microseconds whatever it computes, s
 speed of generated code is measured from C: the harness loads the library with
 ``dlopen``, reads the inputs' nonzeros from a binary file, calls the function
 ``warmup + repeats`` times and prints the wall time of each call (CLOCK_MONOTONIC).
+
+The harness is compiled once per source and compiler into the cache folder, as
+``harness-<key>-<sha256>``: the SHA-256 of the executable, recorded in its name when
+it is built (in a temporary folder, then renamed into place), is checked before each
+run. A harness that does not match it (truncated, replaced) is removed and built again
+with a :class:`~codegen.errors.CacheWarning`. The hash is in the name rather than in a
+file beside it so that the harness stays one file, renamed into place at once and
+listed, pruned and removed as one entry by the callers' cache tools. What the harness
+prints is checked too (one time per repeat, finite, not negative).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
+import shutil
+import signal
+import stat
 import subprocess
 import tempfile
+import warnings
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from .compile import CompiledFunction, cache_dir, find_compiler
-from .errors import CodegenError
+from .compile import (
+    CompiledFunction,
+    _compiler_version,
+    _discard,
+    _sha256_file,
+    cache_dir,
+    find_compiler,
+    remove_stale,
+)
+from .errors import CacheWarning, CodegenError
 
 __all__ = ["time_in_c", "harness_path"]
 
@@ -117,24 +139,106 @@ int main(int argc, char** argv) {
 
 def harness_path(cache: Path | None = None) -> Path:
     """The compiled harness (built once per source and compiler) in the cache folder
-    ``cache`` (None: :func:`~codegen.compile.cache_dir`'s default)."""
+    ``cache`` (None: :func:`~codegen.compile.cache_dir`'s default), verified against the
+    SHA-256 in its name; a damaged one is removed and built again with a warning."""
     cc = find_compiler()
-    key = hashlib.sha256((_SOURCE + cc).encode()).hexdigest()[:16]
+    key = hashlib.sha256("\n".join([_SOURCE, cc, _compiler_version(cc)]).encode()).hexdigest()
     root = cache or cache_dir()
-    exe = root / f"harness-{key}"
-    if exe.is_file():
-        return exe
-    with tempfile.TemporaryDirectory(dir=root, prefix=".harness-") as tmp:
-        src = Path(tmp) / "harness.c"
-        src.write_text(_SOURCE)
-        out = Path(tmp) / "harness"
-        res = subprocess.run(
-            [cc, "-O2", str(src), "-o", str(out), "-ldl"], capture_output=True, text=True
+    prefix = f"harness-{key[:16]}-"
+    for exe in sorted(root.glob(prefix + "*")):
+        fault = _harness_fault(exe, exe.name[len(prefix) :])
+        if fault is None:
+            return exe
+        warnings.warn(
+            f"C harness {exe} {fault}; it is removed and built again", CacheWarning, stacklevel=2
         )
+        _discard(exe)
+    remove_stale(root)
+    return _build_harness(cc, root, prefix)
+
+
+def _harness_fault(exe: Path, recorded: str) -> str | None:
+    """What is wrong with a harness file (None when it is a regular executable file
+    whose SHA-256 is ``recorded``)."""
+    try:
+        info = exe.lstat()
+    except OSError as err:
+        return f"cannot be read ({err.strerror})"
+    if not stat.S_ISREG(info.st_mode):
+        return "is not a regular file"
+    if not info.st_mode & stat.S_IXUSR:
+        return "is not executable"
+    try:
+        actual = _sha256_file(exe)
+    except OSError as err:
+        return f"cannot be read ({err.strerror})"
+    if actual != recorded:
+        return (
+            f"({info.st_size} bytes) does not match the SHA-256 recorded in its name at "
+            f"build time (truncated or replaced)"
+        )
+    return None
+
+
+def _build_harness(cc: str, root: Path, prefix: str) -> Path:
+    """Compile the harness in a temporary folder of ``root`` and rename it into place
+    as ``<prefix><its SHA-256>``."""
+    build = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
+    try:
+        (build / "harness.c").write_text(_SOURCE)
+        try:  # relative names: the same source and compiler give the same executable
+            res = subprocess.run(
+                [cc, "-O2", "harness.c", "-o", "harness", "-ldl"],
+                cwd=build,
+                capture_output=True,
+                text=True,
+                timeout=300,
+            )
+        except (OSError, subprocess.TimeoutExpired) as err:
+            raise CodegenError(f"the C harness did not compile: {err}") from None
         if res.returncode != 0:
             raise CodegenError(f"the C harness did not compile: {res.stderr.strip()[-300:]}")
-        os.replace(out, exe)
-    return exe
+        built = build / "harness"
+        exe = root / f"{prefix}{_sha256_file(built)}"
+        os.replace(built, exe)  # atomic; the same name holds the same bytes
+        return exe
+    finally:
+        shutil.rmtree(build, ignore_errors=True)
+
+
+def _failure(returncode: int, stderr: str) -> str:
+    """Why the harness failed: its message, else its exit code or signal."""
+    text = stderr.strip()[-300:]
+    if text:
+        return text
+    if returncode < 0:
+        try:
+            return f"killed by {signal.Signals(-returncode).name}, no message"
+        except ValueError:
+            return f"killed by signal {-returncode}, no message"
+    return f"exit code {returncode}, no message"
+
+
+def _timings(stdout: str, repeats: int, exe: Path) -> tuple[int, list]:
+    """(flag, times [s]) from the harness's output; CodegenError when it is not what
+    the harness prints."""
+    try:
+        doc = json.loads(stdout)
+        flag, times = doc["flag"], doc["times_s"]
+        ok = (
+            isinstance(flag, int)
+            and isinstance(times, list)
+            and len(times) == repeats
+            and all(isinstance(t, float) and math.isfinite(t) and t >= 0 for t in times)
+        )
+    except (ValueError, KeyError, TypeError):
+        ok = False
+    if not ok:
+        shown = stdout.strip()[:120] or "nothing"
+        raise CodegenError(
+            f"the C harness {exe} printed {shown!r}, not the {repeats} call times it prints"
+        )
+    return flag, times
 
 
 def time_in_c(compiled: CompiledFunction, inputs, warmup: int = 20, repeats: int = 500) -> dict:
@@ -158,29 +262,24 @@ def time_in_c(compiled: CompiledFunction, inputs, warmup: int = 20, repeats: int
         fh.write(np.concatenate(chunks).astype("<f8").tobytes() if chunks else b"")
         path = fh.name
     try:
-        out = subprocess.run(
-            [
-                str(harness_path(compiled.library.parent.parent)),
-                str(compiled.library),
-                fun.name(),
-                path,
-                str(warmup),
-                str(repeats),
-            ],
-            capture_output=True,
-            text=True,
-            timeout=600,
-        )
+        exe = harness_path(compiled.library.parent.parent)
+        cmd = [str(exe), str(compiled.library), fun.name(), path, str(warmup), str(repeats)]
+        try:
+            out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+        except (OSError, subprocess.TimeoutExpired) as err:
+            raise CodegenError(f"the C harness {exe} does not run: {err}") from None
     finally:
         os.unlink(path)
     if out.returncode != 0:
-        raise CodegenError(f"the C harness failed: {out.stderr.strip()[-300:]}")
-    doc = json.loads(out.stdout)
-    t = np.array(doc["times_s"]) * 1e6
+        raise CodegenError(
+            f"the C harness failed on {compiled.library}: {_failure(out.returncode, out.stderr)}"
+        )
+    flag, times = _timings(out.stdout, repeats, exe)
+    t = np.array(times) * 1e6
     return {
         "us_median": float(np.median(t)),
         "us_p95": float(np.percentile(t, 95)),
         "us_min": float(np.min(t)),
-        "flag": int(doc["flag"]),
+        "flag": int(flag),
         "repeats": repeats,
     }
