@@ -318,12 +318,13 @@ def _load_reason(lib: Path, err: RuntimeError) -> str:
     """The dynamic loader's own message for a library that casadi could not load (its
     RuntimeError lists every folder it tried); casadi's last line when the loader
     itself accepts the library."""
-    import ctypes
+    import _ctypes
 
     try:
-        ctypes.CDLL(str(lib), mode=os.RTLD_LOCAL)
+        handle = _ctypes.dlopen(str(lib), os.RTLD_NOW | os.RTLD_LOCAL)
     except OSError as loader:
         return str(loader)
+    _ctypes.dlclose(handle)  # kept open, it would stand in for the library built again
     lines = [line.strip() for line in str(err).splitlines() if line.strip()]
     return lines[-1][:300] if lines else type(err).__name__
 
@@ -361,7 +362,8 @@ def compile_solver(
     cc_version = _compiler_version(cc)
     # a callable is asked only now, so a cache folder that cannot be used is a compile
     # failure (the caller falls back to the in-process function), not a crash before it
-    root = cache() if callable(cache) else (cache or cache_dir())
+    root = Path(cache() if callable(cache) else (cache or cache_dir()))
+    _make_private(root, None)  # a folder named by the caller is made as cache_dir makes one
     remove_stale(root)
     include, libdir = casadi_dirs()
     funs = [fun, *companions]

@@ -145,7 +145,8 @@ def test_corrupt_entry_is_rebuilt(private_cache):
     library = Path(queue.get(timeout=5))
     good = library.read_bytes()
     library.write_bytes(good[: len(good) // 2])  # a truncated library
-    again = compile_solver(_small_function())
+    with pytest.warns(codegen.errors.CacheWarning, match="removed and built again"):
+        again = compile_solver(_small_function())
     assert not again.cache_hit and again.compile_s > 0
     assert len(again.library.read_bytes()) == len(good)
     np.testing.assert_allclose(
