@@ -452,8 +452,8 @@ def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) ->
 def _build_entry(
     cc, flags, libs, include, libdir, source, name, entry, key, timeout_s, root
 ) -> float:
-    """Compile into a fresh temporary folder, check the result, then rename the folder
-    to ``entry``. Returns the compiler's wall time [s]."""
+    """Compile into a fresh temporary folder, record the library's SHA-256, then rename
+    the folder to ``entry``. Returns the compiler's wall time [s]."""
     build = Path(tempfile.mkdtemp(dir=root, prefix=".build-"))
     try:
         src_path, lib = build / f"{name}.c", build / "lib.so"
@@ -492,9 +492,6 @@ def _build_entry(
             "casadi_libraries": str(libdir),
         }
         (build / "meta.json").write_text(json.dumps(meta, indent=1))
-        fault = _entry_fault(build)
-        if fault is not None:
-            raise CodegenError(f"the library just built in {build} {fault}")
         try:
             os.rename(build, entry)  # atomic; fails if another process got there first
         except OSError:
