@@ -271,13 +271,17 @@ def user_cache(kind: str, name: str) -> Path | None:
 
 def cached(path: Path | None, key: str) -> Gait | None:
     """The gait stored at path when it is sound and its key matches, else None; a
-    damaged file is removed with a warning (it is then computed again)."""
+    damaged file is removed with a warning when it is in the package's cache (it is
+    then computed again), left in place with a warning when it is a library's own."""
     if path is None or not path.is_file():
         return None
     ours = _in_user_cache(path)
     try:
         stored = load_gait(path, require_digest=ours)
     except StorageError as err:
+        if not ours:  # a library's own file: the user's, never removed here
+            warnings.warn(f"{err}; not used (it is computed instead)", RuntimeWarning, stacklevel=3)
+            return None
         warnings.warn(f"{err}; removed, it will be computed again", RuntimeWarning, stacklevel=3)
         path.unlink(missing_ok=True)
         return None
