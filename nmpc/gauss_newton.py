@@ -87,6 +87,14 @@ class GaussNewtonQP:
         p only) plus ``regularization`` on the diagonal; J stacks the stage Jacobians
         A_k, B_k, evaluated by one mapped call of the stage function.
         """
+        qp = self.gauss_newton_blocks(w, p, regularization)
+        return qp["H"], qp["grad"], qp["J"], qp["g"]
+
+    def gauss_newton_blocks(self, w, p, regularization: float = 1e-9) -> dict:
+        """The Gauss-Newton QP at w (MX w, p) as assembled matrices (``H``, ``grad``,
+        ``J``, ``g``) and as the stage blocks they are made of: ``Hx`` (nx, nx (N+1)),
+        ``gx`` (nx, N+1), ``Hu`` (nu, nu N), ``gu`` (nu, N), ``A`` and ``B`` (the
+        Jacobians of [F; h] per stage, (nx + nh, nx N) and (nx + nh, nu N))."""
         nx, nu, N = self.nx, self.nu, self.N
         _, x_ref, u_ref, _, c, t, P, y_ref = self.split_parameters(p)
         X = ca.reshape(w[self._x_all_sel], nx, N + 1)
@@ -98,7 +106,15 @@ class GaussNewtonQP:
         s = w[self._s_sel]
         Hs = (2 * self.slack_quadratic + regularization) * ca.MX.ones(s.numel())
         gs = self.slack_weight + 2 * self.slack_quadratic * s
-        H = _apply_linear_map(self._H_map, [Hx, Hu, Hs])
-        grad = _apply_linear_map(self._grad_map, [gx, gu, gs])
-        J = _apply_linear_map(self._J_map, [A, B])
-        return H, grad, J, self.g_template(w, p, F)
+        return {
+            "H": _apply_linear_map(self._H_map, [Hx, Hu, Hs]),
+            "grad": _apply_linear_map(self._grad_map, [gx, gu, gs]),
+            "J": _apply_linear_map(self._J_map, [A, B]),
+            "g": self.g_template(w, p, F),
+            "Hx": Hx,
+            "gx": gx,
+            "Hu": Hu,
+            "gu": gu,
+            "A": A,
+            "B": B,
+        }

@@ -311,6 +311,8 @@ class OCP(GaussNewtonQP):
             # other rows of stage k
             rows = 0
             if k == 0:
+                start = sum(len(b) for b in lbg)
+                self.initial_rows = np.arange(start, start + nx)  # x_0 - x_init = 0
                 g_parts.append(X[0] - x_init)
                 lbg.append(np.zeros(nx))
                 ubg.append(np.zeros(nx))

@@ -43,6 +43,7 @@ from codegen.fastcall import FastCall
 
 from .errors import ConfigurationError
 from .ocp import OCP
+from .riccati import lq_solve
 
 if TYPE_CHECKING:
     from .controller import ProblemData
@@ -51,6 +52,7 @@ __all__ = ["BACKENDS", "RawSolution", "make_backend"]
 
 BACKENDS = ("ipopt", "fatrop", "sqp", "rti")
 FEAS_TOL = 1e-6  # largest constraint violation accepted as "solved" where no status exists
+LQ_TOL = 1e-9  # largest amount the LQ step may leave a QP row or bound by (see rti)
 
 
 @dataclass
@@ -270,7 +272,14 @@ class _SqpBackend(_NlpsolBackend):
 
 
 class _GaussNewtonRTI(_Backend):
-    """Gauss-Newton real-time iteration with a structure-exploiting QP (HPIPM)."""
+    """Gauss-Newton real-time iteration with a structure-exploiting QP (HPIPM).
+
+    The QP's variables are the steps of every variable but x_0: the initial-state rows
+    fix dx_0 = x_init - x_0 (zero for a warm start, whose x_0 is the measured state),
+    so it is moved into the right-hand sides and the QP has N + 1 stages of which the
+    first holds the inputs only (``eliminate_initial_state``; without it, the QP keeps
+    dx_0 and its nx equality rows, which HPIPM treats as two-sided inequalities).
+    """
 
     name = "rti"
 
@@ -283,6 +292,8 @@ class _GaussNewtonRTI(_Backend):
         codegen: bool,
         codegen_options: dict | None,
         regularization: float,
+        eliminate_initial_state: bool = True,
+        lq_first: bool = True,
     ):
         super().__init__(ocp)
         if iterations < 1:
@@ -292,16 +303,37 @@ class _GaussNewtonRTI(_Backend):
         # Gauss-Newton Hessian: the Hessian of the least-squares cost, independent of
         # w, plus a small regularization that keeps weight-free stages strictly convex.
         self.regularization = regularization
-        H_sparsity = ocp._H_map[0]
-        J_sparsity = ocp._J_map[0]
+        self.eliminate = bool(eliminate_initial_state)
+        # the LQ step first where every stage has the same inputs (no slacks)
+        self.lq_first = bool(lq_first) and self.eliminate and not ocp.soft_bounds
+        nx = ocp.nx
+        n_w, n_g = ocp.n_w, ocp.n_g
+        init = np.asarray(ocp.initial_rows)
+        if self.eliminate and not (
+            np.array_equal(ocp.x_index[0], np.arange(nx))
+            and np.array_equal(init, np.arange(nx, 2 * nx))
+        ):
+            raise AssertionError("x_0 and its rows are expected first in the layout")
+        # the QP's variables and rows: every one, or all but dx_0 and the x_0 rows
+        self._z = np.arange(nx, n_w) if self.eliminate else np.arange(n_w)
+        self._rows = (
+            np.concatenate([np.arange(nx), np.arange(2 * nx, n_g)])
+            if self.eliminate
+            else np.arange(n_g)
+        )
+        H_sparsity = self._sub_sparsity(ocp._H_map[0], self._z, self._z)
+        J_sparsity = self._sub_sparsity(ocp._J_map[0], self._rows, self._z)
         qp_opts = {"error_on_fail": False, "print_time": False}
         if qp_solver == "hpipm":
             d = ocp.dims
+            nxs, ngs = list(d.nx), list(d.ng)
+            if self.eliminate:
+                nxs[0], ngs[0] = 0, ngs[0] - nx
             qp_opts.update(
                 N=ocp.N,
-                nx=d.nx,
+                nx=nxs,
                 nu=d.nu,
-                ng=d.ng,
+                ng=ngs,
                 print_problem=False,
                 hpipm={"mode": "speed_abs", "iter_max": 100, "stat_max": 100},
             )
@@ -317,6 +349,10 @@ class _GaussNewtonRTI(_Backend):
                 self.compile_info = [compiled]
                 self._call = FastCall(compiled.function)
 
+    @staticmethod
+    def _sub_sparsity(sp: ca.Sparsity, rows, cols) -> ca.Sparsity:
+        return ca.MX.sym("m", sp)[rows.tolist(), cols.tolist()].sparsity()
+
     def _step_function(self, qp: ca.Function) -> ca.Function:
         """One Gauss-Newton step: linearize at w0, solve the QP, return w0 + dw.
 
@@ -324,16 +360,56 @@ class _GaussNewtonRTI(_Backend):
         and generated, so repeated iterations loop over this function instead.)
         """
         ocp = self.ocp
+        nx = ocp.nx
         w = ca.MX.sym("w0", ocp.n_w)
         p = ca.MX.sym("p", ocp.n_p)
         lbx = ca.MX.sym("lbx", ocp.n_w)
         ubx = ca.MX.sym("ubx", ocp.n_w)
         lbg = ca.MX.sym("lbg", ocp.n_g)
         ubg = ca.MX.sym("ubg", ocp.n_g)
-        H, grad, J, g = ocp.gauss_newton_qp(w, p, self.regularization)
+        blocks = ocp.gauss_newton_blocks(w, p, self.regularization)
+        H, grad, J, g = blocks["H"], blocks["grad"], blocks["J"], blocks["g"]
         lba, uba = lbg - g, ubg - g
-        sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
-        dw = sol["x"]
+        z, rows = self._z.tolist(), self._rows.tolist()
+        used_qp = ca.MX(1.0)
+        if self.eliminate:
+            # dx_0 is fixed by the initial-state rows; its columns move to the bounds
+            dx0 = ocp.split_parameters(p)[0] - w[:nx]
+            x0 = list(range(nx))
+            J0 = J[rows, x0]
+            shift = ca.mtimes(J0, dx0)
+            data = [
+                H[z, z],
+                grad[z] + ca.mtimes(H[z, x0], dx0),
+                J[rows, z],
+                lba[rows] - shift,
+                uba[rows] - shift,
+                (lbx - w)[z],
+                (ubx - w)[z],
+            ]
+            if self.lq_first:
+                dz, lam_a, lam_x_z, used_qp = self._lq_first(qp, data, blocks, dx0)
+            else:
+                sol = qp(
+                    h=data[0],
+                    g=data[1],
+                    a=data[2],
+                    lba=data[3],
+                    uba=data[4],
+                    lbx=data[5],
+                    ubx=data[6],
+                )
+                dz, lam_a, lam_x_z = sol["x"], sol["lam_a"], sol["lam_x"]
+            dw = ca.vertcat(dx0, dz)
+            lam_g = ca.MX.zeros(ocp.n_g)
+            lam_g[rows] = lam_a
+            # the x_0 rows' multipliers from stationarity in dx_0 (H is block diagonal)
+            r0 = ca.mtimes(blocks["Hx"][:, :nx], dx0) + blocks["gx"][:, 0]
+            lam_g[ocp.initial_rows.tolist()] = -(r0 + ca.mtimes(J0.T, lam_a))
+            lam_x = ca.vertcat(ca.MX.zeros(nx), lam_x_z)
+        else:
+            sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
+            dw, lam_g, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
         # a QP that failed returns a point that violates its own constraints
         Adw = ca.mtimes(J, dw)
         viol = ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0)))
@@ -344,18 +420,63 @@ class _GaussNewtonRTI(_Backend):
         return ca.Function(
             f"rti_N{ocp.N}",
             [w, p, lbx, ubx, lbg, ubg],
-            [w_new, sol["lam_a"], sol["lam_x"], viol, ca.norm_inf(dw), nlp_viol],
+            [w_new, lam_g, lam_x, viol, ca.norm_inf(dw), nlp_viol, used_qp],
             ["w0", "p", "lbx", "ubx", "lbg", "ubg"],
-            ["w", "lam_g", "lam_x", "qp_violation", "step_inf", "violation"],
+            ["w", "lam_g", "lam_x", "qp_violation", "step_inf", "violation", "qp_solved"],
         )
+
+    def _lq_first(self, qp: ca.Function, data: list, blocks: dict, dx0):
+        """(dz, lam_a, lam_x, 1 if HPIPM ran): the LQ step (:mod:`nmpc.riccati`), or
+        HPIPM's solution of the full QP when the LQ step leaves an inequality row or a
+        bound of the QP by more than ``LQ_TOL``."""
+        ocp = self.ocp
+        nx, N = ocp.nx, ocp.N
+        dyn = np.concatenate(ocp.dynamics_rows)
+        b = -ca.reshape(blocks["g"][dyn.tolist()], nx, N)
+        dX, dU, lam = lq_solve(
+            blocks["Hx"],
+            blocks["gx"],
+            blocks["Hu"],
+            blocks["gu"],
+            blocks["A"][:nx, :],
+            blocks["B"][:nx, :],
+            b,
+            dx0,
+        )
+        # the LQ step in the layout of w (no slacks: every variable is an x_k or u_k)
+        src = ca.vertcat(ca.vec(dX), ca.vec(dU))
+        where = np.concatenate([*ocp.x_index, *ocp.u_index])
+        take = np.empty(ocp.n_w, dtype=int)
+        take[where] = np.arange(where.size)
+        dz_lq = src[take[nx:].tolist()]
+        # its multipliers on the QP's rows: the dynamics rows', zero elsewhere
+        row_of = {int(r): i for i, r in enumerate(self._rows)}
+        lam_src = ca.vertcat(ca.vec(lam), ca.MX(0.0))
+        pick = np.full(len(self._rows), nx * N, dtype=int)
+        pick[[row_of[int(r)] for r in dyn]] = np.arange(dyn.size)
+        lam_a_lq = lam_src[pick.tolist()]
+        H, g, A, lba, uba, lbx, ubx = data
+        Adz = ca.mtimes(A, dz_lq)
+        leave = ca.mmax(ca.vertcat(lba - Adz, Adz - uba, lbx - dz_lq, dz_lq - ubx, ca.MX(0)))
+        args = [ca.MX.sym(f"a{i}", v.sparsity()) for i, v in enumerate([*data, dz_lq, lam_a_lq])]
+        sol = qp(
+            h=args[0], g=args[1], a=args[2], lba=args[3], uba=args[4], lbx=args[5], ubx=args[6]
+        )
+        full = ca.Function("qp_full", args, [sol["x"], sol["lam_a"], sol["lam_x"]])
+        keep = ca.Function("lq_step", args, [args[7], args[8], ca.MX.zeros(args[7].sparsity())])
+        choose = ca.Function.if_else("qp_if_needed", full, keep)
+        used = leave > LQ_TOL
+        dz, lam_a, lam_x = choose(used, *data, dz_lq, lam_a_lq)
+        return dz, lam_a, lam_x, used
 
     def solve(self, data: ProblemData) -> RawSolution:
         w = np.asarray(data.w0, float)
         bounds = (data.lbx, data.ubx, data.lbg, data.ubg)
-        done, ok = 0, True
+        done, ok, qp_solves = 0, True, 0
         while done < self.iterations:
             done += 1
-            w_next, lam_g, lam_x, viol, step, nlp_viol = self._call(w, data.p, *bounds)
+            w_next, lam_g, lam_x, viol, step, nlp_viol, used_qp = self._call(w, data.p, *bounds)
+            qp_solves += int(np.ravel(used_qp)[0] > 0.5)
             w = np.asarray(w_next, float).reshape(-1)
             viol, step = float(np.ravel(viol)[0]), float(np.ravel(step)[0])
             ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
@@ -369,6 +490,7 @@ class _GaussNewtonRTI(_Backend):
             success=ok,
             iterations=done,
             violation=float(np.ravel(nlp_viol)[0]),
+            info={"qp_solves": qp_solves},
         )
 
 
@@ -492,8 +614,12 @@ def _rti(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
     qp_solver = opts.pop("qp_solver", "hpipm")
     qp_options = opts.pop("qp_options", {})
     reg = float(opts.pop("regularization", 1e-9))
+    eliminate = bool(opts.pop("eliminate_initial_state", True))
+    lq_first = bool(opts.pop("lq_first", True))
     _no_left(opts, "rti")
-    return _GaussNewtonRTI(ocp, iterations, qp_solver, qp_options, codegen, codegen_options, reg)
+    return _GaussNewtonRTI(
+        ocp, iterations, qp_solver, qp_options, codegen, codegen_options, reg, eliminate, lq_first
+    )
 
 
 def _no_left(opts: dict, backend: str) -> None:
