@@ -87,14 +87,15 @@ class GaussNewtonQP:
         p only) plus ``regularization`` on the diagonal; J stacks the stage Jacobians
         A_k, B_k, evaluated by one mapped call of the stage function.
         """
-        qp = self.gauss_newton_blocks(w, p, regularization)
-        return qp["H"], qp["grad"], qp["J"], qp["g"]
+        st = self.gauss_newton_stages(w, p, regularization)
+        H, grad, J = self.assemble_qp(w, st, regularization)
+        return H, grad, J, st["g"]
 
-    def gauss_newton_blocks(self, w, p, regularization: float = 1e-9) -> dict:
-        """The Gauss-Newton QP at w (MX w, p) as assembled matrices (``H``, ``grad``,
-        ``J``, ``g``) and as the stage blocks they are made of: ``Hx`` (nx, nx (N+1)),
-        ``gx`` (nx, N+1), ``Hu`` (nu, nu N), ``gu`` (nu, N), ``A`` and ``B`` (the
-        Jacobians of [F; h] per stage, (nx + nh, nx N) and (nx + nh, nu N))."""
+    def gauss_newton_stages(self, w, p, regularization: float = 1e-9) -> dict:
+        """The Gauss-Newton QP at w (MX w, p) as the stage blocks it is made of:
+        ``Hx`` (nx, nx (N+1)), ``gx`` (nx, N+1), ``Hu`` (nu, nu N), ``gu`` (nu, N), ``A``
+        and ``B`` (the Jacobians of [F; h] per stage, (nx + nh, nx N) and
+        (nx + nh, nu N), sparse), and the rows ``g`` (n_g,) at w."""
         nx, nu, N = self.nx, self.nu, self.N
         _, x_ref, u_ref, _, c, t, P, y_ref = self.split_parameters(p)
         X = ca.reshape(w[self._x_all_sel], nx, N + 1)
@@ -103,18 +104,24 @@ class GaussNewtonQP:
         c_all = ca.vertcat(c, 0)  # stage N has no running cost
         Hx, gx = self._cost_x.map(N + 1)(X, x_ref, c_all.T, t.T, P, regularization, y_ref)
         Hu, gu = self._cost_u.map(N)(U, u_ref, c.T, regularization)
-        s = w[self._s_sel]
-        Hs = (2 * self.slack_quadratic + regularization) * ca.MX.ones(s.numel())
-        gs = self.slack_weight + 2 * self.slack_quadratic * s
         return {
-            "H": _apply_linear_map(self._H_map, [Hx, Hu, Hs]),
-            "grad": _apply_linear_map(self._grad_map, [gx, gu, gs]),
-            "J": _apply_linear_map(self._J_map, [A, B]),
-            "g": self.g_template(w, p, F),
             "Hx": Hx,
             "gx": gx,
             "Hu": Hu,
             "gu": gu,
             "A": A,
             "B": B,
+            "g": self.g_template(w, p, F),
         }
+
+    def assemble_qp(self, w, stages: dict, regularization: float = 1e-9):
+        """(H, grad, J): the QP's sparse matrices filled from the stage blocks (and the
+        slacks of w)."""
+        s = w[self._s_sel]
+        Hs = (2 * self.slack_quadratic + regularization) * ca.MX.ones(s.numel())
+        gs = self.slack_weight + 2 * self.slack_quadratic * s
+        return (
+            _apply_linear_map(self._H_map, [stages["Hx"], stages["Hu"], Hs]),
+            _apply_linear_map(self._grad_map, [stages["gx"], stages["gu"], gs]),
+            _apply_linear_map(self._J_map, [stages["A"], stages["B"]]),
+        )

@@ -67,13 +67,14 @@ def _symmetric(M: ca.SX) -> ca.SX:
     return out
 
 
-def backward_stage(nx: int, nu: int) -> ca.Function:
+def backward_stage(nx: int, nu: int, A_sp=None, B_sp=None) -> ca.Function:
     """One backward Riccati step: (P_{k+1}, p_{k+1}, A_k, B_k, b_k, Hx_k, gx_k, Hu_k, gu_k)
-    -> (P_k, p_k, K_k, kff_k), with du_k = K_k dx_k + kff_k."""
+    -> (P_k, p_k, K_k, kff_k), with du_k = K_k dx_k + kff_k. A_sp, B_sp: the sparsity of
+    A_k and B_k (dense if None; the structural zeros of a stage Jacobian cost nothing)."""
     P = ca.SX.sym("P", nx, nx)
     p = ca.SX.sym("p", nx)
-    A = ca.SX.sym("A", nx, nx)
-    B = ca.SX.sym("B", nx, nu)
+    A = ca.SX.sym("A", ca.Sparsity.dense(nx, nx) if A_sp is None else A_sp)
+    B = ca.SX.sym("B", ca.Sparsity.dense(nx, nu) if B_sp is None else B_sp)
     b = ca.SX.sym("b", nx)
     Hx = ca.SX.sym("Hx", nx, nx)
     gx = ca.SX.sym("gx", nx)
@@ -99,14 +100,14 @@ def backward_stage(nx: int, nu: int) -> ca.Function:
     )
 
 
-def forward_stage(nx: int, nu: int) -> ca.Function:
+def forward_stage(nx: int, nu: int, A_sp=None, B_sp=None) -> ca.Function:
     """One forward step: (dx_k, K_k, kff_k, A_k, B_k, b_k, P_{k+1}, p_{k+1}) ->
     (dx_{k+1}, du_k, lam_k) with lam_k the multiplier of the dynamics rows of stage k."""
     dx = ca.SX.sym("dx", nx)
     K = ca.SX.sym("K", nu, nx)
     kff = ca.SX.sym("kff", nu)
-    A = ca.SX.sym("A", nx, nx)
-    B = ca.SX.sym("B", nx, nu)
+    A = ca.SX.sym("A", ca.Sparsity.dense(nx, nx) if A_sp is None else A_sp)
+    B = ca.SX.sym("B", ca.Sparsity.dense(nx, nu) if B_sp is None else B_sp)
     b = ca.SX.sym("b", nx)
     P = ca.SX.sym("P", nx, nx)
     p = ca.SX.sym("p", nx)
@@ -120,6 +121,12 @@ def forward_stage(nx: int, nu: int) -> ca.Function:
         ["dx", "K", "kff", "A", "B", "b", "P_next", "p_next"],
         ["dx_next", "du", "lam"],
     )
+
+
+def _first_block(sp: ca.Sparsity, N: int) -> ca.Sparsity:
+    """The sparsity of the first of N equal blocks side by side in sp (every stage's
+    Jacobian has the same pattern)."""
+    return ca.MX.sym("s", sp)[:, : sp.size2() // N].sparsity()
 
 
 def lq_solve(Hx, gx, Hu, gu, A, B, b, dx0):
@@ -136,7 +143,8 @@ def lq_solve(Hx, gx, Hu, gu, A, B, b, dx0):
         return M[:, [k * width + i for k in stages for i in range(width)]]
 
     back = list(reversed(range(N)))  # the backward sweep visits stage N-1 first
-    sweep = backward_stage(nx, nu).mapaccum("riccati_backward_sweep", N, 2)
+    A_sp, B_sp = _first_block(A.sparsity(), N), _first_block(B.sparsity(), N)
+    sweep = backward_stage(nx, nu, A_sp, B_sp).mapaccum("riccati_backward_sweep", N, 2)
     P_all, p_all, K_rev, kff_rev = sweep(
         Hx[:, N * nx :],
         gx[:, N],
@@ -154,7 +162,7 @@ def lq_solve(Hx, gx, Hu, gu, A, B, b, dx0):
         ca.horzcat(P_all, Hx[:, N * nx :]), nx, [N - 2 - k if k < N - 1 else N for k in range(N)]
     )
     p_next = cols(ca.horzcat(p_all, gx[:, N]), 1, [N - 2 - k if k < N - 1 else N for k in range(N)])
-    fwd = forward_stage(nx, nu).mapaccum("riccati_forward_sweep", N, 1)
+    fwd = forward_stage(nx, nu, A_sp, B_sp).mapaccum("riccati_forward_sweep", N, 1)
     dX_next, dU, lam = fwd(
         dx0, cols(K_rev, nx, back), cols(kff_rev, 1, back), A, B, b, P_next, p_next
     )

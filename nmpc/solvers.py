@@ -69,6 +69,12 @@ class RawSolution:
     violation: float | None = None  # largest row / bound violation, when computed
 
 
+def _block(sp: ca.Sparsity, N: int) -> ca.Sparsity:
+    """The sparsity of one of N equal blocks side by side in sp."""
+    width = sp.size2() // N
+    return ca.MX.sym("s", sp)[:, :width].sparsity()
+
+
 def _compile(fun: ca.Function, codegen_options: dict | None, companions=()):
     """The generated-C version of ``fun`` (and of ``companions``, in the same
     library), or None with a warning that says why."""
@@ -353,66 +359,41 @@ class _GaussNewtonRTI(_Backend):
     def _sub_sparsity(sp: ca.Sparsity, rows, cols) -> ca.Sparsity:
         return ca.MX.sym("m", sp)[rows.tolist(), cols.tolist()].sparsity()
 
+    _STAGE_KEYS = ("Hx", "gx", "Hu", "gu", "A", "B", "g")
+
     def _step_function(self, qp: ca.Function) -> ca.Function:
         """One Gauss-Newton step: linearize at w0, solve the QP, return w0 + dw.
 
-        (Two calls of one HPIPM conic inside one function crash CasADi 3.8, in process
-        and generated, so repeated iterations loop over this function instead.)
+        With ``lq_first`` the QP's matrices are assembled (and HPIPM called) only in the
+        branch that needs them. (Two calls of one HPIPM conic inside one function crash
+        CasADi 3.8, in process and generated, so repeated iterations loop over this
+        function instead.)
         """
         ocp = self.ocp
-        nx = ocp.nx
         w = ca.MX.sym("w0", ocp.n_w)
         p = ca.MX.sym("p", ocp.n_p)
         lbx = ca.MX.sym("lbx", ocp.n_w)
         ubx = ca.MX.sym("ubx", ocp.n_w)
         lbg = ca.MX.sym("lbg", ocp.n_g)
         ubg = ca.MX.sym("ubg", ocp.n_g)
-        blocks = ocp.gauss_newton_blocks(w, p, self.regularization)
-        H, grad, J, g = blocks["H"], blocks["grad"], blocks["J"], blocks["g"]
-        lba, uba = lbg - g, ubg - g
-        z, rows = self._z.tolist(), self._rows.tolist()
-        used_qp = ca.MX(1.0)
-        if self.eliminate:
-            # dx_0 is fixed by the initial-state rows; its columns move to the bounds
-            dx0 = ocp.split_parameters(p)[0] - w[:nx]
-            x0 = list(range(nx))
-            J0 = J[rows, x0]
-            shift = ca.mtimes(J0, dx0)
-            data = [
-                H[z, z],
-                grad[z] + ca.mtimes(H[z, x0], dx0),
-                J[rows, z],
-                lba[rows] - shift,
-                uba[rows] - shift,
-                (lbx - w)[z],
-                (ubx - w)[z],
-            ]
-            if self.lq_first:
-                dz, lam_a, lam_x_z, used_qp = self._lq_first(qp, data, blocks, dx0)
-            else:
-                sol = qp(
-                    h=data[0],
-                    g=data[1],
-                    a=data[2],
-                    lba=data[3],
-                    uba=data[4],
-                    lbx=data[5],
-                    ubx=data[6],
-                )
-                dz, lam_a, lam_x_z = sol["x"], sol["lam_a"], sol["lam_x"]
-            dw = ca.vertcat(dx0, dz)
-            lam_g = ca.MX.zeros(ocp.n_g)
-            lam_g[rows] = lam_a
-            # the x_0 rows' multipliers from stationarity in dx_0 (H is block diagonal)
-            r0 = ca.mtimes(blocks["Hx"][:, :nx], dx0) + blocks["gx"][:, 0]
-            lam_g[ocp.initial_rows.tolist()] = -(r0 + ca.mtimes(J0.T, lam_a))
-            lam_x = ca.vertcat(ca.MX.zeros(nx), lam_x_z)
+        st = ocp.gauss_newton_stages(w, p, self.regularization)
+        ins = [w, p, lbx, ubx, lbg, ubg, *(st[k] for k in self._STAGE_KEYS)]
+        qp_step = self._qp_step(qp, ins)
+        if self.lq_first:
+            lq = self._lq_step(ins)
+            syms = [ca.MX.sym(f"i{i}", v.sparsity()) for i, v in enumerate([*ins, *lq])]
+            n = len(ins)
+            keep = ca.Function(
+                "lq_step", syms, [syms[n], syms[n + 1], ca.MX.zeros(ocp.n_w), syms[n + 2]]
+            )
+            full = ca.Function("qp_full", syms, qp_step(*syms[:n]))
+            used = lq[2] > LQ_TOL
+            dw, lam_g, lam_x, viol = ca.Function.if_else("qp_if_needed", full, keep)(
+                used, *ins, *lq
+            )
         else:
-            sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
-            dw, lam_g, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
-        # a QP that failed returns a point that violates its own constraints
-        Adw = ca.mtimes(J, dw)
-        viol = ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0)))
+            dw, lam_g, lam_x, viol = qp_step(*ins)
+            used = ca.MX(1.0)
         # violation of the nonlinear rows at the new point (what RTI leaves unsolved)
         w_new = w + dw
         g_new = ocp.rows(w_new, p)
@@ -420,54 +401,97 @@ class _GaussNewtonRTI(_Backend):
         return ca.Function(
             f"rti_N{ocp.N}",
             [w, p, lbx, ubx, lbg, ubg],
-            [w_new, lam_g, lam_x, viol, ca.norm_inf(dw), nlp_viol, used_qp],
+            [w_new, lam_g, lam_x, viol, ca.norm_inf(dw), nlp_viol, used],
             ["w0", "p", "lbx", "ubx", "lbg", "ubg"],
             ["w", "lam_g", "lam_x", "qp_violation", "step_inf", "violation", "qp_solved"],
         )
 
-    def _lq_first(self, qp: ca.Function, data: list, blocks: dict, dx0):
-        """(dz, lam_a, lam_x, 1 if HPIPM ran): the LQ step (:mod:`nmpc.riccati`), or
-        HPIPM's solution of the full QP when the LQ step leaves an inequality row or a
-        bound of the QP by more than ``LQ_TOL``."""
+    def _qp_step(self, qp: ca.Function, ins: list) -> ca.Function:
+        """(w, p, bounds, stage blocks) -> (dw, lam_g, lam_x, QP violation): the QP's
+        matrices assembled from the stage blocks and solved by the conic (HPIPM)."""
+        ocp = self.ocp
+        nx = ocp.nx
+        syms = [ca.MX.sym(f"q{i}", v.sparsity()) for i, v in enumerate(ins)]
+        w, p, lbx, ubx, lbg, ubg = syms[:6]
+        st = dict(zip(self._STAGE_KEYS, syms[6:]))
+        H, grad, J = ocp.assemble_qp(w, st, self.regularization)
+        lba, uba = lbg - st["g"], ubg - st["g"]
+        if self.eliminate:
+            # dx_0 is fixed by the initial-state rows; its columns move to the bounds
+            z, rows, x0 = self._z.tolist(), self._rows.tolist(), list(range(nx))
+            dx0 = ocp.split_parameters(p)[0] - w[:nx]
+            J0 = J[rows, x0]
+            shift = ca.mtimes(J0, dx0)
+            sol = qp(
+                h=H[z, z],
+                g=grad[z] + ca.mtimes(H[z, x0], dx0),
+                a=J[rows, z],
+                lba=lba[rows] - shift,
+                uba=uba[rows] - shift,
+                lbx=(lbx - w)[z],
+                ubx=(ubx - w)[z],
+            )
+            dw = ca.vertcat(dx0, sol["x"])
+            lam_g = ca.MX.zeros(ocp.n_g)
+            lam_g[rows] = sol["lam_a"]
+            # the x_0 rows' multipliers from stationarity in dx_0 (H is block diagonal;
+            # CasADi 3.8's HPIPM returns zero multipliers on the dynamics rows)
+            r0 = ca.mtimes(st["Hx"][:, :nx], dx0) + st["gx"][:, 0]
+            lam_g[ocp.initial_rows.tolist()] = -(r0 + ca.mtimes(J0.T, sol["lam_a"]))
+            lam_x = ca.vertcat(ca.MX.zeros(nx), sol["lam_x"])
+        else:
+            sol = qp(h=H, g=grad, a=J, lba=lba, uba=uba, lbx=lbx - w, ubx=ubx - w)
+            dw, lam_g, lam_x = sol["x"], sol["lam_a"], sol["lam_x"]
+        # a QP that failed returns a point that violates its own constraints
+        Adw = ca.mtimes(J, dw)
+        viol = ca.mmax(ca.vertcat(lba - Adw, Adw - uba, lbx - w - dw, dw - (ubx - w), ca.MX(0)))
+        return ca.Function("qp_step", syms, [dw, lam_g, lam_x, viol])
+
+    def _lq_step(self, ins: list) -> list:
+        """[dw, lam_g, largest amount it leaves a QP row or bound by]: the LQ step
+        (:mod:`nmpc.riccati`) from the stage blocks, checked against the bounds and the
+        linearized path rows (the dynamics and initial-state rows hold by construction)."""
         ocp = self.ocp
         nx, N = ocp.nx, ocp.N
+        w, p, lbx, ubx, lbg, ubg = ins[:6]
+        st = dict(zip(self._STAGE_KEYS, ins[6:]))
         dyn = np.concatenate(ocp.dynamics_rows)
-        b = -ca.reshape(blocks["g"][dyn.tolist()], nx, N)
-        dX, dU, lam = lq_solve(
-            blocks["Hx"],
-            blocks["gx"],
-            blocks["Hu"],
-            blocks["gu"],
-            blocks["A"][:nx, :],
-            blocks["B"][:nx, :],
-            b,
-            dx0,
-        )
-        # the LQ step in the layout of w (no slacks: every variable is an x_k or u_k)
+        dx0 = ocp.split_parameters(p)[0] - w[:nx]
+        A, B = st["A"][:nx, :], st["B"][:nx, :]
+        b = -ca.reshape(st["g"][dyn.tolist()], nx, N)
+        dX, dU, lam = lq_solve(st["Hx"], st["gx"], st["Hu"], st["gu"], A, B, b, dx0)
+        # the step in the layout of w (no slacks: every variable is an x_k or u_k)
         src = ca.vertcat(ca.vec(dX), ca.vec(dU))
         where = np.concatenate([*ocp.x_index, *ocp.u_index])
         take = np.empty(ocp.n_w, dtype=int)
         take[where] = np.arange(where.size)
-        dz_lq = src[take[nx:].tolist()]
-        # its multipliers on the QP's rows: the dynamics rows', zero elsewhere
-        row_of = {int(r): i for i, r in enumerate(self._rows)}
-        lam_src = ca.vertcat(ca.vec(lam), ca.MX(0.0))
-        pick = np.full(len(self._rows), nx * N, dtype=int)
-        pick[[row_of[int(r)] for r in dyn]] = np.arange(dyn.size)
-        lam_a_lq = lam_src[pick.tolist()]
-        H, g, A, lba, uba, lbx, ubx = data
-        Adz = ca.mtimes(A, dz_lq)
-        leave = ca.mmax(ca.vertcat(lba - Adz, Adz - uba, lbx - dz_lq, dz_lq - ubx, ca.MX(0)))
-        args = [ca.MX.sym(f"a{i}", v.sparsity()) for i, v in enumerate([*data, dz_lq, lam_a_lq])]
-        sol = qp(
-            h=args[0], g=args[1], a=args[2], lba=args[3], uba=args[4], lbx=args[5], ubx=args[6]
+        dw = src[take.tolist()]
+        # multipliers: the dynamics rows', the x_0 rows' from stationarity in dx_0
+        lam_init = (
+            ca.mtimes(A[:, :nx].T, lam[:, 0]) - ca.mtimes(st["Hx"][:, :nx], dx0) - st["gx"][:, 0]
         )
-        full = ca.Function("qp_full", args, [sol["x"], sol["lam_a"], sol["lam_x"]])
-        keep = ca.Function("lq_step", args, [args[7], args[8], ca.MX.zeros(args[7].sparsity())])
-        choose = ca.Function.if_else("qp_if_needed", full, keep)
-        used = leave > LQ_TOL
-        dz, lam_a, lam_x = choose(used, *data, dz_lq, lam_a_lq)
-        return dz, lam_a, lam_x, used
+        lam_src = ca.vertcat(ca.vec(lam), lam_init, ca.MX(0.0))
+        pick = np.full(ocp.n_g, nx * N + nx, dtype=int)
+        pick[dyn] = np.arange(dyn.size)
+        pick[ocp.initial_rows] = nx * N + np.arange(nx)
+        lam_g = lam_src[pick.tolist()]
+        w_new = w + dw
+        parts = [lbx - w_new, w_new - ubx, ca.MX(0)]
+        if ocp.nh:
+            path = np.concatenate([ocp.path_rows[k] for k in range(N)])
+            C, D = st["A"][nx:, :], st["B"][nx:, :]
+            lin = st["g"][path.tolist()] + ca.vec(self._path_step(C, D).map(N)(C, D, dX[:, :N], dU))
+            parts += [lbg[path.tolist()] - lin, lin - ubg[path.tolist()]]
+        return [dw, lam_g, ca.mmax(ca.vertcat(*parts))]
+
+    def _path_step(self, C, D) -> ca.Function:
+        """(C_k, D_k, dx_k, du_k) -> C_k dx_k + D_k du_k, with the stage's sparsity."""
+        ocp = self.ocp
+        N = ocp.N
+        Cs = ca.SX.sym("C", _block(C.sparsity(), N))
+        Ds = ca.SX.sym("D", _block(D.sparsity(), N))
+        dx, du = ca.SX.sym("dx", ocp.nx), ca.SX.sym("du", ocp.nu)
+        return ca.Function("path_step", [Cs, Ds, dx, du], [ca.mtimes(Cs, dx) + ca.mtimes(Ds, du)])
 
     def solve(self, data: ProblemData) -> RawSolution:
         w = np.asarray(data.w0, float)
