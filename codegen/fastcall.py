@@ -34,10 +34,19 @@ class FastCall:
             self._buffer.set_res(i, memoryview(arr))
 
     def __call__(self, *args) -> list[np.ndarray]:
+        """The outputs (copies) of fun at args."""
+        return [out.copy() for out in self.views(*args)]
+
+    def views(self, *args) -> list[np.ndarray]:
+        """The outputs of fun at args as views of the output buffers: valid until the
+        next call (copy what must outlive it)."""
         for dst, src in zip(self._inputs, args):
-            np.copyto(dst, np.ravel(np.asarray(src, dtype=float), order="F"))
+            if type(src) is np.ndarray and src.dtype == np.float64 and src.ndim == 1:
+                np.copyto(dst, src)  # the common case: a flat float vector
+            else:
+                np.copyto(dst, np.ravel(np.asarray(src, dtype=float), order="F"))
         self._trigger()
         status = self._buffer.ret()
         if status != 0:
             raise RuntimeError(f"{self.fun.name()} returned {status} (evaluation failed)")
-        return [out.copy() for out in self._outputs]
+        return self._outputs

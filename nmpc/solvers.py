@@ -349,7 +349,10 @@ class _GaussNewtonRTI(_Backend):
         self.step_fun = self._step_function(qp)
         self._call = FastCall(self.step_fun)
         if codegen:
-            compiled = _compile(self.step_fun, codegen_options)
+            # built for this machine's CPU (FMA): the stage Jacobians and the Riccati
+            # stages are straight-line floating-point code
+            opts = {"opt_level": "-O2", "extra_flags": ("-march=native",)}
+            compiled = _compile(self.step_fun, {**opts, **(codegen_options or {})})
             if compiled is not None:
                 self.generated = True
                 self.compile_info = [compiled]
@@ -494,26 +497,27 @@ class _GaussNewtonRTI(_Backend):
         return ca.Function("path_step", [Cs, Ds, dx, du], [ca.mtimes(Cs, dx) + ca.mtimes(Ds, du)])
 
     def solve(self, data: ProblemData) -> RawSolution:
-        w = np.asarray(data.w0, float)
+        w = data.w0
         bounds = (data.lbx, data.ubx, data.lbg, data.ubg)
         done, ok, qp_solves = 0, True, 0
         while done < self.iterations:
             done += 1
-            w_next, lam_g, lam_x, viol, step, nlp_viol, used_qp = self._call(w, data.p, *bounds)
-            qp_solves += int(np.ravel(used_qp)[0] > 0.5)
-            w = np.asarray(w_next, float).reshape(-1)
-            viol, step = float(np.ravel(viol)[0]), float(np.ravel(step)[0])
-            ok = bool(np.all(np.isfinite(w)) and np.isfinite(viol) and viol <= FEAS_TOL)
+            # views of the call's output buffers: copied below before the next call
+            out = self._call.views(w, data.p, *bounds)
+            w = out[0].copy()
+            viol, step, qp_used = float(out[3][0]), float(out[4][0]), out[6][0] > 0.5
+            qp_solves += int(qp_used)
+            ok = bool(np.isfinite(viol) and viol <= FEAS_TOL and np.all(np.isfinite(w)))
             if not ok or step <= self.step_tol * max(1.0, float(np.max(np.abs(w)))):
                 break
         return RawSolution(
             w=w,
-            lam_g=np.asarray(lam_g, float).reshape(-1),
-            lam_x=np.asarray(lam_x, float).reshape(-1),
+            lam_g=out[1].copy(),
+            lam_x=out[2].copy(),
             status="rti" if ok else f"qp failed (violation {viol:.2e})",
             success=ok,
             iterations=done,
-            violation=float(np.ravel(nlp_viol)[0]),
+            violation=float(out[5][0]),
             info={"qp_solves": qp_solves},
         )
 
