@@ -48,5 +48,18 @@ class FastCall:
         self._trigger()
         status = self._buffer.ret()
         if status != 0:
-            raise RuntimeError(f"{self.fun.name()} returned {status} (evaluation failed)")
+            raise RuntimeError(
+                f"{self.fun.name()} returned {status} (evaluation failed): {self.diagnosis()}"
+            )
         return self._outputs
+
+    def diagnosis(self) -> str:
+        """What the inputs of the last call say about a failure: the first input that
+        holds a NaN (name and entry), or that none does."""
+        for i, arr in enumerate(self._inputs):
+            bad = np.flatnonzero(np.isnan(arr))
+            if bad.size:
+                return f"input {self.fun.name_in(i)!r} has NaN at entry {int(bad[0])}" + (
+                    f" (and {bad.size - 1} more)" if bad.size > 1 else ""
+                )
+        return "no input holds a NaN"

@@ -31,6 +31,7 @@ iteration or time cap fails with a status that names the cap.
 from __future__ import annotations
 
 import abc
+import re
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -67,6 +68,20 @@ class RawSolution:
     iterations: int  # -1 when the solver does not report it
     info: dict = field(default_factory=dict)
     violation: float | None = None  # largest row / bound violation, when computed
+
+
+def _reason(message: str) -> str:
+    """The reason in a CasADi error message (without its source locations, call chain
+    and the dump of the function's inputs that follows)."""
+    lines = []
+    for line in message.strip().splitlines():
+        if line.startswith("Input "):
+            break
+        lines.append(line)
+    text = " ".join(lines)
+    text = re.sub(r"Error in Function::\w+ for \S+ \[\w+\] at\s*", "", text)
+    text = re.sub(r"\S+\.(?:cpp|hpp):\d+:\s*", "", text)
+    return re.split(r"Function \w+ \(0x", text)[0].strip()[:300]
 
 
 def _block(sp: ca.Sparsity, N: int) -> ca.Sparsity:
@@ -496,6 +511,20 @@ class _GaussNewtonRTI(_Backend):
         dx, du = ca.SX.sym("dx", ocp.nx), ca.SX.sym("du", ocp.nu)
         return ca.Function("path_step", [Cs, Ds, dx, du], [ca.mtimes(Cs, dx) + ca.mtimes(Ds, du)])
 
+    def _qp_status(self, w, data: ProblemData) -> str:
+        """Why the QP failed, from the same step in process (a generated call returns
+        only a flag): HPIPM's status and iteration count, where it reports them."""
+        if not self.generated:
+            return ""
+        try:
+            self.step_fun(w, data.p, data.lbx, data.ubx, data.lbg, data.ubg)
+            stats = self.qp.stats()
+        except RuntimeError as err:
+            return f"; in process: {_reason(str(err))}"
+        status = stats.get("return_status", "unknown")
+        iters = stats.get("iter_count", "?")
+        return f"; the QP (HPIPM) in process: status {status}, {iters} iterations"
+
     def solve(self, data: ProblemData) -> RawSolution:
         w = data.w0
         bounds = (data.lbx, data.ubx, data.lbg, data.ubg)
@@ -503,7 +532,10 @@ class _GaussNewtonRTI(_Backend):
         while done < self.iterations:
             done += 1
             # views of the call's output buffers: copied below before the next call
-            out = self._call.views(w, data.p, *bounds)
+            try:
+                out = self._call.views(w, data.p, *bounds)
+            except RuntimeError as err:
+                raise RuntimeError(f"{err}{self._qp_status(w, data)}") from None
             w = out[0].copy()
             viol, step, qp_used = float(out[3][0]), float(out[4][0]), out[6][0] > 0.5
             qp_solves += int(qp_used)

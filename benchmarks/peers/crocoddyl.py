@@ -119,7 +119,13 @@ class PeerMPC:
         qc = self._x(q)
         rc = np.ones(4)[np.argsort(self.ui)]
         self._keep, self.x_res, self.u_res, self.x_items, self.u_items, self.mgrs = (
-            [], [], [], [], [], [])
+            [],
+            [],
+            [],
+            [],
+            [],
+            [],
+        )
         three_d = constraints
 
         def node(terminal):
@@ -260,7 +266,9 @@ def run(repeats: int, modes=("closed", "same")) -> dict:
     x_ref, u_ref = gait.sample(DT)
     T = u_ref.shape[1]
     make = {
-        "package default (RTI, generated C)": lambda: tracking_controller(walker, x_ref, u_ref, N=N),
+        "package default (RTI, generated C)": lambda: tracking_controller(
+            walker, x_ref, u_ref, N=N
+        ),
         "Crocoddyl FDDP, 1 iteration": lambda: PeerMPC(walker, x_ref, u_ref, "fddp"),
         "mim_solvers SQP, 1 iteration": lambda: PeerMPC(walker, x_ref, u_ref, "sqp"),
         "mim_solvers CSQP, 1 iteration, same rows": lambda: PeerMPC(
@@ -343,7 +351,9 @@ def _summary(names, ours, times, quality) -> dict:
         }
         if quality[n]:
             row["pos_err_rms"] = float(np.median([q["pos_err_rms"] for q in quality[n]]))
-            offs = [q["landing_offset_mm"] for q in quality[n] if q["landing_offset_mm"] is not None]
+            offs = [
+                q["landing_offset_mm"] for q in quality[n] if q["landing_offset_mm"] is not None
+            ]
             row["landing_offset_mm"] = float(np.median(offs)) if offs else None
         rows[n] = row
     return rows
@@ -356,15 +366,19 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = run(args.repeats)
     for mode, rows in out["modes"].items():
-        print(f"\n{mode}: {'closed loop' if mode == 'closed' else 'same states'}, "
-              f"{args.repeats} repeats")
+        print(
+            f"\n{mode}: {'closed loop' if mode == 'closed' else 'same states'}, "
+            f"{args.repeats} repeats"
+        )
         print("| controller | step ms (median) | ratio to the package | pos rms | landing mm |")
         print("|---|---|---|---|---|")
         for n, r in rows.items():
             pos = r.get("pos_err_rms")
             land = r.get("landing_offset_mm")
-            print(f"| {n} | {r['step_ms_median']:.4g} | {r['ratio_to_package_median']:.3g} | "
-                  f"{'-' if pos is None else f'{pos:.5f}'} | {'-' if land is None else f'{land:.2f}'} |")
+            print(
+                f"| {n} | {r['step_ms_median']:.4g} | {r['ratio_to_package_median']:.3g} | "
+                f"{'-' if pos is None else f'{pos:.5f}'} | {'-' if land is None else f'{land:.2f}'} |"
+            )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=1)
