@@ -316,10 +316,14 @@ def cmd_compare_io(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from ..study import bench
 
-    rows, metrics = bench.run(quick=args.quick)
+    params = {"quick": args.quick, "period_ms": 5.0}
+
+    def keep(rows, metrics=None):  # every row written as it completes
+        if args.json:
+            write_result(args.json, "bench", params, metrics or {}, rows)
+
+    rows, metrics = bench.run(quick=args.quick, on_row=keep)
     bench.print_tables(rows, metrics)
-    if args.json:
-        write_result(args.json, "bench", {"quick": args.quick, "period_ms": 5.0}, metrics, rows)
     return 0
 
 

@@ -63,6 +63,7 @@ SOLVE_KEYS = [
     "solve_ms_max",
     "c_harness_us_median",
     "iters_median",
+    "hpipm_share",
     "eval_ms_median",
     "solver_ms_median",
     "linear_algebra_ms_median",
@@ -110,11 +111,23 @@ def _time_split(results) -> dict:
     return out
 
 
-def _harness_us(ctl, x, k: int) -> float | None:
-    """One call of the generated solver at (x, k), timed from C."""
+def _replayed_data(ctl, states: np.ndarray, k: int):
+    """The problem data of sample k as the run saw it: the controller replayed from a
+    cold start through the run's states up to k, so its warm start is the run's (not
+    the last solution of the whole run)."""
+    ctl.reset()
+    for j in range(k):
+        ctl.step(states[:, j], j)
+    return ctl.problem_data(states[:, k], k)
+
+
+def _harness_us(ctl, states: np.ndarray, k: int, k_ref: int | None = None) -> float | None:
+    """One call of the generated solver at sample k of the run, timed from C."""
     if not ctl.generated:
         return None
-    data = ctl.problem_data(x, k)
+    data = (
+        _replayed_data(ctl, states, k) if k_ref is None else ctl.problem_data(states[:, k], k_ref)
+    )
     compiled = ctl.backend.compile_info[0]
     args = [data.w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg]
     if ctl.backend_name != "rti":  # a whole nlpsol: x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0
@@ -159,9 +172,17 @@ def _walker_row(N: int, name: str, generated: bool, default: bool = False) -> di
         **_time_split(result.sim.results),
         "wall_s": time.perf_counter() - t0,
     }
+    row["hpipm_share"] = _hpipm_share(result.sim.results)
     k_mid = result.u_ref.shape[1] // 2
-    row["c_harness_us_median"] = _harness_us(ctl, result.sim.x[:, k_mid], k_mid)
+    row["c_harness_us_median"] = _harness_us(ctl, result.sim.x, k_mid)
     return row
+
+
+def _hpipm_share(results) -> float | None:
+    """Fraction of the steps whose real-time iteration needed HPIPM (the rest took the
+    LQ step); None for the other back ends."""
+    used = [r.info.get("qp_solves") for r in results if r.info and "qp_solves" in r.info]
+    return float(np.mean([u > 0 for u in used])) if used else None
 
 
 def _cartpole_row(name: str, generated: bool, steps: int) -> dict:
@@ -187,7 +208,8 @@ def _cartpole_row(name: str, generated: bool, steps: int) -> dict:
         **_time_split(sim.results),
         "wall_s": time.perf_counter() - t0,
     }
-    row["c_harness_us_median"] = _harness_us(ctl, sim.x[:, min(200, steps - 1)], 0)
+    row["hpipm_share"] = _hpipm_share(sim.results)
+    row["c_harness_us_median"] = _harness_us(ctl, sim.x, min(200, steps - 1))
     return row
 
 
@@ -258,8 +280,26 @@ def eval_rows(walker) -> list[dict]:
     return rows
 
 
-def run(quick: bool = False) -> tuple[list[dict], dict]:
-    """All rows, and the headline figures."""
+def _attempt(rows: list, what: dict, make, on_row) -> None:
+    """Append the row ``make()`` builds, or, if it raises, a row with ``what`` and the
+    reason (the other rows go on); then hand the rows so far to ``on_row``."""
+    try:
+        made = make()
+        rows.extend(made if isinstance(made, list) else [made])
+    except Exception as err:  # a failed row must not lose the others
+        reason = (
+            f"{type(err).__name__}: {str(err).strip().splitlines()[0] if str(err).strip() else ''}"
+        )
+        _log(f"  failed: {reason}")
+        rows.append({**what, "failure": reason[:300]})
+    if on_row is not None:
+        on_row(rows)
+
+
+def run(quick: bool = False, on_row=None) -> tuple[list[dict], dict]:
+    """All rows, and the headline figures. ``on_row(rows)`` is called after every row
+    (the command writes its JSON there, so an interrupted run keeps what it did); a row
+    that fails is kept with its ``failure`` and the run goes on."""
     walker = default_walker()
     rows = []
     horizons = (10,) if quick else (10, 30, 50, 100)
@@ -269,18 +309,56 @@ def run(quick: bool = False) -> tuple[list[dict], dict]:
                 if generated and quick and name not in GENERATED_QUICK:
                     continue
                 _log(f"five-link N = {N}: {name}{' (generated C)' if generated else ''}")
-                rows.append(_walker_row(N, name, generated))
+                what = {
+                    "kind": "solve",
+                    "system": "fivelink",
+                    "N": N,
+                    "backend": name,
+                    "generated": generated,
+                    "default": False,
+                }
+                _attempt(
+                    rows, what, lambda N=N, name=name, g=generated: _walker_row(N, name, g), on_row
+                )
     _log("five-link N = 10: the default controller")
-    rows.append(_walker_row(10, "rti", None, default=True))
+    what = {
+        "kind": "solve",
+        "system": "fivelink",
+        "N": 10,
+        "backend": "rti",
+        "generated": None,
+        "default": True,
+    }
+    _attempt(rows, what, lambda: _walker_row(10, "rti", None, default=True), on_row)
     steps = 400 if quick else 2000
     for name in BACKEND_CASES:
         for generated in (False, True):
             if generated and quick and name != "rti":
                 continue
             _log(f"cart-pole N = 200: {name}{' (generated C)' if generated else ''}")
-            rows.append(_cartpole_row(name, generated, steps))
+            what = {
+                "kind": "solve",
+                "system": "cartpole",
+                "N": 200,
+                "backend": name,
+                "generated": generated,
+                "default": name == "rti" and generated,
+            }
+            _attempt(
+                rows, what, lambda name=name, g=generated: _cartpole_row(name, g, steps), on_row
+            )
     _log("evaluations of f and its Jacobian")
-    rows += eval_rows(walker)
+    _attempt(rows, {"kind": "eval", "function": "all"}, lambda: eval_rows(walker), on_row)
+    done = [r for r in rows if "failure" not in r]
+    metrics = _metrics(done)
+    if on_row is not None:
+        on_row(rows, metrics)
+    return rows, metrics
+
+
+def _metrics(rows: list[dict]) -> dict:
+    """period ratios and speed-ups on the rows, and the headline and target figures
+    (those the rows that completed allow)."""
     base = {
         (r["system"], r["N"]): r["solve_ms_median"]
         for r in rows
@@ -291,8 +369,11 @@ def run(quick: bool = False) -> tuple[list[dict], dict]:
             r["period_ratio"] = r["solve_ms_median"] / PERIOD_MS
             b = base.get((r["system"], r["N"]))
             r["speedup_vs_ipopt"] = b / r["solve_ms_median"] if b else None
-    metrics = {**_headline(rows), **_targets(rows)}
-    return rows, metrics
+    try:
+        headline = _headline(rows)
+    except (StopIteration, KeyError, ValueError):  # a row it needs failed
+        headline = {}
+    return {**headline, **_targets(rows)}
 
 
 def _targets(rows: list[dict]) -> dict:
@@ -362,9 +443,14 @@ def _headline(rows: list[dict]) -> dict:
 
 
 def print_tables(rows: list[dict], metrics: dict) -> None:
+    failed = [r for r in rows if "failure" in r]
+    rows = [r for r in rows if "failure" not in r]
     print(format_rows([r for r in rows if r["kind"] == "solve"], SOLVE_KEYS))
     print()
     print(format_rows([r for r in rows if r["kind"] == "eval"], EVAL_KEYS))
     print()
     for k, v in metrics.items():
         print(f"{k}: {v:.4g}" if isinstance(v, float) else f"{k}: {v}")
+    for r in failed:
+        what = ", ".join(f"{k} {r[k]}" for k in ("system", "N", "backend", "generated") if k in r)
+        print(f"failed row ({what}): {r['failure']}")
