@@ -121,13 +121,17 @@ def _replayed_data(ctl, states: np.ndarray, k: int):
     return ctl.problem_data(states[:, k], k)
 
 
-def _harness_us(ctl, states: np.ndarray, k: int, k_ref: int | None = None) -> float | None:
-    """One call of the generated solver at sample k of the run, timed from C."""
+def _harness_us(ctl, states: np.ndarray, k: int) -> float | None:
+    """One call of the generated solver timed from C: at sample k of a run whose states
+    are ``states`` (nx, T+1) with the run's own warm start, or at one state (nx,) with
+    the controller's current warm start."""
     if not ctl.generated:
         return None
-    data = (
-        _replayed_data(ctl, states, k) if k_ref is None else ctl.problem_data(states[:, k], k_ref)
-    )
+    states = np.asarray(states, float)
+    if states.ndim == 1:
+        data = ctl.problem_data(states, k)
+    else:
+        data = _replayed_data(ctl, states, k)
     compiled = ctl.backend.compile_info[0]
     args = [data.w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg]
     if ctl.backend_name != "rti":  # a whole nlpsol: x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0
