@@ -34,10 +34,32 @@ class FastCall:
             self._buffer.set_res(i, memoryview(arr))
 
     def __call__(self, *args) -> list[np.ndarray]:
+        """The outputs (copies) of fun at args."""
+        return [out.copy() for out in self.views(*args)]
+
+    def views(self, *args) -> list[np.ndarray]:
+        """The outputs of fun at args as views of the output buffers: valid until the
+        next call (copy what must outlive it)."""
         for dst, src in zip(self._inputs, args):
-            np.copyto(dst, np.ravel(np.asarray(src, dtype=float), order="F"))
+            if type(src) is np.ndarray and src.dtype == np.float64 and src.ndim == 1:
+                np.copyto(dst, src)  # the common case: a flat float vector
+            else:
+                np.copyto(dst, np.ravel(np.asarray(src, dtype=float), order="F"))
         self._trigger()
         status = self._buffer.ret()
         if status != 0:
-            raise RuntimeError(f"{self.fun.name()} returned {status} (evaluation failed)")
-        return [out.copy() for out in self._outputs]
+            raise RuntimeError(
+                f"{self.fun.name()} returned {status} (evaluation failed): {self.diagnosis()}"
+            )
+        return self._outputs
+
+    def diagnosis(self) -> str:
+        """What the inputs of the last call say about a failure: the first input that
+        holds a NaN (name and entry), or that none does."""
+        for i, arr in enumerate(self._inputs):
+            bad = np.flatnonzero(np.isnan(arr))
+            if bad.size:
+                return f"input {self.fun.name_in(i)!r} has NaN at entry {int(bad[0])}" + (
+                    f" (and {bad.size - 1} more)" if bad.size > 1 else ""
+                )
+        return "no input holds a NaN"
