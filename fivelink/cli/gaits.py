@@ -15,6 +15,9 @@ def cmd_gaits_build(args: argparse.Namespace) -> int:
     from ..gaits.library import GaitLibrary
     from ..gaits.storage import shipped_gait_dir
 
+    from ..gaits.build import check_out_dir
+
+    check_out_dir(args.out, "--out")
     build_library(heights=args.heights, out_dir=args.out, progress=True)
     if not args.no_transitions:
         folder = shipped_gait_dir() if args.out is None else args.out

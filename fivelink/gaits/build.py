@@ -35,6 +35,7 @@ from .storage import (
 
 __all__ = [
     "HEIGHTS",
+    "check_out_dir",
     "continuation_chain",
     "build_gait",
     "build_library",
@@ -86,6 +87,12 @@ def _solve_step(problem, height: float, previous: Gait | None, chain: Sequence[f
     return gait
 
 
+def check_out_dir(out_dir: str | Path | None, name: str) -> None:
+    """Refuse an output folder that is a regular file before any gait is solved."""
+    if out_dir is not None and Path(out_dir).exists() and not Path(out_dir).is_dir():
+        raise ConfigError(f"{name} {str(out_dir)!r} is a file; give a folder (new or existing)")
+
+
 def build_library(
     heights: Sequence[float] | None = None,
     out_dir: str | Path | None = None,
@@ -106,6 +113,13 @@ def build_library(
     bad = [h for h in rises if not (np.isfinite(h) and h > 0)]
     if bad:
         raise ConfigError(f"library heights must be rises > 0 [m]; got {bad}")
+    too_high = [h for h in rises if h > limits.RISE_MAX + limits.HEIGHT_TOL]
+    if too_high:
+        raise ConfigError(
+            f"library heights {too_high} [m] are beyond the rises the gait NLP is built "
+            f"for; valid are rises in (0, {limits.RISE_MAX:g}] m"
+        )
+    check_out_dir(out_dir, "out_dir")
     walker = walker if walker is not None else default_walker()
     problem = gait_problem(walker, options or GaitOptions())
     total = 1 + 2 * len(rises)
