@@ -21,8 +21,9 @@ ALLOWED = {
     "control": {"robot", "gaits"},
     "climb": {"robot", "world", "plant", "gaits", "control"},
     "study": {"robot", "world", "plant", "gaits", "control", "viz"},
+    "campaign": {"robot", "world", "plant", "gaits", "control", "climb", "viz"},
     "viz": {"robot"},
-    "cli": {"robot", "world", "plant", "gaits", "control", "climb", "study", "viz"},
+    "cli": {"robot", "world", "plant", "gaits", "control", "climb", "study", "campaign", "viz"},
 }
 
 

@@ -8,7 +8,7 @@ import sys
 from nmpc import NMPCError
 
 from ..errors import FiveLinkError
-from . import climb, gaits, models, study
+from . import campaign, climb, gaits, models, study
 
 __all__ = ["main", "build_parser"]
 
@@ -19,7 +19,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Nonlinear MPC of the planar five-link walker (RABBIT) on stairs.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    for module in (models, study, climb, gaits):
+    for module in (models, study, climb, campaign, gaits):
         module.register(sub)
     return parser
 

@@ -5,14 +5,25 @@ Builds are reproducible: the gait of rise h is defined by its continuation chain
 flat gait from the cold start, then every library rise of the same direction below
 |h| in increasing order, each solved from the previous solution, then h itself), and
 :func:`build_library` and :func:`build_gait` run the same IPOPT solves.
+
+Both builds take an ``executor`` (a :class:`concurrent.futures.Executor`; the command
+line passes a Dask client's): each gait and each transition is then one task, the two
+chains (up, down) run side by side after the flat gait, every transition is independent,
+and the results are those of the serial build (the same solves from the same inputs).
+IPOPT's solution moves in its last digits (about 5e-9) with the number of threads of
+the OpenBLAS inside the casadi wheel, so every build solves with one (:func:`one_blas_thread`).
 """
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import json
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, as_completed, wait
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +50,7 @@ __all__ = [
     "build_gait",
     "build_library",
     "build_transitions",
+    "one_blas_thread",
     "frost_comparison",
     "format_table",
 ]
@@ -49,6 +61,36 @@ MATCH_TOL = limits.HEIGHT_TOL
 # FROST reference gaits beside this checkout (not part of the package; optional).
 _SHARED = Path(__file__).resolve().parents[3] / "shared"
 FROST_INDEX = _SHARED / "reference" / "frost_rabbit_stairs" / "index.json"
+
+
+@functools.cache
+def _casadi_openblas():
+    """casadi's own OpenBLAS (ctypes), or None where the wheel has none."""
+    import casadi
+
+    for path in sorted(Path(casadi.__file__).parent.glob("libcasadi-tp-openblas*")):
+        try:
+            lib = ctypes.CDLL(str(path))
+            lib.openblas_get_num_threads()
+            return lib
+        except (OSError, AttributeError):
+            continue
+    return None
+
+
+@contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """Solve with one thread in casadi's OpenBLAS (IPOPT's linear algebra), then restore
+    the count: a build then gives the same bits on any machine and worker."""
+    lib = _casadi_openblas()
+    before = lib.openblas_get_num_threads() if lib is not None else None
+    if lib is not None:
+        lib.openblas_set_num_threads(1)
+    try:
+        yield
+    finally:
+        if lib is not None:
+            lib.openblas_set_num_threads(before)
 
 
 def continuation_chain(height: float, heights: Sequence[float] = HEIGHTS) -> list[float]:
@@ -75,8 +117,9 @@ def build_gait(
     problem = gait_problem(walker, options or GaitOptions())
     chain = continuation_chain(height, heights)
     gait = None
-    for h in chain:
-        gait = _solve_step(problem, h, gait, chain)
+    with one_blas_thread():
+        for h in chain:
+            gait = _solve_step(problem, h, gait, chain)
     return gait
 
 
@@ -93,6 +136,7 @@ def build_library(
     *,
     walker=None,
     options: GaitOptions | None = None,
+    executor: Executor | None = None,
 ) -> list[Gait]:
     """Build the flat gait and the gait of every rise in `heights` (default
     :data:`HEIGHTS`), up and down, by continuation, and write them with their index
@@ -100,38 +144,90 @@ def build_library(
 
     progress: True prints a progress bar to stderr and the summary table to stdout;
     a callable is called as progress(done, total, gait) after each gait; False is
-    silent. Returns the gaits, flat first, then up and down by increasing rise.
+    silent. executor: run each gait as a task there (the shipped walker; see the module
+    docstring). Returns the gaits, flat first, then up and down by increasing rise.
     """
     rises = sorted({float(h) for h in (HEIGHTS if heights is None else heights)})
     bad = [h for h in rises if not (np.isfinite(h) and h > 0)]
     if bad:
         raise ConfigError(f"library heights must be rises > 0 [m]; got {bad}")
-    walker = walker if walker is not None else default_walker()
-    problem = gait_problem(walker, options or GaitOptions())
+    _check_executor(executor, walker)
     total = 1 + 2 * len(rises)
     report = _progress_bar if progress is True else (progress or None)
     t_start = time.perf_counter()
+    built: list[Gait] = []
 
-    gaits: list[Gait] = []
-    flat = _solve_step(problem, 0.0, None, [0.0])
-    gaits.append(flat)
-    if report:
-        report(len(gaits), total, flat)
-    for sign in (1.0, -1.0):
-        previous = flat
-        for rise in rises:
-            height = sign * rise
-            chain = continuation_chain(height, rises)
-            previous = _solve_step(problem, height, previous, chain)
-            gaits.append(previous)
-            if report:
-                report(len(gaits), total, previous)
+    def done(gait: Gait) -> None:
+        built.append(gait)
+        if report:
+            report(len(built), total, gait)
 
+    if executor is None:
+        walker = walker if walker is not None else default_walker()
+        with one_blas_thread():
+            gaits = _chains_serial(gait_problem(walker, options or GaitOptions()), rises, done)
+    else:
+        gaits = _chains_on(executor, rises, options, done)
     write_library(gaits, shipped_gait_dir() if out_dir is None else out_dir)
     if progress is True:
         sys.stderr.write(f"\n{total} gaits in {time.perf_counter() - t_start:.1f} s\n")
         print(format_table(gaits))
     return gaits
+
+
+def _check_executor(executor: Executor | None, walker) -> None:
+    if executor is not None and walker is not None:
+        raise ConfigError("a build on an executor uses the shipped walker: pass walker=None")
+
+
+def _chains_serial(problem, rises: list[float], done: Callable[[Gait], None]) -> list[Gait]:
+    """The flat gait, then the up chain, then the down chain, in this process."""
+    flat = _solve_step(problem, 0.0, None, [0.0])
+    done(flat)
+    gaits = [flat]
+    for sign in (1.0, -1.0):
+        previous = flat
+        for rise in rises:
+            height = sign * rise
+            previous = _solve_step(problem, height, previous, continuation_chain(height, rises))
+            gaits.append(previous)
+            done(previous)
+    return gaits
+
+
+def _gait_task(height: float, previous: Gait | None, chain: list[float], options) -> Gait:
+    """One gait of a continuation chain, on a worker (the shipped walker)."""
+    problem = gait_problem(default_walker(), options or GaitOptions())
+    with one_blas_thread():
+        return _solve_step(problem, height, previous, chain)
+
+
+def _chains_on(executor: Executor, rises: list[float], options, done) -> list[Gait]:
+    """The same gaits as :func:`_chains_serial`, one task each: the flat gait, then the
+    two chains side by side, each gait submitted when the one it starts from is done."""
+
+    def submit(height: float, previous: Gait | None) -> Future:
+        chain = continuation_chain(height, rises)
+        return executor.submit(_gait_task, height, previous, chain, options)
+
+    flat = submit(0.0, None).result()
+    done(flat)
+    chains: dict[float, list[Gait]] = {1.0: [], -1.0: []}
+    running = {submit(sign * rises[0], flat): sign for sign in chains} if rises else {}
+    try:
+        while running:
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for future in finished:
+                sign = running.pop(future)
+                gait = future.result()
+                chains[sign].append(gait)
+                done(gait)
+                if len(chains[sign]) < len(rises):
+                    running[submit(sign * rises[len(chains[sign])], gait)] = sign
+    finally:
+        for future in running:
+            future.cancel()
+    return [flat, *chains[1.0], *chains[-1.0]]
 
 
 def _solve_transition(walker, before: Gait, after: Gait, key: str) -> Gait:
@@ -140,49 +236,90 @@ def _solve_transition(walker, before: Gait, after: Gait, key: str) -> Gait:
     return gait
 
 
+def _transition_task(before: Gait, after: Gait, key: str) -> Gait:
+    """One transition step, on a worker (the shipped walker)."""
+    with one_blas_thread():
+        return _solve_transition(default_walker(), before, after, key)
+
+
+Outcome = Gait | GaitError
+
+
+def _outcomes(pairs, walker, executor: Executor | None) -> Iterator[tuple[int, Outcome]]:
+    """(index of the pair, its transition or the GaitError of its optimization), in
+    pair order in this process, as they finish on an executor."""
+    if executor is None:
+        for i, (a, b) in enumerate(pairs):
+            try:
+                with one_blas_thread():
+                    gait = _solve_transition(walker, a, b, transition_key(a, b))
+            except GaitError as exc:
+                yield i, exc
+            else:
+                yield i, gait
+        return
+    futures = {
+        executor.submit(_transition_task, a, b, transition_key(a, b)): i
+        for i, (a, b) in enumerate(pairs)
+    }
+    try:
+        for future in as_completed(futures):
+            try:
+                yield futures[future], future.result()
+            except GaitError as exc:
+                yield futures[future], exc
+    finally:
+        for future in futures:
+            future.cancel()
+
+
+def _transition_row(a: Gait, b: Gait, outcome: Outcome) -> dict:
+    row = {"from_m": a.height, "to_m": b.height, "file": transition_file_name(a.height, b.height)}
+    if isinstance(outcome, GaitError):
+        row.update(status=str(outcome), file=None)
+        return row
+    m = outcome.meta
+    row.update(
+        status=m["status"],
+        iterations=m["iterations"],
+        solve_s=round(m["solve_s"], 3),
+        cost=m["cost"],
+        max_abs_u=m["max_abs_u"],
+        reset_error=m["reset_error"],
+    )
+    return row
+
+
 def build_transitions(
     library: GaitLibrary,
     out_dir: str | Path | None = None,
     progress: bool = True,
     *,
     walker=None,
+    executor: Executor | None = None,
 ) -> dict[tuple[float, float], Gait]:
     """The transition step between every ordered pair of different gaits of `library`,
     written to out_dir (None: the library's own transitions folder) with an index.json
     of their figures. A pair whose optimization fails is listed in the index with its
-    IPOPT status and left out. Returns {(before, after): gait}."""
-    walker = walker if walker is not None else default_walker()
+    IPOPT status and left out. executor: run each transition as a task there (the
+    shipped walker). Returns {(before, after): gait}, in pair order."""
+    _check_executor(executor, walker)
+    walker = walker if walker is not None or executor is not None else default_walker()
     folder = Path(out_dir) if out_dir is not None else Path(library.path) / TRANSITION_DIR
     gaits = list(library)
     pairs = [(a, b) for a in gaits for b in gaits if a is not b]
-    done: dict[tuple[float, float], Gait] = {}
-    rows, t_start = [], time.perf_counter()
-    for i, (a, b) in enumerate(pairs, 1):
-        row = {
-            "from_m": a.height,
-            "to_m": b.height,
-            "file": transition_file_name(a.height, b.height),
-        }
-        try:
-            gait = _solve_transition(walker, a, b, transition_key(a, b))
-        except GaitError as exc:
-            row.update(status=str(exc), file=None)
-        else:
-            save_gait(gait, folder / row["file"])
-            done[(a.height, b.height)] = gait
-            m = gait.meta
-            row.update(
-                status=m["status"],
-                iterations=m["iterations"],
-                solve_s=round(m["solve_s"], 3),
-                cost=m["cost"],
-                max_abs_u=m["max_abs_u"],
-                reset_error=m["reset_error"],
-            )
-        rows.append(row)
+    rows: list[dict | None] = [None] * len(pairs)
+    solved: dict[int, Gait] = {}
+    t_start = time.perf_counter()
+    for n, (i, outcome) in enumerate(_outcomes(pairs, walker, executor), 1):
+        a, b = pairs[i]
+        rows[i] = row = _transition_row(a, b, outcome)
+        if row["file"] is not None:
+            save_gait(outcome, folder / row["file"])
+            solved[i] = outcome
         if progress:
             sys.stderr.write(
-                f"\r{i:3d}/{len(pairs)} transitions  {a.height:+.3f} -> {b.height:+.3f} m  "
+                f"\r{n:3d}/{len(pairs)} transitions  {a.height:+.3f} -> {b.height:+.3f} m  "
                 f"{row['status'][:40]:<40}"
             )
             sys.stderr.flush()
@@ -194,9 +331,10 @@ def build_transitions(
     if progress:
         failed = sum(r["file"] is None for r in rows)
         sys.stderr.write(
-            f"\n{len(done)} transitions in {time.perf_counter() - t_start:.1f} s, {failed} failed\n"
+            f"\n{len(solved)} transitions in {time.perf_counter() - t_start:.1f} s, "
+            f"{failed} failed\n"
         )
-    return done
+    return {(pairs[i][0].height, pairs[i][1].height): solved[i] for i in sorted(solved)}
 
 
 def _progress_bar(done: int, total: int, gait: Gait) -> None:
