@@ -108,7 +108,7 @@ class Store:
 
 def _manifest(sweep_spec: dict, tasks: list[Task]) -> dict:
     first = tasks[0] if tasks else None
-    return {
+    manifest = {
         "format": FORMAT,
         "fivelink": first.version if first else None,
         "library": first.library if first else None,
@@ -117,6 +117,7 @@ def _manifest(sweep_spec: dict, tasks: list[Task]) -> dict:
         "points": [t.point for t in tasks],
         "created_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     }
+    return json.loads(json.dumps(manifest, default=json_default))  # as it reads back
 
 
 def _read_manifest(path: Path) -> dict:
