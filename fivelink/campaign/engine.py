@@ -11,6 +11,7 @@ import logging
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
+from types import ModuleType
 
 from ..errors import ConfigError
 
@@ -20,7 +21,7 @@ EXTRA = "campaign"
 """the optional dependency group that installs Dask distributed"""
 
 
-def require_dask():
+def require_dask() -> ModuleType:
     """The ``distributed`` module, or ConfigError naming the extra that installs it."""
     try:
         import distributed

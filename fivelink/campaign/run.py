@@ -18,7 +18,7 @@ from .summary import succeeded
 from .sweep import Sweep
 from .task import Task, make_task, run_task
 
-__all__ = ["CampaignRun", "tasks_of", "run_campaign", "Progress"]
+__all__ = ["CampaignRun", "tasks_of", "run_campaign", "threaded_workers", "Progress"]
 
 
 def tasks_of(sweep: Sweep) -> list[Task]:
@@ -104,16 +104,26 @@ def run_campaign(
     client, store: Store, tasks: list[Task], progress: TextIO | None = sys.stderr
 ) -> CampaignRun:
     """Run every task whose record is not in `store` on `client` (a
-    ``distributed.Client``), writing each record as it arrives."""
-    from distributed import as_completed
-
+    ``distributed.Client``; None will do when every task is finished), writing each
+    record as it arrives."""
     t0 = time.perf_counter()
-    workers = len(client.scheduler_info().get("workers", {}))
     finished = store.records()
     pending = [t for t in tasks if t.key not in finished]
     failed = sum(not succeeded(r) for r in finished.values())
     meter = Progress(len(tasks), len(tasks) - len(pending), failed, progress)
     meter.start()
+    workers = 0 if client is None else len(client.scheduler_info().get("workers", {}))
+    lost = _run_pending(client, store, pending, finished, meter) if pending else {}
+    ordered = {t.key: finished[t.key] for t in tasks if t.key in finished}
+    return CampaignRun(
+        store, ordered, meter.done, meter.skipped, lost, time.perf_counter() - t0, workers
+    )
+
+
+def _run_pending(client, store: Store, pending: list[Task], finished: dict, meter) -> dict:
+    """Submit the tasks, store each record as it arrives; {key: why} of those lost."""
+    from distributed import as_completed
+
     futures = {
         client.submit(run_task, t, key=f"climb-{t.key}", pure=False, retries=0): t for t in pending
     }
@@ -135,7 +145,10 @@ def run_campaign(
     finally:
         for future in futures:
             future.cancel()
-    ordered = {t.key: finished[t.key] for t in tasks if t.key in finished}
-    return CampaignRun(
-        store, ordered, meter.done, meter.skipped, lost, time.perf_counter() - t0, workers
-    )
+    return lost
+
+
+def threaded_workers(client) -> list[str]:
+    """Workers of the cluster with more than one thread (they would run climbs side by
+    side in one process, where each climb should have its own)."""
+    return sorted(w for w, n in client.nthreads().items() if n > 1)

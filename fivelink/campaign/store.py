@@ -40,7 +40,9 @@ class Store:
 
     # ------------------------------------------------------------ opening
     @classmethod
-    def open(cls, path: str | Path, sweep_spec: dict, tasks: Iterable[Task], extend: bool = False):
+    def open(
+        cls, path: str | Path, sweep_spec: dict, tasks: Iterable[Task], extend: bool = False
+    ) -> Store:
         """The store at `path` for a campaign of these tasks: created when absent or
         empty; an existing one of the same tasks resumes; one whose tasks are all among
         these is grown with `extend`; anything else is refused (ConfigError)."""

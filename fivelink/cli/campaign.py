@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import nullcontext
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import ConfigError
 from ..fileio import write_result
 from .common import positive_int
+
+if TYPE_CHECKING:
+    from ..campaign.sweep import Sweep
 
 __all__ = ["register", "add_engine_options"]
 
@@ -34,7 +39,7 @@ def _climb_default(dest: str):
     return sub.choices["climb"].get_default(dest)
 
 
-def sweep_from_args(args: argparse.Namespace):
+def sweep_from_args(args: argparse.Namespace) -> Sweep:
     """The sweep of --sweep FILE and the sweep options (which replace the file's keys
     of the same name); a random staircase without --rise-max takes climb's default."""
     from ..campaign.sweep import Sweep, normalize_keys, parse_assignments, read_sweep_file
@@ -91,8 +96,12 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     store = Store.open(args.store, sweep.spec(), tasks, extend=args.extend)
     print(f"campaign: {len(tasks)} runs ({sweep.describe()}), store '{store.path}'", flush=True)
     stream = None if args.quiet else sys.stderr
+    finished = set(store.records())
+    todo = any(t.key not in finished for t in tasks)
+    engine = dask_client(args.workers, args.scheduler, args.connect_timeout)
     try:
-        with dask_client(args.workers, args.scheduler, args.connect_timeout) as client:
+        with engine if todo else nullcontext() as client:
+            _warn_threads(client)
             run = run_campaign(client, store, tasks, progress=stream)
     except KeyboardInterrupt:
         print("campaign: interrupted; the runs finished so far are stored, the same command "
@@ -100,14 +109,25 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         return 130
     for key, why in run.lost.items():
         print(f"campaign: run {key[:12]} not recorded: {why}", file=sys.stderr)
+    where = f"on {run.workers} workers" if run.workers else "(no cluster started)"
     print(
-        f"wall {run.wall_s:.1f} s on {run.workers} workers: {run.ran} runs now, "
+        f"wall {run.wall_s:.1f} s {where}: {run.ran} runs now, "
         f"{run.skipped} finished earlier, {len(run.lost)} not recorded"
     )
     extra = {"wall_s": run.wall_s, "ran": run.ran, "skipped": run.skipped,
              "not_recorded": len(run.lost), "workers": run.workers}  # fmt: skip
     _outputs(args, store, run.records, len(tasks), _params(store, sweep.spec(), args), extra)
     return 1 if run.lost else 0
+
+
+def _warn_threads(client) -> None:
+    from ..campaign.run import threaded_workers
+
+    many = threaded_workers(client) if client is not None else []
+    if many:
+        print(f"campaign: warning: {len(many)} workers run several threads; a climb is "
+              f"meant to have its process to itself (dask worker --nthreads 1)",
+              file=sys.stderr)  # fmt: skip
 
 
 def _report(args: argparse.Namespace) -> int:
