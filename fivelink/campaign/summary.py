@@ -44,6 +44,7 @@ def run_row(record: dict) -> dict:
         "touchdown_error_m_max": m.get("touchdown_error_m_max"),
         "climb_wall_s": m.get("wall_s"),
         "wall_s": record.get("wall_s"),
+        "cpu_s": record.get("cpu_s"),
         "worker": record.get("worker"),
     }
 
@@ -101,6 +102,7 @@ def summarize(records: Iterable[dict], sweep: dict, planned: int) -> dict:
         "landing_offset_m": _distribution(s["landing_offset_m"] for s in steps),
         "max_friction_ratio": _distribution(s["max_friction_ratio"] for s in steps),
         "run_wall_s_sum": float(sum(r.get("wall_s") or 0.0 for r in records)),
+        "run_cpu_s_sum": float(sum(r.get("cpu_s") or 0.0 for r in records)),
         "workers_seen": sorted({str(r.get("worker")) for r in records}),
     }
 

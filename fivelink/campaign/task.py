@@ -99,7 +99,7 @@ def run_task(task: Task) -> dict:
             f"worker {_worker_name()} runs fivelink {here[0]} with gait library "
             f"{here[1][:12]}, the campaign {task.version} with {task.library[:12]}"
         )
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     metrics, rows, error = {}, [], None
     try:
         result = climb(task.config)
@@ -118,6 +118,7 @@ def run_task(task: Task) -> dict:
         "failure": failure,
         "error": error,
         "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.process_time() - cpu0,
         "worker": _worker_name(),
         "host": platform.node(),
         "pid": os.getpid(),
