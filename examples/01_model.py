@@ -10,16 +10,12 @@ position; draws the walker at that pose (a stick figure, PNG).
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import numpy as np
 
 from fivelink import CartPole, Walker
+from fivelink.study.examples import example_parser
 from fivelink.viz.figures import plot_filmstrip
 from fivelink.world import Staircase
-
-OUT = Path(__file__).resolve().parent / "out"
 
 # A single-stance pose, the first state of the 0.05 m gait (rounded):
 # [x, z, pitch, q1_right, q2_right, q1_left, q2_left] [m, m, rad x 5], right leg in stance.
@@ -32,8 +28,7 @@ def _vector(values, names, unit: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__)
     args = parser.parse_args(argv)
 
     walker = Walker()

@@ -10,17 +10,12 @@ every state and the force against time, the set point or reference, the bounds.
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 from fivelink.study import cartpole as cps
-
-OUT = Path(__file__).resolve().parent / "out"
+from fivelink.study.examples import example_parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__)
     parser.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     parser.add_argument("--N", type=int, default=cps.TABLE_I["N"], help="horizon (Table I: 200)")
     args = parser.parse_args(argv)

@@ -7,22 +7,17 @@ the reference, the swing toe's path over the stair, the motor torques, the error
 norms and the hip height (Fig 8); the second PNG, the walker's stick figure at ten
 instants of the step over the stairs (Fig 7).
 
-    python examples/03_track_step.py [--out DIR] [--height M] [--direction up|down] [--N N]
+    python examples/03_track_step.py [--out DIR] [--N N] [--height M] [--direction up|down]
 """
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
-import numpy as np
-
 from fivelink import Walker
+from fivelink.study.examples import example_parser
 from fivelink.study.figures import fig_filmstrip
-from fivelink.study.track import TrackConfig, track
+from fivelink.study.track import TrackConfig, padded_reference, track
 from fivelink.viz.figures import plot_track
 
-OUT = Path(__file__).resolve().parent / "out"
 KEYS = (
     "touchdown_error_m",
     "touchdown_x_m",
@@ -38,11 +33,9 @@ KEYS = (
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__, horizon=True)
     parser.add_argument("--height", type=float, default=0.05, help="stair rise [m]")
     parser.add_argument("--direction", choices=("up", "down"), default="up")
-    parser.add_argument("--N", type=int, default=10, help="horizon (study: 10)")
     args = parser.parse_args(argv)
 
     walker = Walker()
@@ -54,24 +47,23 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {key:<20} {f'{value:.4g}' if isinstance(value, float) else value}")
 
     n = result.pre_impact  # samples up to the touchdown
-    pad = max(0, n - result.x_ref.shape[1])  # the run may go on past the reference end
-    x_ref = np.hstack([result.x_ref, np.repeat(result.x_ref[:, -1:], pad, axis=1)])
-    path = args.out / f"03_track_step_{args.height:g}_{args.direction}.png"
+    name = f"03_track_step_{args.height:g}_{args.direction}"
+    path = args.out / f"{name}.png"
     plot_track(
         path,
         result.sim.t[:n],
         result.sim.x[:, :n],
         result.sim.u[:, : n - 1],
-        x_ref,
+        padded_reference(result.x_ref, n),  # the run may go on past the reference end
         result.u_ref,
         walker,
         result.plant.staircase.boxes(),
         title=f"TT-NMPC, one step {args.height:g} m {args.direction}, N = {args.N}",
     )
     print(f"wrote {path}")
-    film = args.out / f"03_track_step_{args.height:g}_{args.direction}_filmstrip.png"
     title = f"the walker over the {args.height:g} m {args.direction} step"
-    print(f"wrote {fig_filmstrip(film, result, walker, title)}")
+    film = fig_filmstrip(args.out / f"{name}_filmstrip.png", result, walker, title)
+    print(f"wrote {film}")
     return 0
 
 

@@ -11,22 +11,19 @@ error at the reference end t = T (ours and the study's) and of the solve time ag
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from fivelink.limits import DT
+from fivelink.study.examples import example_parser
 from fivelink.study.tables import STUDY_TABLE_III, format_rows, run_rows, table3_configs
 from fivelink.viz.figures import new_figure, plot_table, save_figure
 
-OUT = Path(__file__).resolve().parent / "out"
-
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__)
     parser.add_argument(
         "--horizons", type=int, nargs="+", default=None, help="N values (Table III: 10 30 50 100)"
     )

@@ -7,22 +7,19 @@ height error at the reference end, |z(T) - h| (as ``fivelink noise`` does); the 
 shows the position and velocity error norms against time, mean +- one standard
 deviation over the seeds, the noise-free run for comparison.
 
-    python examples/07_torque_noise.py [--out DIR] [--seeds K] [--sigmas S ...] [--N N]
+    python examples/07_torque_noise.py [--out DIR] [--N N] [--seeds K] [--sigmas S ...]
 """
 
 from __future__ import annotations
 
-import argparse
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
+from fivelink.study.examples import example_parser
 from fivelink.study.noise import NOISE_KEYS
 from fivelink.study.track import TrackConfig, track
 from fivelink.viz.figures import label_error_axes, new_figure, save_figure
-
-OUT = Path(__file__).resolve().parent / "out"
 
 
 def stacked(series: list[np.ndarray]) -> np.ndarray:
@@ -34,11 +31,9 @@ def stacked(series: list[np.ndarray]) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__, horizon=True)
     parser.add_argument("--seeds", type=int, default=3, help="noise seeds per sigma")
     parser.add_argument("--sigmas", type=float, nargs="+", default=[0.1, 0.5], help="[N m]")
-    parser.add_argument("--N", type=int, default=10, help="horizon (study: 10)")
     args = parser.parse_args(argv)
 
     base = TrackConfig(N=args.N)

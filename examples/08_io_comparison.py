@@ -16,19 +16,14 @@ the torques against time.
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 from fivelink.study.compare_io import STUDY_FRACTIONS, compare_io
+from fivelink.study.examples import example_parser
 from fivelink.study.figures import fig_io
 from fivelink.study.track import TrackConfig
 
-OUT = Path(__file__).resolve().parent / "out"
-
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__)
     parser.add_argument(
         "--fractions",
         type=float,

@@ -12,17 +12,13 @@ height against time for the four old -> correct pairs, with both stair heights.
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
 import numpy as np
 
 from fivelink import Walker
+from fivelink.study.examples import example_parser
 from fivelink.study.tables import format_rows, table4_configs
 from fivelink.study.track import track
 from fivelink.viz.figures import new_figure, save_figure
-
-OUT = Path(__file__).resolve().parent / "out"
 
 
 def swing_toe_z(walker: Walker, x: np.ndarray) -> np.ndarray:
@@ -31,8 +27,7 @@ def swing_toe_z(walker: Walker, x: np.ndarray) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__)
     parser.add_argument(
         "--swing-foot-weight", type=float, default=100.0, help="0: the study's controller"
     )

@@ -13,15 +13,13 @@ animation that opens in any browser (climb.html), the joint angles and toe paths
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from fivelink import Walker
 from fivelink.climb import DEFAULT_RISES, ClimbConfig, climb
 from fivelink.climb.report import format_table
+from fivelink.study.examples import example_parser
 from fivelink.viz import write_html
 from fivelink.viz.figures import plot_climb, plot_filmstrip
-
-OUT = Path(__file__).resolve().parent / "out"
 
 
 def rises(text: str) -> tuple[float, ...]:
@@ -35,8 +33,7 @@ def rises(text: str) -> tuple[float, ...]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="output folder (examples/out/)")
+    parser = example_parser(__doc__, __file__)
     parser.add_argument(
         "--staircase", type=rises, default=DEFAULT_RISES, help="rises [m], one per step"
     )

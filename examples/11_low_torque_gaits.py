@@ -17,20 +17,18 @@ comparison at its own absolute limits.
 
 from __future__ import annotations
 
-import argparse
 import time
-from pathlib import Path
 
 from fivelink import GaitLibrary, Walker
 from fivelink.gaits.build import HEIGHTS
+from fivelink.study.examples import example_parser
 from fivelink.study.gait_variants import LOW_TORQUE_BOUND, LOW_TORQUE_SET, build_low_torque_set
-
-OUT = Path(__file__).resolve().parent / "out" / "gaits_low_torque"
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=OUT, help="library folder to write")
+    parser = example_parser(
+        __doc__, __file__, out="out/gaits_low_torque", out_help="library folder to write"
+    )
     parser.add_argument(
         "--heights",
         type=float,

@@ -166,13 +166,20 @@ def fig_track(path, results: dict, walker, title: str) -> Path:
     return save_figure(fig, path, title=title)
 
 
-def fig_error_norms(path, curves: Sequence[tuple], title: str, reference: str = "ref") -> Path:
+def fig_error_norms(
+    path, curves: Sequence[tuple], title: str, reference: str = "ref", log: bool = False
+) -> Path:
     """Figs 9-11: position and rate error norms against time, one line per run.
-    ``curves``: (label, t (n,), |q - q_ref| (n,), |dq - dq_ref| (n,), style dict)."""
+    ``curves``: (label, t (n,), |q - q_ref| (n,), |dq - dq_ref| (n,), style dict).
+    ``log``: on log axes, from the second sample (a start on the reference has no
+    error to show at t = 0)."""
     fig, axes = new_figure(1, 2, size=(12.0, 4.5))
+    first = 1 if log else 0
     for label, t, pos, vel, style in curves:
-        axes[0, 0].plot(t, pos, lw=1.2, label=label, **style)
-        axes[0, 1].plot(t, vel, lw=1.2, label=label, **style)
+        for ax, err in ((axes[0, 0], pos), (axes[0, 1], vel)):
+            ax.plot(t[first:], err[first:], lw=1.2, label=label, **style)
+            if log:
+                ax.set_yscale("log")
     label_error_axes(axes, reference)
     return save_figure(fig, path, title=title)
 

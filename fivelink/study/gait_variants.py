@@ -19,6 +19,7 @@ import json
 import math
 import time
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -26,6 +27,7 @@ import numpy as np
 from ..checks import number
 from ..errors import ConfigError, GaitError
 from ..gaits.gait import Gait, GaitOptions
+from ..gaits.library import GaitLibrary
 from ..gaits.problems import GaitProblem, gait_problem
 from ..robot.coordinates import NQ
 
@@ -36,6 +38,8 @@ __all__ = [
     "torque_ladder",
     "LADDER",
     "LOW_TORQUE_VARIANTS",
+    "LOW_TORQUE_DIR",
+    "low_torque_library",
 ]
 
 LADDER = (1.2, 1.0, 0.8, 0.7, 0.6, 0.55, 0.5, 0.48, 0.45, 0.4)
@@ -166,6 +170,15 @@ LOW_TORQUE_SET = {"duration": 1.5, "speed_for_step": True, "pitch_max": 0.8}
 length) and a torso lean of up to 0.8 rad"""
 LOW_TORQUE_BOUND = 0.48
 """[N m] the alternative set's torque bound: the study's 0.45 N m is 94 % of it"""
+LOW_TORQUE_DIR = Path(__file__).resolve().parents[1] / "data" / "gaits_low_torque"
+"""the alternative gait set of Section VII (not the shipped library)"""
+
+
+def low_torque_library() -> GaitLibrary | None:
+    """The alternative gait set in :data:`LOW_TORQUE_DIR` (None when it is not there)."""
+    if not (LOW_TORQUE_DIR / "index.json").is_file():
+        return None
+    return GaitLibrary.load(LOW_TORQUE_DIR)
 
 
 def build_low_torque_set(

@@ -95,6 +95,36 @@ def regulate(
     ``terminal="none"``: Q_term = I only (the study's R-NMPC); ``contact_constraints``:
     the controller's friction-cone rows (not in the study); ``ground_friction``: the
     plant's mu (:data:`~fivelink.limits.NO_SLIP`: the study's ground)."""
+    _check(N, duration, perturbation, terminal, ground_friction)
+    walker, lib = default_walker(), default_library()
+    gait = lib.get(height, direction)
+    x_set, u_set, t_pose = equilibrium_pose(walker, gait)
+    ctl = _regulator(walker, x_set, u_set, N, backend, codegen, terminal, contact_constraints)
+    signed = height if direction == "up" else -height
+    plant = HybridPlant(
+        walker,
+        DT,
+        Staircase.from_rises([signed]),
+        u_min=-U_MAX,
+        u_max=U_MAX,
+        limits=FailureLimits(friction=ground_friction),
+    )
+    x0 = x_set.copy()
+    x0[3:7] += perturbation
+    x0[:2] -= np.array(walker.p_stance(x0[:7])).ravel()  # keep the stance toe at the origin
+    sim = nmpc.simulate(
+        ctl, plant, x0, int(round(duration / DT)), stop=plant.stop_on_failure, progress=progress
+    )
+    out = _metrics(sim, x_set)
+    out["failure"] = plant.metrics()["failure"]
+    out["pose_time_s"] = t_pose
+    out["generated"] = ctl.generated
+    out["settling_time_s"] = settling_time(sim.t, np.linalg.norm(sim.x - x_set[:, None], axis=0))
+    return RegulateResult(sim, x_set, u_set, t_pose, plant, out)
+
+
+def _check(N, duration, perturbation, terminal, ground_friction) -> None:
+    """regulate's settings, each refused with its valid range."""
     integer(N, "horizon N", 1, 1000, ConfigError)
     positive(duration, "duration", "s", ConfigError)
     if not DT <= duration <= MAX_DURATION:
@@ -108,14 +138,18 @@ def regulate(
         )
     one_of(terminal, "terminal", ("lqr", "none"), ConfigError)
     positive(ground_friction, "ground friction", "1", ConfigError)
-    walker, lib = default_walker(), default_library()
-    gait = lib.get(height, direction)
-    x_set, u_set, t_pose = equilibrium_pose(walker, gait)
+
+
+def _regulator(
+    walker: Walker, x_set, u_set, N, backend, codegen, terminal, contact_constraints
+) -> nmpc.RegulatorNMPC:
+    """The walker's R-NMPC to (x_set, u_set): Q = R = Q_term = I, the bounds of eq 14,
+    the friction-cone rows with ``contact_constraints``."""
     extra = {}
     if contact_constraints:
         cone = friction_cone(walker.grf, limits.MU_CONTROL, limits.NORMAL_FORCE_MIN_CONTROL)
         extra = dict(path=cone[0], path_min=cone[1], path_max=cone[2])
-    ctl = nmpc.RegulatorNMPC(
+    return nmpc.RegulatorNMPC(
         walker.f,
         NX,
         NU,
@@ -136,21 +170,11 @@ def regulate(
         codegen_options=codegen_options(),
         **extra,
     )
-    signed = height if direction == "up" else -height
-    plant = HybridPlant(
-        walker,
-        DT,
-        Staircase.from_rises([signed]),
-        u_min=-U_MAX,
-        u_max=U_MAX,
-        limits=FailureLimits(friction=ground_friction),
-    )
-    x0 = x_set.copy()
-    x0[3:7] += perturbation
-    x0[:2] -= np.array(walker.p_stance(x0[:7])).ravel()  # keep the stance toe at the origin
-    sim = nmpc.simulate(
-        ctl, plant, x0, int(round(duration / DT)), stop=plant.stop_on_failure, progress=progress
-    )
+
+
+def _metrics(sim: nmpc.SimulationResult, x_set: np.ndarray) -> dict:
+    """The tracking figures against the set point, the initial error and the largest
+    error over the last 0.5 s."""
     ref = np.repeat(x_set[:, None], sim.x.shape[1], axis=1)
     m = nmpc.tracking_metrics(
         sim,
@@ -163,11 +187,7 @@ def regulate(
     out["initial_error"] = float(np.linalg.norm(sim.x[:, 0] - x_set))
     hold = sim.x[:, -int(0.5 / DT) :] - x_set[:, None]
     out["hold_error_max"] = float(np.max(np.linalg.norm(hold, axis=0)))  # last 0.5 s
-    out["failure"] = plant.metrics()["failure"]
-    out["pose_time_s"] = t_pose
-    out["generated"] = ctl.generated
-    out["settling_time_s"] = settling_time(sim.t, np.linalg.norm(sim.x - x_set[:, None], axis=0))
-    return RegulateResult(sim, x_set, u_set, t_pose, plant, out)
+    return out
 
 
 def settling_time(t: np.ndarray, err: np.ndarray, tol: float = 0.02) -> float | None:

@@ -8,7 +8,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Section", "md_table", "num", "mm", "trend", "trend_words", "span", "ratio_span"]
+__all__ = [
+    "Section",
+    "md_table",
+    "columns",
+    "num",
+    "mm",
+    "trend",
+    "trend_words",
+    "span",
+    "ratio_span",
+]
 
 
 @dataclass
@@ -47,6 +57,11 @@ def md_table(head: Sequence[str], rows: Sequence[Sequence]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def columns(head: str) -> list[str]:
+    """The column names of a table written as its markdown head: "a | b | c"."""
+    return [name.strip() for name in head.split("|")]
 
 
 def num(value, spec: str = ".4g") -> str:

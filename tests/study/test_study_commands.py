@@ -32,6 +32,13 @@ def _is_figure(path) -> bool:
     )
 
 
+def _run_with_plot(tmp_path, *argv: str) -> tuple[dict, object]:
+    """``fivelink *argv --quiet --json J --plot P`` in tmp_path: (the JSON, P)."""
+    out, png = tmp_path / "run.json", tmp_path / "plot.png"
+    assert main([*argv, "--quiet", "--json", str(out), "--plot", str(png)]) == 0
+    return _json(out), png
+
+
 def test_table4_without_swing_foot_cost_runs_without_it(tmp_path):
     """table4 --swing-foot-weight 0: every row runs (and says it ran) without the cost,
     the params hold only what every row shares (no stair height: the rows set it)."""
@@ -112,20 +119,9 @@ def test_compare_io_refuses_bad_limits(argv, fragment, capfd, tmp_path):
 def test_compare_io_fraction_fills_metrics_and_plot(tmp_path):
     """--torque-limit-fraction 0.94: the limit is 0.94 of the sampled reference's peak,
     both controllers' figures are in the metrics, --plot writes its figure."""
-    out, png = tmp_path / "io.json", tmp_path / "io.png"
-    argv = [
-        "compare-io",
-        "--torque-limit-fraction",
-        "0.94",
-        "--hard-state-bounds",
-        "--quiet",
-        "--json",
-        str(out),
-        "--plot",
-        str(png),
-    ]
-    assert main(argv) == 0
-    doc = _json(out)
+    doc, png = _run_with_plot(
+        tmp_path, "compare-io", "--torque-limit-fraction", "0.94", "--hard-state-bounds"
+    )
     m, p = doc["metrics"], doc["params"]
     peak = float(np.max(np.abs(default_library().get(0.05, "up").sample(DT)[1])))
     assert m["reference_peak_torque"] == pytest.approx(peak, rel=1e-12)
@@ -140,25 +136,8 @@ def test_compare_io_fraction_fills_metrics_and_plot(tmp_path):
 
 def test_noise_plot_and_params(tmp_path):
     """noise --plot writes Fig 12; --seed is the first seed and --grounds the grounds."""
-    out, png = tmp_path / "noise.json", tmp_path / "noise.png"
-    argv = [
-        "noise",
-        "--sigmas",
-        "0.1",
-        "--seeds",
-        "1",
-        "--seed",
-        "3",
-        "--grounds",
-        "1e6",
-        "--quiet",
-        "--json",
-        str(out),
-        "--plot",
-        str(png),
-    ]
-    assert main(argv) == 0
-    doc = _json(out)
+    argv = ["noise", "--sigmas", "0.1", "--seeds", "1", "--seed", "3", "--grounds", "1e6"]
+    doc, png = _run_with_plot(tmp_path, *argv)
     assert doc["params"]["seeds"] == [3] and doc["params"]["grounds"] == [1e6]
     assert doc["rows"][0]["ground_friction"] == 1e6 and doc["metrics"]["runs"] == 1
     assert _is_figure(png)
@@ -167,10 +146,8 @@ def test_noise_plot_and_params(tmp_path):
 def test_robustness_plot_and_ratio(tmp_path, capsys):
     """robustness --plot writes Figs 9-11; a case that starts on the gait (model
     mismatch) has no error ratio, printed as such, not as 0.000."""
-    out, png = tmp_path / "rob.json", tmp_path / "rob.png"
-    assert main(["robustness", "--quiet", "--json", str(out), "--plot", str(png)]) == 0
+    doc, png = _run_with_plot(tmp_path, "robustness")
     text = capsys.readouterr().out
-    doc = _json(out)
     mismatch = [r for r in doc["rows"] if r["case"].startswith(("D", "B"))]
     assert len(mismatch) == 4 and all(r["error_ratio"] is None for r in mismatch)
     assert "0.000 |" not in text and "- (no initial error)" in text
