@@ -72,20 +72,7 @@ def add_track_options(
     (torque noise and its seed), ``slack``, ``ground`` (the plant's friction): False for
     a command that sets them itself (it then has no such option to be ignored)."""
     if single:
-        p.add_argument("--height", type=finite_float, default=0.05, help="stair rise [m]")
-        p.add_argument("--direction", choices=("up", "down"), default="up")
-        p.add_argument(
-            "--start-from",
-            type=finite_float,
-            default=None,
-            help="start from the first state of the gait of this rise [m]",
-        )
-        p.add_argument(
-            "--recover",
-            action="store_true",
-            help="with --start-from: track the transition step from that gait onto this "
-            "one (Q weights 100 on positions, 30 on rates)",
-        )
+        _add_stair_options(p)
     if horizon:  # Table III sets the horizon itself
         p.add_argument("--N", type=positive_int, default=10, help="horizon (study: 10)")
     add_solver_options(p)
@@ -120,6 +107,24 @@ def add_track_options(
     )
     add_contact_option(p)
     add_output_options(p)
+
+
+def _add_stair_options(p: argparse.ArgumentParser) -> None:
+    """The stair of a single step and where its walker starts."""
+    p.add_argument("--height", type=finite_float, default=0.05, help="stair rise [m]")
+    p.add_argument("--direction", choices=("up", "down"), default="up")
+    p.add_argument(
+        "--start-from",
+        type=finite_float,
+        default=None,
+        help="start from the first state of the gait of this rise [m]",
+    )
+    p.add_argument(
+        "--recover",
+        action="store_true",
+        help="with --start-from: track the transition step from that gait onto this "
+        "one (Q weights 100 on positions, 30 on rates)",
+    )
 
 
 def add_ground_option(p: argparse.ArgumentParser) -> None:

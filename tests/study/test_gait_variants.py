@@ -14,12 +14,12 @@ from fivelink.gaits.library import GaitLibrary, default_library
 from fivelink.robot.model import default_walker
 from fivelink.study.gait_variants import (
     LOW_TORQUE_BOUND,
+    LOW_TORQUE_DIR,
     SwingBoundOptions,
     SwingBoundProblem,
     swing_height,
     variant_options,
 )
-from fivelink.study.reproduce import LOW_TORQUE_DIR
 from fivelink.world.staircase import STEP_LENGTH
 
 IPOPT_TOL = 1e-6  # relative: the bound holds to IPOPT's tolerance (1e-10) with room

@@ -35,8 +35,7 @@ def io(ctx: Context) -> Section:
     cases += [("sweep", f) for f in ctx.plan.io_sweep]
     table = []
     for kind, value in cases:
-        what = f"I/O comparison, {kind} {value:g}"
-        comps = _compare(ctx, sec, table, kind, value, f"{kind} {value:g}", ctx.library, what)
+        comps = _compare(ctx, sec, table, kind, value, f"{kind} {value:g}", ctx.library)
         if kind == "fraction" and value in ctx.plan.io_fractions[:2]:
             _fraction_figure(ctx, sec, value, comps)
     sec.blocks.insert(1, md_table(HEAD, table))
@@ -52,7 +51,6 @@ def _compare(
     value: float,
     case: str,
     library: GaitLibrary,
-    what: str,
 ) -> dict[str, IOComparison]:
     """Both controllers on the 0.05 m up gait of ``library`` in every setup, the torques
     saturated at ``value`` (``kind`` "limit": [N m]; else a fraction of the gait's peak):
@@ -60,7 +58,7 @@ def _compare(
     kw = {"torque_limit": value} if kind == "limit" else {"fraction": value}
     comps = {}
     for setup in ctx.setups:
-        ctx.log(f"{what}, {setup.name} setup")
+        ctx.log(f"I/O comparison, {case}, {setup.name} setup")
         comp = compare_io(
             height=0.05,
             direction="up",
@@ -205,9 +203,8 @@ def io_low_torque(ctx: Context) -> Section | None:
     )
     table, comps_by_limit = [], {}
     for u in STUDY_LIMITS:
-        what = f"I/O comparison on the lower-torque gait, ±{u:g} N m"
         case = f"low-torque gait, {u:g} N m"
-        comps_by_limit[u] = _compare(ctx, sec, table, "limit", u, case, lib, what)
+        comps_by_limit[u] = _compare(ctx, sec, table, "limit", u, case, lib)
     sec.table(HEAD, table)
     sec.add(_low_torque_words(sec.rows))
     for u, comps in comps_by_limit.items():

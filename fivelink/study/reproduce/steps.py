@@ -47,15 +47,22 @@ def _study_cells(figures: tuple, swing: str, blanks: int) -> list[str]:
     return [num(figures[0]), "-", num(figures[1]), "-", swing] + ["-"] * blanks
 
 
-def _trend_line(head: str, xs, study: list, ours: dict[str, list], spec: str = ".3g") -> str:
-    """One bullet: the study's trend of a figure with xs, then each setup's and whether
-    it agrees."""
+def _trend_line(figure: str, against: str, xs, study: list, ours: dict, spec: str = ".3g") -> str:
+    """One bullet: the trend of ``figure`` against ``against`` (xs) in the study, then in
+    each setup of ``ours`` ({setup: values}) and whether it agrees."""
     parts = [
         f"{name} setup {trend_words(xs, vals, spec)} "
         f"({'agrees' if trend(xs, vals) == trend(xs, study) else 'differs'})"
         for name, vals in ours.items()
     ]
-    return f"- **{head}: the study {trend_words(xs, study, spec)}; " + "; ".join(parts) + "."
+    head = f"- **{figure}** with {against}: the study {trend_words(xs, study, spec)}; "
+    return head + "; ".join(parts) + "."
+
+
+def _study_miss(key: tuple) -> float:
+    """How far the study's swing foot ends from the stair of ``key`` (height, direction)."""
+    h, d = key
+    return abs(STUDY_TABLE_II[key][2] - (h if d == "up" else -h))
 
 
 def table2(ctx: Context) -> Section:
@@ -72,8 +79,7 @@ def table2(ctx: Context) -> Section:
     table = []
     for i, (h, d) in enumerate(ctx.plan.table2):
         s = STUDY_TABLE_II[(h, d)]
-        miss = abs(s[2] - (h if d == "up" else -h))
-        swing = f"{s[2]:+.4f} (misses by {mm(miss, '.1f')} mm)"
+        swing = f"{s[2]:+.4f} (misses by {mm(_study_miss((h, d)), '.1f')} mm)"
         table.append([f"{h:g}", d, "**the study**", *_study_cells(s, swing, 3)])
         for name, rows in by_setup.items():
             table.append([f"{h:g}", d, name, *_step_cells(rows[i])])
@@ -82,12 +88,6 @@ def table2(ctx: Context) -> Section:
         sec.rows += rows
     sec.add("\n".join(_table2_words(ctx.plan.table2, by_setup)))
     return sec
-
-
-def _study_miss(key: tuple) -> float:
-    """How far the study's swing foot ends from the stair of ``key`` (height, direction)."""
-    h, d = key
-    return abs(STUDY_TABLE_II[key][2] - (h if d == "up" else -h))
 
 
 def _table2_words(plan: tuple, by_setup: dict) -> list[str]:
@@ -134,8 +134,9 @@ def _table2_trends(plan: tuple, by_setup: dict) -> list[str]:
                 name: [r[key] for r in rows if r["direction"] == d]
                 for name, rows in by_setup.items()
             }
-            head = f"Trend, {metric} error going {d}** with the stair height"
-            lines.append(_trend_line(head, hs, [STUDY_TABLE_II[k][idx] for k in keys], ours))
+            study = [STUDY_TABLE_II[k][idx] for k in keys]
+            figure = f"Trend, {metric} error going {d}"
+            lines.append(_trend_line(figure, "the stair height", hs, study, ours))
     return lines
 
 
@@ -175,7 +176,8 @@ def table3(ctx: Context) -> Section:
     sec.table(["N", "setup", *STEP_HEAD[:6], "solve ms (med)", *STEP_HEAD[6:]], table)
     lines = [
         _trend_line(
-            f"{label}** with N",
+            label,
+            "N",
             ns,
             [STUDY_TABLE_III[n][idx] for n in ns],
             {name: [r[key] for r in rows] for name, rows in by_setup.items()},
