@@ -1,7 +1,7 @@
 """CasADi -> C: generate, compile, cache by content hash, load; benchmark machinery."""
 
 from .compile import CompiledFunction, cache_dir, compile_solver, find_compiler, generate_source
-from .errors import CodegenError, CompilerNotFound
+from .errors import CacheWarning, CodegenError, CompilerNotFound
 
 __all__ = [
     "compile_solver",
@@ -11,4 +11,5 @@ __all__ = [
     "find_compiler",
     "CodegenError",
     "CompilerNotFound",
+    "CacheWarning",
 ]

@@ -5,9 +5,10 @@ cheap enough to compute again: compiled controllers (one folder ``<name>-<hash>`
 its library and its recorded hash), the benchmark's C harness, and the steps computed
 on demand (``gaits/``, ``transitions/``, ``reveals/``, one ``.npz`` each). Entries are
 named by the hash of what they were made from, so removing any of them costs only the
-time to make it again. Left behind by killed processes: ``.build-*`` and ``.gen-*``
-folders of compiles and ``.*.tmp*`` files of atomic writes; they are removed once they
-are older than :data:`STALE_AFTER_S` (younger ones may belong to a run in progress).
+time to make it again. Left behind by killed processes: ``.build-*``, ``.gen-*``,
+``.trash-*`` and ``.harness-*`` folders of compiles and ``.*.tmp*`` files of atomic
+writes; they are removed once they are older than :data:`STALE_AFTER_S` (younger ones
+may belong to a run in progress).
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ LIMIT_ENV = "FIVELINK_CACHE_LIMIT"
 STALE_AFTER_S = 3600.0
 """[s] age past which a temporary file or folder is a killed process's leftover"""
 STEP_KINDS = ("gaits", "transitions", "reveals")
-TEMPORARY_PREFIXES = (".build-", ".gen-")
+TEMPORARY_PREFIXES = (".build-", ".gen-", ".trash-", ".harness-")
 UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 
 
