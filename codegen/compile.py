@@ -242,6 +242,21 @@ def _sha256_file(path: Path) -> str:
     return h.hexdigest()
 
 
+def digest_fault(path: Path, recorded: str, where: str) -> str | None:
+    """Why the file at ``path`` is not the one whose SHA-256 was ``recorded`` (None when
+    it is); ``where`` says where the digest was recorded."""
+    try:
+        actual = _sha256_file(path)
+    except OSError as err:
+        return f"cannot be read ({err.strerror})"
+    if actual != recorded:
+        return (
+            f"does not match the SHA-256 recorded {where} ({path.stat().st_size} bytes; "
+            f"truncated or changed)"
+        )
+    return None
+
+
 def _entry_fault(entry: Path) -> str | None:
     """What is wrong with a cache entry (None when its library exists and matches the
     SHA-256 recorded in its meta.json)."""
@@ -258,16 +273,8 @@ def _entry_fault(entry: Path) -> str | None:
         return "has a damaged meta.json (no recorded SHA-256 of its library)"
     if not lib.is_file():
         return "has no lib.so"
-    try:
-        actual = _sha256_file(lib)
-    except OSError as err:
-        return f"has a lib.so that cannot be read ({err.strerror})"
-    if actual != recorded:
-        return (
-            f"has a lib.so ({lib.stat().st_size} bytes) that does not match the SHA-256 "
-            f"recorded at build time (truncated or changed)"
-        )
-    return None
+    fault = digest_fault(lib, recorded, "at build time")
+    return None if fault is None else f"has a lib.so that {fault}"
 
 
 def _discard(entry: Path) -> None:

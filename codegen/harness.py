@@ -38,6 +38,7 @@ from .compile import (
     _discard,
     _sha256_file,
     cache_dir,
+    digest_fault,
     find_compiler,
     remove_stale,
 )
@@ -168,16 +169,7 @@ def _harness_fault(exe: Path, recorded: str) -> str | None:
         return "is not a regular file"
     if not info.st_mode & stat.S_IXUSR:
         return "is not executable"
-    try:
-        actual = _sha256_file(exe)
-    except OSError as err:
-        return f"cannot be read ({err.strerror})"
-    if actual != recorded:
-        return (
-            f"({info.st_size} bytes) does not match the SHA-256 recorded in its name at "
-            f"build time (truncated or replaced)"
-        )
-    return None
+    return digest_fault(exe, recorded, "in its name at build time")
 
 
 def _build_harness(cc: str, root: Path, prefix: str) -> Path:

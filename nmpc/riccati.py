@@ -67,15 +67,21 @@ def _symmetric(M: ca.SX) -> ca.SX:
     return out
 
 
-def backward_stage(nx: int, nu: int, A_sp=None, B_sp=None) -> ca.Function:
-    """One backward Riccati step: (P_{k+1}, p_{k+1}, A_k, B_k, b_k, Hx_k, gx_k, Hu_k, gu_k)
-    -> (P_k, p_k, K_k, kff_k), with du_k = K_k dx_k + kff_k. A_sp, B_sp: the sparsity of
-    A_k and B_k (dense if None; the structural zeros of a stage Jacobian cost nothing)."""
+def _stage_symbols(nx: int, nu: int, A_sp, B_sp) -> tuple[ca.SX, ...]:
+    """P_{k+1}, p_{k+1} (the cost-to-go) and A_k, B_k, b_k (the linearized dynamics)."""
     P = ca.SX.sym("P", nx, nx)
     p = ca.SX.sym("p", nx)
     A = ca.SX.sym("A", ca.Sparsity.dense(nx, nx) if A_sp is None else A_sp)
     B = ca.SX.sym("B", ca.Sparsity.dense(nx, nu) if B_sp is None else B_sp)
     b = ca.SX.sym("b", nx)
+    return P, p, A, B, b
+
+
+def backward_stage(nx: int, nu: int, A_sp=None, B_sp=None) -> ca.Function:
+    """One backward Riccati step: (P_{k+1}, p_{k+1}, A_k, B_k, b_k, Hx_k, gx_k, Hu_k, gu_k)
+    -> (P_k, p_k, K_k, kff_k), with du_k = K_k dx_k + kff_k. A_sp, B_sp: the sparsity of
+    A_k and B_k (dense if None; the structural zeros of a stage Jacobian cost nothing)."""
+    P, p, A, B, b = _stage_symbols(nx, nu, A_sp, B_sp)
     Hx = ca.SX.sym("Hx", nx, nx)
     gx = ca.SX.sym("gx", nx)
     Hu = ca.SX.sym("Hu", nu, nu)
@@ -106,11 +112,7 @@ def forward_stage(nx: int, nu: int, A_sp=None, B_sp=None) -> ca.Function:
     dx = ca.SX.sym("dx", nx)
     K = ca.SX.sym("K", nu, nx)
     kff = ca.SX.sym("kff", nu)
-    A = ca.SX.sym("A", ca.Sparsity.dense(nx, nx) if A_sp is None else A_sp)
-    B = ca.SX.sym("B", ca.Sparsity.dense(nx, nu) if B_sp is None else B_sp)
-    b = ca.SX.sym("b", nx)
-    P = ca.SX.sym("P", nx, nx)
-    p = ca.SX.sym("p", nx)
+    P, p, A, B, b = _stage_symbols(nx, nu, A_sp, B_sp)
     du = ca.mtimes(K, dx) + kff
     dx_next = ca.mtimes(A, dx) + ca.mtimes(B, du) + b
     lam = -(ca.mtimes(_symmetric(P), dx_next) + p)

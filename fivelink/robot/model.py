@@ -96,16 +96,24 @@ class _Robot:
         self.pin_model, self._xml = load_urdf(self.urdf_path)
         self._map_coordinates()
 
+    def _require(self, wanted, present, lacks: str, needs: str) -> None:
+        """A ModelError naming what of ``wanted`` the URDF lacks (``lacks`` formats
+        {missing}) and what is needed, unless all of it is ``present``."""
+        missing = [name for name in wanted if name not in present]
+        if missing:
+            lacking = lacks.format(missing=", ".join(map(repr, missing)))
+            raise ModelError(f"'{self.urdf_path}' has {lacking}; {needs}")
+
     def _map_coordinates(self) -> None:
         model = self.pin_model
         names = list(model.names)[1:]
-        missing = [c for c in self.coordinates if c not in names]
-        if missing:
-            raise ModelError(
-                f"'{self.urdf_path}' has no joint(s) {', '.join(map(repr, missing))}; "
-                f"{type(self).__name__} needs the joints {', '.join(self.coordinates)}; "
-                f"the URDF has {', '.join(names)}"
-            )
+        self._require(
+            self.coordinates,
+            names,
+            "no joint(s) {missing}",
+            f"{type(self).__name__} needs the joints {', '.join(self.coordinates)}; "
+            f"the URDF has {', '.join(names)}",
+        )
         if model.nq != model.nv or model.nv != len(self.coordinates):
             raise ModelError(
                 f"'{self.urdf_path}' gives nq = {model.nq}, nv = {model.nv}; "
@@ -226,13 +234,13 @@ class Walker(_Robot):
     # ---------------------------------------------------------------- construction
     def _setup_actuation(self) -> None:
         trans = transmissions(self._xml)
-        missing = [j for j in self.actuated if j not in trans]
-        if missing:
-            raise ModelError(
-                f"'{self.urdf_path}' has no <transmission> for {', '.join(missing)}; "
-                f"each actuated joint ({', '.join(self.actuated)}) needs one with "
-                f"<mechanicalReduction> (and optionally <rotorInertia> [kg m^2])"
-            )
+        self._require(
+            self.actuated,
+            trans,
+            "no <transmission> for {missing}",
+            f"each actuated joint ({', '.join(self.actuated)}) needs one with "
+            f"<mechanicalReduction> (and optionally <rotorInertia> [kg m^2])",
+        )
         self.gear_ratio = np.array([trans[j][0] for j in self.actuated])
         self.rotor_inertia = np.array([trans[j][1] for j in self.actuated])  # [kg m^2]
         # Reflected rotor inertia: a rotor turning n times faster than the joint adds
