@@ -6,8 +6,9 @@ cannot say how many iterations it took or why it stopped. ``instrument`` adds to
 generated source a small record of the last solve, filled where the solver finishes
 (IPOPT: an intermediate callback counts iterations and keeps the last residuals,
 and the function evaluations in its callbacks are timed;
-FATROP: its own statistics; sqpmethod: the exit branch of its main loop), and one
-exported function ``<name>_solver_stats(double* out)`` that copies it out.
+FATROP: its own statistics; sqpmethod: the exit branch of its main loop; a QP of
+HPIPM inside a function: its status and iterations after each call, and the calls and
+iterations counted since the library was loaded), and one exported function ``<name>_solver_stats(double* out)`` that copies it out.
 :class:`StatsReader` reads and decodes it. Source that does not have the expected shape is left
 unchanged (then there are no statistics, and nothing else changes).
 """
@@ -113,6 +114,12 @@ _SQP_HELPERS = (
     + "}\n"
 )
 
+_HPIPM_CALL = "  casadi_hpipm_solve(&d, arg, res, iw, w);\n"
+_HPIPM_RECORD = (
+    "  fl_stats[0] = 4; fl_stats[1] = d.iter_count; fl_stats[2] = d.return_status;\n"
+    "  fl_stats[3] = d.return_status == 0; fl_stats[4] += 1; fl_stats[5] += d.iter_count;\n"
+)
+
 
 def _export(name: str) -> str:
     return (
@@ -207,14 +214,25 @@ def _sqp(source: str) -> str | None:
     return out[: first.start()] + _SQP_HELPERS + out[first.start() :]
 
 
+def _hpipm(source: str) -> str | None:
+    """The record after every HPIPM call (before the failure check that returns)."""
+    first = re.search(r"^static int casadi_f\d+\(", source, re.MULTILINE)
+    if first is None:
+        return None
+    out = source.replace(_HPIPM_CALL, _HPIPM_CALL + _HPIPM_RECORD)
+    return out[: first.start()] + _RECORD + out[first.start() :]
+
+
 def instrument(source: str, name: str) -> tuple[str, str | None]:
     """(source with the statistics record and ``<name>_solver_stats``, solver kind),
     or (source unchanged, None) when it holds no solver this knows."""
-    for kind, patch in (("ipopt", _ipopt), ("fatrop", _fatrop), ("sqpmethod", _sqp)):
+    patches = (("ipopt", _ipopt), ("fatrop", _fatrop), ("sqpmethod", _sqp), ("hpipm", _hpipm))
+    for kind, patch in patches:
         marker = {
             "ipopt": "casadi_ipopt_solve(",
             "fatrop": "casadi_fatrop_solve(",
             "sqpmethod": "casadi_sqpmethod_data",
+            "hpipm": _HPIPM_CALL,
         }[kind]
         if marker in source:
             out = patch(source)
@@ -234,7 +252,9 @@ class StatsReader:
     solve and ``eval_time`` [s] of the function evaluations in it (``eval_<name>_time``
     per callback: f, g, grad_f, jac_g, hess_l); FATROP its own timings [s]
     (``time_total``, ``compute_sd_time`` (the search direction: its Riccati linear
-    algebra), ``eval_hess_time``, ...).
+    algebra), ``eval_hess_time``, ...); HPIPM (a QP inside a function, called or not
+    on each evaluation) the last call's and ``calls``, ``total_iterations`` since the
+    library was loaded.
     """
 
     def __init__(self, library: Path, name: str):
@@ -249,7 +269,7 @@ class StatsReader:
 
 def decode(v: list) -> dict | None:
     """The statistics dict of a raw record (see :class:`StatsReader`)."""
-    kind = {1: "ipopt", 2: "fatrop", 3: "sqpmethod"}.get(int(v[0]))
+    kind = {1: "ipopt", 2: "fatrop", 3: "sqpmethod", 4: "hpipm"}.get(int(v[0]))
     if kind is None:
         return None  # no solve yet
     out = {"solver": kind, "iterations": int(v[1]), "success": bool(v[3])}
@@ -258,6 +278,8 @@ def decode(v: list) -> dict | None:
         out.update(inf_pr=v[4], inf_du=v[5], mu=v[6], time_total=v[7])
         out.update({f"eval_{name}_time": v[8 + i] for i, name in enumerate(_IPOPT_CALLBACKS)})
         out["eval_time"] = float(sum(v[8 : 8 + len(_IPOPT_CALLBACKS)]))
+    elif kind == "hpipm":  # the last call's figures, and the counts since loading
+        out.update(return_status=int(v[2]), calls=int(v[4]), total_iterations=int(v[5]))
     elif kind == "fatrop":
         out["return_status"] = int(v[2])
         out.update({f: v[4 + i] for i, f in enumerate(_FATROP_TIMES)})

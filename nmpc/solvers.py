@@ -53,6 +53,14 @@ __all__ = ["BACKENDS", "RawSolution", "make_backend"]
 
 BACKENDS = ("ipopt", "fatrop", "sqp", "rti")
 FEAS_TOL = 1e-6  # largest constraint violation accepted as "solved" where no status exists
+HPIPM_STATUS = {
+    0: "SUCCESS",
+    1: "MAX_ITER",
+    2: "MIN_STEP",
+    3: "NAN_SOL",
+    4: "INCONS_EQ",
+}
+"""HPIPM's return codes (enum hpipm_status)"""
 LQ_TOL = 1e-9  # largest amount the LQ step may leave a QP row or bound by (see rti)
 
 
@@ -512,23 +520,38 @@ class _GaussNewtonRTI(_Backend):
         return ca.Function("path_step", [Cs, Ds, dx, du], [ca.mtimes(Cs, dx) + ca.mtimes(Ds, du)])
 
     def _qp_status(self, w, data: ProblemData) -> str:
-        """Why the QP failed, from the same step in process (a generated call returns
-        only a flag): HPIPM's status and iteration count, where it reports them."""
+        """Why the QP failed (a generated call returns only a flag): HPIPM's status and
+        iteration count from the library's record of the call, or, in a library without
+        it, the same step's error in process."""
         if not self.generated:
             return ""
+        record = self._qp_record()
+        if record is not None:
+            status = HPIPM_STATUS.get(record["return_status"], record["return_status"])
+            return f"; the QP (HPIPM): status {status}, {record['iterations']} iterations"
         try:
             self.step_fun(w, data.p, data.lbx, data.ubx, data.lbg, data.ubg)
-            stats = self.qp.stats()
         except RuntimeError as err:
             return f"; in process: {_reason(str(err))}"
-        status = stats.get("return_status", "unknown")
-        iters = stats.get("iter_count", "?")
-        return f"; the QP (HPIPM) in process: status {status}, {iters} iterations"
+        return ""
+
+    def _qp_record(self) -> dict | None:
+        """The generated library's record of its last HPIPM call (None in process: a
+        QP inside a function keeps no statistics CasADi can return)."""
+        if not self.generated:
+            return None
+        stats = self.compile_info[0].solver_stats()
+        return stats if stats and stats["solver"] == "hpipm" else None
+
+    def _qp_iterations(self) -> int:
+        """HPIPM's iterations in the call just made, which called it (-1: unknown)."""
+        record = self._qp_record()
+        return -1 if record is None else record["iterations"]
 
     def solve(self, data: ProblemData) -> RawSolution:
         w = data.w0
         bounds = (data.lbx, data.ubx, data.lbg, data.ubg)
-        done, ok, qp_solves = 0, True, 0
+        done, ok, qp_solves, qp_iterations = 0, True, 0, 0
         while done < self.iterations:
             done += 1
             # views of the call's output buffers: copied below before the next call
@@ -539,6 +562,9 @@ class _GaussNewtonRTI(_Backend):
             w = out[0].copy()
             viol, step, qp_used = float(out[3][0]), float(out[4][0]), out[6][0] > 0.5
             qp_solves += int(qp_used)
+            if qp_used:  # None once one call's count is unknown
+                n = self._qp_iterations()
+                qp_iterations = None if n < 0 or qp_iterations is None else qp_iterations + n
             ok = bool(np.isfinite(viol) and viol <= FEAS_TOL and np.all(np.isfinite(w)))
             if not ok or step <= self.step_tol * max(1.0, float(np.max(np.abs(w)))):
                 break
@@ -550,7 +576,7 @@ class _GaussNewtonRTI(_Backend):
             success=ok,
             iterations=done,
             violation=float(out[5][0]),
-            info={"qp_solves": qp_solves},
+            info={"qp_solves": qp_solves, "qp_iterations": qp_iterations},
         )
 
 

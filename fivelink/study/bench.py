@@ -64,6 +64,8 @@ SOLVE_KEYS = [
     "c_harness_us_median",
     "iters_median",
     "hpipm_share",
+    "hpipm_iters_median",
+    "hpipm_iters_median_used",
     "eval_ms_median",
     "solver_ms_median",
     "linear_algebra_ms_median",
@@ -177,9 +179,24 @@ def _walker_row(N: int, name: str, generated: bool, default: bool = False) -> di
         "wall_s": time.perf_counter() - t0,
     }
     row["hpipm_share"] = _hpipm_share(result.sim.results)
+    row.update(_hpipm_iterations(result.sim.results))
     k_mid = result.u_ref.shape[1] // 2
     row["c_harness_us_median"] = _harness_us(ctl, result.sim.x, k_mid)
     return row
+
+
+def _hpipm_iterations(results) -> dict:
+    """HPIPM's iterations per step, median over every step (0 where the LQ step did)
+    and over the steps that called it; None for the other back ends or when a
+    library does not record them."""
+    its = [r.info.get("qp_iterations") for r in results if r.info and "qp_solves" in r.info]
+    if not its or any(n is None for n in its):
+        return {"hpipm_iters_median": None, "hpipm_iters_median_used": None}
+    used = [n for n in its if n > 0]
+    return {
+        "hpipm_iters_median": float(np.median(its)),
+        "hpipm_iters_median_used": float(np.median(used)) if used else None,
+    }
 
 
 def _hpipm_share(results) -> float | None:
@@ -213,6 +230,7 @@ def _cartpole_row(name: str, generated: bool, steps: int) -> dict:
         "wall_s": time.perf_counter() - t0,
     }
     row["hpipm_share"] = _hpipm_share(sim.results)
+    row.update(_hpipm_iterations(sim.results))
     row["c_harness_us_median"] = _harness_us(ctl, sim.x, min(200, steps - 1))
     return row
 

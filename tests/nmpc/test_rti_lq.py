@@ -141,3 +141,20 @@ def test_fastcall_failure_names_the_input_with_a_nan():
         call(np.array([0.0, np.nan, np.nan]), np.array([np.inf, 1.0]))
     with pytest.raises(RuntimeError, match="no input holds a NaN"):
         call(np.ones(3), np.array([np.inf, -np.inf]))
+
+
+def test_hpipm_iterations_are_counted_where_it_runs(tmp_path, monkeypatch):
+    """Generated: a step whose LQ step keeps every bound calls no QP (0 HPIPM
+    iterations); a step that breaks the torque bound counts HPIPM's own iterations from
+    the library's record of the call, several (>= 2: an interior point from a cold
+    start) and at most its cap; in process the count is unknown (None: a QP inside a
+    function keeps no statistics)."""
+    monkeypatch.setenv("CASADI_CODEGEN_CACHE", str(tmp_path))
+    inside = pendulum_regulator("rti", codegen=True).step(np.array([0.3, 0.0]), 0)
+    active_ctl = pendulum_regulator("rti", codegen=True)
+    assert active_ctl.backend.generated
+    active = active_ctl.step(np.array([1.0, 0.0]), 0)
+    assert inside.info == {"qp_solves": 0, "qp_iterations": 0}
+    assert active.info["qp_solves"] == 1 and 2 <= active.info["qp_iterations"] <= 100
+    in_process = pendulum_regulator("rti").step(np.array([1.0, 0.0]), 0)
+    assert in_process.success and in_process.info["qp_iterations"] is None
