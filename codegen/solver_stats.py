@@ -8,9 +8,10 @@ generated source a small record of the last solve, filled where the solver finis
 and the function evaluations in its callbacks are timed;
 FATROP: its own statistics; sqpmethod: the exit branch of its main loop; a QP of
 HPIPM inside a function: its status and iterations after each call, and the calls and
-iterations counted since the library was loaded), and one exported function ``<name>_solver_stats(double* out)`` that copies it out.
-:class:`StatsReader` reads and decodes it. Source that does not have the expected shape is left
-unchanged (then there are no statistics, and nothing else changes).
+iterations counted since the library was loaded), and one exported function
+``<name>_solver_stats(double* out)`` that copies it out. :class:`StatsReader` reads and
+decodes it. Source that does not have the expected shape is left unchanged (then there
+are no statistics, and nothing else changes).
 """
 
 from __future__ import annotations
