@@ -6,8 +6,8 @@ import argparse
 from contextlib import contextmanager, nullcontext
 
 from ..fileio import write_result
-from .common import finite_float
 from .campaign import add_engine_options
+from .common import finite_float
 
 __all__ = ["register"]
 
