@@ -182,8 +182,9 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--model-error-gain",
         type=finite_float,
-        default=0.0,
-        help="per-sample gain of the controller's model-error estimate (offset-free NMPC; 0: off)",
+        default=None,
+        help="per-sample gain of the controller's model-error estimate (offset-free NMPC; "
+        "0: off; default 0.2 with re-planning, else off)",
     )
     p.add_argument("--seed", type=nonnegative_int, default=0)
     p.add_argument(

@@ -28,6 +28,11 @@ MAX_STEPS = 1000
 """most steps of one climb (the work, the run's arrays and its table grow with them)"""
 MAX_SAMPLES_PAST = 10_000
 """most samples a step may run past its reference's end"""
+REPLAN_MODEL_ERROR_GAIN = 0.2
+"""per-sample gain of the model-error estimate of a re-planning climb: the plans start
+from the walker's own state and land on the planned point, so the estimate's small
+drift of the landing point is corrected at every step, and the persistent error of a
+plant heavier or lighter than the model is predicted (docs/robustness_analysis.md)"""
 
 
 @dataclass(frozen=True)
@@ -77,8 +82,9 @@ class ClimbConfig:
     """samples past a reference's end (0.5 s) before the run ends with "no touchdown\""""
     replan: bool | None = None
     """plan each step from the walker's own state after the impact; None: with a preview"""
-    model_error_gain: float = 0.0
-    """per-sample gain of the offset-free model-error estimate; 0: off"""
+    model_error_gain: float | None = None
+    """per-sample gain of the offset-free model-error estimate; 0: off; None:
+    REPLAN_MODEL_ERROR_GAIN with re-planning, else off"""
     planning: str = "offline"
     """"realtime": plans take effect after their deadline and the plant never waits;
     "offline": the plant is held while a plan runs (the plan is in effect at once)"""
@@ -99,7 +105,7 @@ class ClimbConfig:
         self._check_plant()
         if self.preview_s is not None:
             positive(self.preview_s, "preview", "s", ConfigError)
-        if not 0 <= number(self.model_error_gain) <= 1:
+        if self.model_error_gain is not None and not 0 <= number(self.model_error_gain) <= 1:
             raise ConfigError(
                 f"model error gain is {self.model_error_gain!r}; it must be a number in [0, 1]"
             )
@@ -155,6 +161,13 @@ class ClimbConfig:
         if self.candidate_spacing is None:
             return DEFAULT_CANDIDATE_SPACING if self.realtime else 0.0
         return float(self.candidate_spacing)
+
+    @property
+    def error_gain(self) -> float:
+        """The model-error estimate's gain in effect (0: off)."""
+        if self.model_error_gain is None:
+            return REPLAN_MODEL_ERROR_GAIN if self.replans else 0.0
+        return float(self.model_error_gain)
 
     @property
     def replans(self) -> bool:

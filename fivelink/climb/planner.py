@@ -223,6 +223,13 @@ class StepPlanner:
         gait = self.first_gait if start_from is None else self._gait(start_from)
         return gait.x[:, 0].copy()
 
+    def first_start(self) -> tuple[np.ndarray, float] | None:
+        """(state, shift 0) the first step is planned from with re-planning: the
+        walker's first state, so that the first step too keeps the plan margins (the
+        library's down gaits unload the stance toe to their 20 N minimum before the
+        touchdown; a plant that lands a little late slips there); None without."""
+        return (self.start_state(), 0.0) if self.config.replans else None
+
     # ------------------------------------------------------------ steps
     def plan_step(self, step: int, start=None, solve: bool = True) -> StepPlan:
         """The plan of step `step` from `start` ((state, shift), stance frame; None: the
@@ -360,6 +367,21 @@ class StepPlanner:
         opts = self._options
         node = reveal_node(self.config.preview_s, opts)
         return int(round(node * opts.duration / (opts.nodes - 1) / self.config.dt))
+
+    def walked_node_s(self, k_ref: int) -> float | None:
+        """[s] the node a reveal planned from the walker's own state is planned at when
+        the walker lags its reference by more than a node: the last node at or before
+        its phase k_ref (reference sample), so that the walked past the plan keeps and
+        the state it starts from agree (planned at the preview's node, a walker 0.2 s
+        late had 0.2 s less to land than it had, its phase stuck at the node while it
+        caught up, and it came down short of the riser); None on schedule (the
+        preview's node)."""
+        dt, opts = self.config.dt, self._options
+        h = opts.duration / (opts.nodes - 1)
+        node = int(np.floor(k_ref * dt / h + 1e-9))
+        if node >= reveal_node(self.config.preview_s, opts):
+            return None
+        return max(node, 1) * h
 
     def first_node_after(self, k: int) -> tuple[float, int] | None:
         """(time [s], reference sample) of the first collocation node at or after

@@ -80,7 +80,7 @@ class _Climb:
         self.plant = HybridPlant.perturbed(walker, self.stairs, config, limits.U_MAX)
         self.ctl = _controller(config, walker, self.planner)
         self.schedule = PlanSchedule(self.planner, self.clock, self.ctl, self.plant)
-        self.model_error = ModelErrorEstimate(self.ctl, config.model_error_gain)
+        self.model_error = ModelErrorEstimate(self.ctl, config.error_gain)
         self.xs = [self.planner.start_state()]
         self.us: list[np.ndarray] = []
         self.rows: list[dict] = []
@@ -95,7 +95,7 @@ class _Climb:
         self.k_refs: list[int] = []  # reference sample tracked at each sample of the step
 
     def run(self, progress: bool) -> None:
-        self._new_step(self.planner.begin(0, self.plant.stance_toe, None))
+        self._new_step(self.planner.begin(0, self.plant.stance_toe, self.planner.first_start()))
         fails_in_row = 0
         while self.failure is None:
             x = self.xs[-1]

@@ -151,8 +151,9 @@ class PlanSchedule:
         rise, cfg = self.config.rises[step], self.config
         if not cfg.realtime:
             measured = _stance(x, plant) if cfg.replans else None
+            at_s = None if measured is None else self.planner.walked_node_s(k_ref)
             pending = self._request(
-                "reveal", step, plant.time, 0.0, ref=ref, rise=rise, start=measured
+                "reveal", step, plant.time, 0.0, ref=ref, rise=rise, start=measured, at_s=at_s
             )
             pending.payload.update(k=k, restart_phase=measured is not None)
             return pending

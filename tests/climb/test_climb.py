@@ -106,6 +106,38 @@ def test_preview_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch, se
     _check_climb(climb(config), friction=PLANT_FRICTION)
 
 
+def test_replanning_plans_the_first_step_and_estimates_the_model_error():
+    """With a preview each step is planned from the walker's own state, the first one
+    from its first state (so it keeps the plan margins too), and the model-error
+    estimate is on (gain 0.2); without one neither, unless asked."""
+    from fivelink.climb.config import REPLAN_MODEL_ERROR_GAIN
+    from fivelink.climb.planner import StepPlanner
+    from fivelink.gaits.library import default_library
+
+    rises = (-0.15, 0.05)
+    planner = StepPlanner(ClimbConfig(rises=rises, preview_s=0.3), default_library())
+    state, shift = planner.first_start()
+    np.testing.assert_array_equal(state, planner.start_state())
+    assert shift == 0.0
+    assert StepPlanner(ClimbConfig(rises=rises), default_library()).first_start() is None
+    assert ClimbConfig(rises=rises, preview_s=0.3).error_gain == REPLAN_MODEL_ERROR_GAIN
+    assert ClimbConfig(rises=rises).error_gain == 0.0
+    assert ClimbConfig(rises=rises, preview_s=0.3, model_error_gain=0.0).error_gain == 0.0
+    assert ClimbConfig(rises=rises, model_error_gain=0.5).error_gain == 0.5
+
+
+@pytest.mark.slow
+def test_first_step_down_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch):
+    """--random 8 --seed 1004 (first rise -0.15 m) with D x 1.1 and torque noise 0.1:
+    tracking the library's down gait, whose stance normal force ends near its 20 N
+    minimum, the stance toe slipped just before the first touchdown (t = 0.95 s); the
+    first step planned with the plan margins lands and the climb completes."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    rises = tuple(np.random.default_rng(1004).uniform(-0.15, 0.15, 8))
+    config = ClimbConfig(rises=rises, preview_s=0.3, seed=1004, torque_noise=0.1, mass_scale=1.1)
+    _check_climb(climb(config), friction=PLANT_FRICTION)
+
+
 @pytest.mark.slow
 def test_model_error_estimate_with_a_heavier_plant(tmp_path, monkeypatch):
     """D x 1.1 and torque noise 0.1 on the random staircase of seed 3, rises known at
