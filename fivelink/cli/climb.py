@@ -184,7 +184,7 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         type=finite_float,
         default=None,
         help="per-sample gain of the controller's model-error estimate (offset-free NMPC; "
-        "0: off; default 0.2 with re-planning, else off)",
+        "0: off; default 0.2 with re-planning offline, else off)",
     )
     p.add_argument("--seed", type=nonnegative_int, default=0)
     p.add_argument(

@@ -29,10 +29,13 @@ MAX_STEPS = 1000
 MAX_SAMPLES_PAST = 10_000
 """most samples a step may run past its reference's end"""
 REPLAN_MODEL_ERROR_GAIN = 0.2
-"""per-sample gain of the model-error estimate of a re-planning climb: the plans start
-from the walker's own state and land on the planned point, so the estimate's small
-drift of the landing point is corrected at every step, and the persistent error of a
-plant heavier or lighter than the model is predicted (docs/robustness_analysis.md)"""
+"""per-sample gain of the model-error estimate of a re-planning offline climb: the plans
+start from the walker's own state and land on the planned point, so the estimate's
+small drift of the landing point is corrected at every step, and the persistent error
+of a plant heavier or lighter than the model is predicted. Off in real time: the
+closed loop run ahead for a plan holds the estimate of the moment, and on the nominal
+plant its post-impact state then missed the walker's by up to 0.19 (exact without the
+estimate; docs/robustness_analysis.md)"""
 
 
 @dataclass(frozen=True)
@@ -84,7 +87,7 @@ class ClimbConfig:
     """plan each step from the walker's own state after the impact; None: with a preview"""
     model_error_gain: float | None = None
     """per-sample gain of the offset-free model-error estimate; 0: off; None:
-    REPLAN_MODEL_ERROR_GAIN with re-planning, else off"""
+    REPLAN_MODEL_ERROR_GAIN with re-planning offline, else off"""
     planning: str = "offline"
     """"realtime": plans take effect after their deadline and the plant never waits;
     "offline": the plant is held while a plan runs (the plan is in effect at once)"""
@@ -166,7 +169,7 @@ class ClimbConfig:
     def error_gain(self) -> float:
         """The model-error estimate's gain in effect (0: off)."""
         if self.model_error_gain is None:
-            return REPLAN_MODEL_ERROR_GAIN if self.replans else 0.0
+            return REPLAN_MODEL_ERROR_GAIN if self.replans and not self.realtime else 0.0
         return float(self.model_error_gain)
 
     @property

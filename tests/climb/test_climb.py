@@ -108,8 +108,8 @@ def test_preview_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch, se
 
 def test_replanning_plans_the_first_step_and_estimates_the_model_error():
     """With a preview each step is planned from the walker's own state, the first one
-    from its first state (so it keeps the plan margins too), and the model-error
-    estimate is on (gain 0.2); without one neither, unless asked."""
+    from its first state (so it keeps the plan margins too), and offline the
+    model-error estimate is on (gain 0.2); without one neither, unless asked."""
     from fivelink.climb.config import REPLAN_MODEL_ERROR_GAIN
     from fivelink.climb.planner import StepPlanner
     from fivelink.gaits.library import default_library
@@ -124,6 +124,8 @@ def test_replanning_plans_the_first_step_and_estimates_the_model_error():
     assert ClimbConfig(rises=rises).error_gain == 0.0
     assert ClimbConfig(rises=rises, preview_s=0.3, model_error_gain=0.0).error_gain == 0.0
     assert ClimbConfig(rises=rises, model_error_gain=0.5).error_gain == 0.5
+    realtime = ClimbConfig(rises=rises, preview_s=0.3, planning="realtime")
+    assert realtime.error_gain == 0.0  # its run-ahead predictions do not model it
 
 
 @pytest.mark.slow
