@@ -39,6 +39,14 @@ __all__ = [
     "PENETRATION_TOL",
     "TREAD_TOL",
     "TOE_SPEED_TOL",
+    "SOLO12_TORQUE_MAX",
+    "SOLO12_GROUND_FRICTION",
+    "SOLO12_MU_CONTROL",
+    "SOLO12_NORMAL_FORCE_MIN",
+    "SOLO12_DT",
+    "SOLO12_RECOVERY_TOL",
+    "SOLO12_CONTACT_KP",
+    "SOLO12_CONTACT_KD",
 ]
 
 # ----------------------------------------------------------------- ground and contact
@@ -106,6 +114,31 @@ TREAD_TOL = 1e-3
 """[m] a touchdown farther than this from the step's tread height is on a wrong tread"""
 TOE_SPEED_TOL = 1e-6
 """[m/s] largest speed of the new stance toe right after an impact"""
+
+# ----------------------------------------------------------------- solo12 standing
+SOLO12_TORQUE_MAX = 2.7
+"""[N m] joint torque bound of solo12's actuators, where the plant saturates the
+torque: 0.025 N m/A motors at 12 A through a 9:1 reduction (Grimminger et al., RA-L
+2020)"""
+SOLO12_GROUND_FRICTION = 0.6
+"""friction coefficient of the ground solo12's feet are checked against: a force with
+|f_t| > mu f_n (circular cone) would slip"""
+SOLO12_MU_CONTROL = 0.5
+"""friction cone of the balance controller: the pyramid |f_x|, |f_y| <= mu / sqrt(2)
+f_n inscribed in the circular cone of this mu, itself inside the ground's"""
+SOLO12_NORMAL_FORCE_MIN = 1.0
+"""[N] least normal force the balance controller plans for each foot (standing, each
+carries about 6 N of solo12's 24.5 N)"""
+SOLO12_DT = 0.01
+"""[s] control period of the solo12 balance controller"""
+SOLO12_RECOVERY_TOL = 0.01
+"""[m] distance of the base from its standing position within which a push counts as
+recovered"""
+SOLO12_CONTACT_KP = 400.0
+"""[1/s^2] Baumgarte stiffness holding the simulated feet at their anchors (a drift
+of the integration decays in about 0.1 s)"""
+SOLO12_CONTACT_KD = 40.0
+"""[1/s] Baumgarte damping of the feet (critical for SOLO12_CONTACT_KP)"""
 
 # ----------------------------------------------------------------- controllers
 MAX_HORIZON = 1000

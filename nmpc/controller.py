@@ -158,16 +158,24 @@ class _RecedingHorizon(abc.ABC):
         return [p.name for p in params if p.kind is p.KEYWORD_ONLY]
 
     def _check_terminal_cost(self, terminal_cost):
+        lie = not self.ocp.space.euclidean
+        if lie and isinstance(terminal_cost, str) and terminal_cost == "tvlqr":
+            raise ConfigurationError(
+                "terminal_cost 'tvlqr' linearizes along the reference in x's own "
+                "coordinates; with state_difference give 'lqr' or an (ndx, ndx) matrix"
+            )
         if terminal_cost is None or (
             isinstance(terminal_cost, str) and terminal_cost in ("lqr", "tvlqr")
         ):
             return terminal_cost
-        valid = f"None, 'lqr', 'tvlqr' or a finite ({self.nx}, {self.nx}) matrix"
+        n = self.ocp.ndx
+        kinds = "None, 'lqr'" if lie else "None, 'lqr', 'tvlqr'"
+        valid = f"{kinds} or a finite ({n}, {n}) matrix"
         try:
             P = None if isinstance(terminal_cost, str) else np.asarray(terminal_cost, float)
         except (TypeError, ValueError):
             P = None
-        if P is None or P.shape != (self.nx, self.nx) or not np.all(np.isfinite(P)):
+        if P is None or P.shape != (n, n) or not np.all(np.isfinite(P)):
             shown = repr(terminal_cost) if P is None else f"a {P.shape} array"
             raise ConfigurationError(f"terminal_cost is {shown}; valid: {valid}")
         return P
@@ -245,7 +253,10 @@ class _RecedingHorizon(abc.ABC):
         if self._terminal_cost == "tvlqr":
             return self._riccati()[end_index]
         if end_index not in self._P_cache:
-            A, B = linearize(self.ocp.F, x_end, u_end)
+            if self.ocp.space.euclidean:
+                A, B = linearize(self.ocp.F, x_end, u_end)
+            else:  # in tangent coordinates, where Q_term and P live
+                A, B = self.ocp.space.linearize(self.ocp.F, x_end, u_end)
             self._P_cache[end_index] = lqr_terminal_cost(A, B, self.ocp.Q_term, self.ocp.R)
         return self._P_cache[end_index]
 

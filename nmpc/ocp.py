@@ -41,37 +41,9 @@ from .checks import integer, nonnegative, positive
 from .errors import ConfigurationError
 from .gauss_newton import GaussNewtonQP
 from .stage_nlp import StageNLP
+from .state_space import INTEGRATORS, StateSpace, discretize
 
 __all__ = ["OCP", "StageDims", "discretize", "INTEGRATORS"]
-
-INTEGRATORS = ("euler", "rk4")
-
-
-def discretize(
-    f: ca.Function, nx: int, nu: int, dt: float, integrator: str = "euler", substeps: int = 1
-) -> ca.Function:
-    """Discrete step F(x, u) of dx/dt = f(x, u) over dt: forward Euler (the study's
-    choice) or classical RK4, with ``substeps`` equal substeps."""
-    if integrator not in INTEGRATORS:
-        raise ConfigurationError(
-            f"unknown integrator {integrator!r}; valid: {', '.join(INTEGRATORS)}"
-        )
-    if substeps < 1:
-        raise ConfigurationError(f"substeps must be >= 1, got {substeps}")
-    x = ca.SX.sym("x", nx)
-    u = ca.SX.sym("u", nu)
-    h = dt / substeps
-    xk = x
-    for _ in range(substeps):
-        if integrator == "euler":
-            xk = xk + h * f(xk, u)
-        else:
-            k1 = f(xk, u)
-            k2 = f(xk + h / 2 * k1, u)
-            k3 = f(xk + h / 2 * k2, u)
-            k4 = f(xk + h * k3, u)
-            xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("F", [x, u], [xk], ["x", "u"], ["x_next"])
 
 
 @dataclass(frozen=True)
@@ -143,6 +115,11 @@ class OCP(GaussNewtonQP):
         output, output_weight: an optional output y = output(x) (ny,) tracked with
             weight W at every stage with that stage's weight, |y(x_k) - y_ref_k|_W^2
             (e.g. a swing-foot position); y_ref is a parameter like x_ref.
+        state_difference, state_integrate: a state on a Lie group (a quaternion in x):
+            (x0, x1) -> x1 (-) x0 (ndx,) and (x (nx,), dx (ndx,)) -> x (+) dx, given
+            together; f then returns the tangent rate (ndx,), the errors x_k - xr_k
+            are x_k (-) xr_k and Q, Q_term, P are (ndx, ndx) (see
+            :mod:`nmpc.state_space`). None: a vector space, x1 - x0 and x + dx.
     """
 
     def __init__(
@@ -169,6 +146,8 @@ class OCP(GaussNewtonQP):
         path: ca.Function | None = None,
         path_min=None,
         path_max=None,
+        state_difference: ca.Function | None = None,
+        state_integrate: ca.Function | None = None,
     ):
         N = integer(N, "horizon N", 1)
         dt = positive(dt, "sampling period dt")
@@ -176,12 +155,17 @@ class OCP(GaussNewtonQP):
             raise ConfigurationError(
                 f"f is {f!r}; it must be a casadi.Function (x ({nx},), u ({nu},)) -> dx/dt"
             )
-        if f.n_in() != 2 or f.numel_in(0) != nx or f.numel_in(1) != nu or f.numel_out(0) != nx:
-            raise ConfigurationError(f"f must map (x ({nx},), u ({nu},)) to dx/dt ({nx},); got {f}")
+        self.space = StateSpace(nx, state_difference, state_integrate)
+        ndx = self.space.ndx
+        if f.n_in() != 2 or f.numel_in(0) != nx or f.numel_in(1) != nu or f.numel_out(0) != ndx:
+            raise ConfigurationError(
+                f"f must map (x ({nx},), u ({nu},)) to dx/dt ({ndx},); got {f}"
+            )
         self.f, self.nx, self.nu, self.dt, self.N = f, int(nx), int(nu), float(dt), int(N)
-        self.Q = _as_matrix(Q, nx, "Q")
+        self.ndx = ndx
+        self.Q = _as_matrix(Q, ndx, "Q")
         self.R = _as_matrix(R, nu, "R")
-        self.Q_term = self.Q.copy() if Q_term is None else _as_matrix(Q_term, nx, "Q_term")
+        self.Q_term = self.Q.copy() if Q_term is None else _as_matrix(Q_term, ndx, "Q_term")
         self.x_min = _as_bound(x_min, nx, -np.inf, "x_min")
         self.x_max = _as_bound(x_max, nx, np.inf, "x_max")
         self.u_min = _as_bound(u_min, nu, -np.inf, "u_min")
@@ -210,7 +194,7 @@ class OCP(GaussNewtonQP):
         self.integrator, self.substeps = integrator, int(substeps)
         self.soft_bounds = bool(soft_bounds)
         self.slack_weight, self.slack_quadratic = float(slack_weight), float(slack_quadratic)
-        self.F = discretize(f, nx, nu, dt, integrator, substeps)
+        self.F = discretize(f, nx, nu, dt, integrator, substeps, self.space)
         self._build()
 
     # ----------------------------------------------------------------- layout
@@ -236,7 +220,7 @@ class OCP(GaussNewtonQP):
         nv = self._layout()
         w = ca.SX.sym("w", self.n_w)
         F_ph = ca.SX.sym("V", nx + self.nh, N)  # placeholders for [F(x_k, u_k); h(x_k, u_k)]
-        self._p_sizes = [nx, nx * (N + 1), self.nu * N, nx * N, N, N + 1, nx * nx]
+        self._p_sizes = [nx, nx * (N + 1), self.nu * N, nx * N, N, N + 1, self.ndx**2]
         self._p_sizes.append(self.ny * (N + 1))
         self.n_p = int(sum(self._p_sizes))
         p = ca.SX.sym("p", self.n_p)
@@ -293,7 +277,7 @@ class OCP(GaussNewtonQP):
         Q, R = ca.DM(self.Q), ca.DM(self.R)
         cost = 0
         for k in range(N + 1):
-            dx = X[k] - x_ref[:, k]
+            dx = self.space.error(x_ref[:, k], X[k])
             cost = cost + t_term[k] * ca.bilin(P, dx, dx)
             if self.output is not None:
                 dy = self.output(X[k]) - y_ref[:, k]
@@ -380,7 +364,7 @@ class OCP(GaussNewtonQP):
             ca.reshape(part[3], nx, N),
             part[4],
             part[5],
-            ca.reshape(part[6], nx, nx),
+            ca.reshape(part[6], self.ndx, self.ndx),
             ca.reshape(part[7], self.ny, N + 1),
         )
 
@@ -433,7 +417,7 @@ class OCP(GaussNewtonQP):
             t[N] = 1.0
         else:
             t = np.asarray(terminal_weight, float).reshape(N + 1)
-        P = self.Q_term if P is None else np.asarray(P, float).reshape(nx, nx)
+        P = self.Q_term if P is None else np.asarray(P, float).reshape(self.ndx, self.ndx)
         if self.ny and y_ref is None:
             raise ConfigurationError("this problem tracks an output: y_ref is needed")
         y_ref = np.zeros((0, N + 1)) if not self.ny else np.asarray(y_ref, float)

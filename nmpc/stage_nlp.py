@@ -87,10 +87,10 @@ class StageNLP:
         nx, nu, ny = ocp.nx, ocp.nu, ocp.ny
         x, u = ca.SX.sym("x", nx), ca.SX.sym("u", nu)
         xr, ur, yr = ca.SX.sym("xr", nx), ca.SX.sym("ur", nu), ca.SX.sym("yr", ny)
-        c, t, P = ca.SX.sym("c"), ca.SX.sym("t"), ca.SX.sym("P", nx, nx)
+        c, t, P = ca.SX.sym("c"), ca.SX.sym("t"), ca.SX.sym("P", ocp.ndx, ocp.ndx)
         sigma, nu_k = ca.SX.sym("sigma"), ca.SX.sym("nu", nx + ocp.nh)
         Q, R = ca.DM(ocp.Q), ca.DM(ocp.R)
-        dx, du = x - xr, u - ur
+        dx, du = ocp.space.error(xr, x), u - ur
         out_term = 0
         if ocp.output is not None:
             dy = ocp.output(x) - yr

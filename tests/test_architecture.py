@@ -22,7 +22,8 @@ ALLOWED = {
     "climb": {"robot", "world", "plant", "gaits", "control"},
     "study": {"robot", "world", "plant", "gaits", "control", "viz"},
     "viz": {"robot"},
-    "cli": {"robot", "world", "plant", "gaits", "control", "climb", "study", "viz"},
+    "quadruped": {"robot"},
+    "cli": {"robot", "world", "plant", "gaits", "control", "climb", "study", "viz", "quadruped"},
 }
 
 

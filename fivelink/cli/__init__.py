@@ -10,7 +10,7 @@ from nmpc import NMPCError
 
 from ..errors import FiveLinkError
 from ..fileio import check_output
-from . import cache, climb, gaits, models, study
+from . import cache, climb, gaits, models, solo12, study
 
 OUTPUTS = ("json", "html", "png", "run", "plot")
 """options that name a file a command writes: checked before the command runs"""
@@ -60,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Nonlinear MPC of the planar five-link walker (RABBIT) on stairs.",
     )
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for module in (models, study, climb, gaits, cache):
+    for module in (models, study, climb, gaits, cache, solo12):
         module.register(sub)
     return parser
 
