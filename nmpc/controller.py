@@ -4,7 +4,9 @@
 :class:`SolveResult` whose ``u0`` is the input to apply (eq 13).
 
 Warm start: the previous solution shifted by one stage (primal, and the multipliers
-where the back end takes them); the first solve starts from the reference window.
+where the back end takes them); the first solve starts from the reference window (on a
+Lie-group state from the measured state held over the horizon: q and -q are one
+rotation, but the dynamics rows, in x's own coordinates, see them 2 apart).
 
 Shrinking horizon (finite references): one NLP of the longest horizon N is built; at
 sample k with R = T - k reference intervals left and R < N, the stages 0..R-1 carry
@@ -376,7 +378,10 @@ class _RecedingHorizon(abc.ABC):
     def _initial_guess(self, x, x_ref, u_ref):
         ocp = self.ocp
         if self._prev is None:
-            X0 = x_ref.copy()
+            if ocp.space.euclidean:
+                X0 = x_ref.copy()
+            else:  # hold x: the rows join a quaternion q and a reference's -q by a jump
+                X0 = np.repeat(x[:, None], ocp.N + 1, axis=1)
             X0[:, 0] = x
             U0 = np.clip(u_ref, ocp.u_min[:, None], ocp.u_max[:, None])
             return ocp.pack(X0, U0), None, None, False

@@ -96,7 +96,7 @@ class RigidBodyStance:
         diff = ca.vertcat(x1[:3] - x[:3], so3_difference(x[3:7], x1[3:7]), x1[7:] - x[7:])
         self.difference = ca.Function("difference", [x, x1], [diff], ["x0", "x1"], ["dx"])
         moved = ca.vertcat(x[:3] + dx[:3], so3_integrate(x[3:7], dx[3:6]), x[7:] + dx[6:])
-        self.integrate = ca.Function("integrate", [x, dx], [moved], ["x", "dx"], ["x"])
+        self.integrate = ca.Function("integrate", [x, dx], [moved], ["x", "dx"], ["x_next"])
         mu = limits.SOLO12_MU_CONTROL / np.sqrt(2.0)  # the inscribed pyramid
         rows = []
         for i in range(self.feet.shape[1]):
