@@ -96,6 +96,21 @@ class ProblemData:
     """(nu,) the reference input at k (what the fallback clips)"""
 
 
+MAX_CACHED_SAMPLES = 4096
+"""samples whose problem data (all but the state) a controller keeps"""
+
+
+@dataclass(frozen=True)
+class _Sample:
+    """The problem data of sample k that does not depend on the state."""
+
+    p: np.ndarray  # (n_p,) parameters with x_0 = 0
+    bounds: tuple  # (lbx, ubx, lbg, ubg)
+    live: int
+    x_ref: np.ndarray  # (nx, N+1) reference window
+    u_ref: np.ndarray  # (nu, N)
+
+
 def _check_x(x, nx: int) -> np.ndarray:
     arr = np.asarray(x, dtype=float).reshape(-1)
     if arr.size != nx:
@@ -148,6 +163,7 @@ class _RecedingHorizon(abc.ABC):
         self._terminal_constraint = self._check_terminal_constraint(terminal_constraint)
         self._P_cache: dict[int, np.ndarray] = {}
         self._bounds_cache: dict = {}
+        self._forget_samples()
         self.reset()
 
     # ------------------------------------------------------------------ setup
@@ -215,6 +231,7 @@ class _RecedingHorizon(abc.ABC):
         """Offset-free NMPC: predict with x_{k+1} = F(x_k, u_k) + w over the whole
         horizon, w (nx,) an estimate of the model's one-step error (added to any eq 17
         preview); None clears it."""
+        self._forget_samples()
         if w is None:
             self.disturbance = None
             return
@@ -251,6 +268,27 @@ class _RecedingHorizon(abc.ABC):
 
     def problem_data(self, x, k: int = 0, w_preview=None) -> ProblemData:
         """What one solve at state x (nx,), sample k hands to the back end."""
+        x = np.asarray(x, float).reshape(self.nx)
+        sample = self._samples.get(k) if w_preview is None and type(k) is int else None
+        if sample is None:
+            sample = self._sample(k, w_preview)
+            if w_preview is None and len(self._samples) < MAX_CACHED_SAMPLES:
+                self._samples[k] = sample
+        p = sample.p.copy()
+        p[: self.nx] = x  # the parameter vector opens with x_0 (OCP.parameters)
+        w0, lam_g0, lam_x0, warm = self._initial_guess(x, sample.x_ref, sample.u_ref)
+        return ProblemData(
+            w0, p, *sample.bounds, lam_g0, lam_x0, warm, sample.live, sample.u_ref[:, 0]
+        )
+
+    def _forget_samples(self) -> None:
+        """The reference, a preview, the disturbance or the set point changed."""
+        self._samples: dict[int, _Sample] = {}
+
+    def _sample(self, k: int, w_preview) -> _Sample:
+        """What a solve at sample k needs besides the state: the same at every call
+        until the reference, a preview, the disturbance or the set point changes (each
+        of their setters forgets the cached samples)."""
         ocp = self.ocp
         x_ref, u_ref, c, t, live, end_index = self._window(k)
         w = self._preview_window(k) if w_preview is None else np.asarray(w_preview, float)
@@ -258,15 +296,13 @@ class _RecedingHorizon(abc.ABC):
             w = (np.zeros((self.nx, self.N)) if w is None else w) + self.disturbance[:, None]
         P = self._terminal_matrix(end_index, x_ref[:, live], u_ref[:, max(live - 1, 0)])
         y_ref = None if self._y_window is None else np.array(self._y_window(x_ref))
-        p = ocp.parameters(x, x_ref, u_ref, w, c, t, P, y_ref)
+        p = ocp.parameters(np.zeros(self.nx), x_ref, u_ref, w, c, t, P, y_ref)
         box = None
         if self._terminal_constraint is not None:
             lo, hi = self._terminal_constraint
             box = (x_ref[:, live] + lo, x_ref[:, live] + hi)
-        lbx, ubx = self._bounds(live, box)
-        lbg, ubg = self._rows(live)
-        w0, lam_g0, lam_x0, warm = self._initial_guess(x, x_ref, u_ref)
-        return ProblemData(w0, p, lbx, ubx, lbg, ubg, lam_g0, lam_x0, warm, live, u_ref[:, 0])
+        bounds = (*self._bounds(live, box), *self._rows(live))
+        return _Sample(p, bounds, live, x_ref, u_ref)
 
     def controller_state(self, x) -> np.ndarray:
         """The controller's own state of a plant state x (the identity here; a
@@ -412,6 +448,7 @@ class TrackingNMPC(_RecedingHorizon):
         self.x_ref, self.u_ref, self.T = x_ref, u_ref, T
         self._preview: dict[int, np.ndarray] = {}
         self._P_cache = {}
+        self._forget_samples()
 
     def _riccati(self) -> np.ndarray:
         """P_k along the reference (terminal_cost="tvlqr"), computed once per reference."""
@@ -425,9 +462,11 @@ class TrackingNMPC(_RecedingHorizon):
         """Eq 17: the dynamics row from sample k_abs to k_abs + 1 gets right-hand side w."""
         k_abs = integer(k_abs, "preview sample k_abs", 0)
         self._preview[k_abs] = vector(w, self.nx, "preview w")
+        self._forget_samples()
 
     def clear_preview(self) -> None:
         self._preview = {}
+        self._forget_samples()
 
     def _preview_window(self, k: int):
         W = np.zeros((self.nx, self.N))
@@ -466,6 +505,7 @@ class RegulatorNMPC(_RecedingHorizon):
         self.x_set = vector(x_set, self.nx, "x_set")
         self.u_set = vector(u_set, self.nu, "u_set")
         self._P_cache = {}
+        self._forget_samples()
 
     def _window(self, k: int):
         N = self.N
