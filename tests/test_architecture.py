@@ -21,9 +21,21 @@ ALLOWED = {
     "control": {"robot", "gaits"},
     "climb": {"robot", "world", "plant", "gaits", "control"},
     "study": {"robot", "world", "plant", "gaits", "control", "viz"},
+    "campaign": {"robot", "world", "plant", "gaits", "control", "climb", "viz"},
     "viz": {"robot"},
     "quadruped": {"robot"},
-    "cli": {"robot", "world", "plant", "gaits", "control", "climb", "study", "viz", "quadruped"},
+    "cli": {
+        "robot",
+        "world",
+        "plant",
+        "gaits",
+        "control",
+        "climb",
+        "study",
+        "campaign",
+        "viz",
+        "quadruped",
+    },
 }
 
 
