@@ -8,18 +8,23 @@ under those forces is, exactly, its centroidal dynamics
 
     m c'' = sum_i f_i + m g,        d/dt L_G = sum_i (p_i - c) x f_i,
 
-with c the centre of mass and L_G the angular momentum about it. The model here
-takes L_G = R I w: the robot's composite inertia I about c locked in the standing
-pose (base frame), turning with the base at its angular velocity w (the legs, a
-quarter of the mass, move by millimetres to centimetres while the base recovers).
-Its state is x = (c (3) [m], base quaternion (x, y, z, w), c' (3) [m/s], w (3)
-[rad/s], base frame), nx = 13, on R^3 x SO(3) x R^6 (ndx = 12); its input u the 12
-foot forces [N], world axes, foot by foot. The feet sit at their standing positions.
+with c the centre of mass and L_G the angular momentum about it. The model here keeps
+the first exactly (its position is the centre of mass) and takes L_G = R I w: the
+robot's composite inertia I about c locked in the standing pose (base frame), turning
+with the base at its angular velocity w. That is the one approximation: the legs (1.34
+of the 2.50 kg) change their shape by a few centimetres while the base recovers, and
+the controller's feedback absorbs the difference. Its state is x = (c (3) [m], base
+quaternion (x, y, z, w), c' (3) [m/s], w (3) [rad/s], base frame), nx = 13, on
+R^3 x SO(3) x R^6 (ndx = 12); its input u the 12 foot forces [N], world axes, foot by
+foot. The feet sit at their standing positions.
 
-The full model as the controller's (the symbolic contact dynamics, 37 states): one
-stage of its real-time iteration (the dynamics and their Jacobians) is two orders of
-magnitude more instructions than this model's (``stage_instructions``, see the
-README's figures), beyond the 2 ms a control step of N = 20 may take.
+Why not the full model (the symbolic contact dynamics, 37 states, 12 torques) in the
+controller: one stage of its real-time iteration, the forward Euler step with its
+Jacobians, is 237 k SX instructions (1.8 ms per evaluation in process) against 19 k
+for this model's RK4 stage (0.09 ms), and its Riccati recursion runs on 37 + 12
+variables per stage instead of 13 + 12. Scaled by instructions from this model's
+generated step (under 0.5 ms at N = 20), the full model's would take about 5 ms, over
+the 2 ms a control step may take (an estimate: the full stage's C was not built).
 """
 
 from __future__ import annotations

@@ -74,25 +74,11 @@ def _controller(backend: str, **kw):
     Q = np.diag([Q_THETA] * 3 + [Q_W] * 3)
     P = np.diag([P_THETA] * 3 + [P_W] * 3)
     x_set = np.concatenate([_quat(0.4), np.zeros(3)])
-    opts = {"iterations": 30} if backend == "rti" else {"tol": 1e-10}
-    return nmpc.RegulatorNMPC(
-        f,
-        7,
-        3,
-        DT,
-        N,
-        Q,
-        R_U * np.eye(3),
-        x_set,
-        np.zeros(3),
-        Q_term=P,
-        backend=backend,
-        codegen=False,
-        solver_options=opts,
-        state_difference=diff,
-        state_integrate=integ,
-        **kw,
-    )
+    solver = {"iterations": 30} if backend == "rti" else {"tol": 1e-10}
+    args = (f, 7, 3, DT, N, Q, R_U * np.eye(3), x_set, np.zeros(3))
+    lie = {"state_difference": diff, "state_integrate": integ}
+    opts = {"backend": backend, "codegen": False, "solver_options": solver}
+    return nmpc.RegulatorNMPC(*args, Q_term=P, **opts, **lie, **kw)
 
 
 @pytest.mark.parametrize("backend", ["rti", "ipopt"])
