@@ -26,6 +26,8 @@ KEYS = [
     "solve_ms_p95",
     "step_ms_median",
     "qp_solves",
+    "qp_iters_median",
+    "qp_solve_ms_median",
     "failed_solves",
     "generated",
 ]

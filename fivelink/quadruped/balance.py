@@ -141,7 +141,7 @@ def balance(config: BalanceConfig | None = None) -> BalanceRun:
     q, v = robot.q_standing.copy(), robot.push_velocity(config.push, config.direction)
     n = int(round(config.duration / limits.SOLO12_DT))
     Q, V, TAU, U = [q], [v], [], []
-    solve_ms, step_ms, iters, qp_solves = [], [], [], 0
+    solve_ms, step_ms, iters, qp_calls = [], [], [], []
     for _ in range(n):
         t0 = time.perf_counter()
         c = np.array(com(q)).reshape(-1)
@@ -151,7 +151,8 @@ def balance(config: BalanceConfig | None = None) -> BalanceRun:
         step_ms.append(1e3 * (time.perf_counter() - t0))
         solve_ms.append(1e3 * res.solve_time)
         iters.append(res.iterations)
-        qp_solves += int(res.info.get("qp_solves", 0))
+        if res.info.get("qp_solves"):  # HPIPM ran (the LQ step left a cone)
+            qp_calls.append((res.info.get("qp_iterations"), solve_ms[-1]))
         q, v = plant.step(q, v, tau)
         Q.append(q)
         V.append(v)
@@ -167,7 +168,7 @@ def balance(config: BalanceConfig | None = None) -> BalanceRun:
         metrics={},
         generated=ctl.generated,
     )
-    timing = {"solve_ms": solve_ms, "step_ms": step_ms, "iters": iters, "qp_solves": qp_solves}
+    timing = {"solve_ms": solve_ms, "step_ms": step_ms, "iters": iters, "qp_calls": qp_calls}
     run.metrics = _metrics(robot, run, timing, ctl.failed_solves)
     return run
 
@@ -181,6 +182,9 @@ def _metrics(robot: Solo12, run: BalanceRun, timing: dict, failed: int) -> dict:
     recovered = out.size == 0 or out[-1] < err.size - 1
     k1 = int(round(1.0 / limits.SOLO12_DT))
     solve = np.asarray(timing["solve_ms"])
+    qp_iters = [n for n, _ in timing["qp_calls"]]  # (HPIPM's iterations, solve ms)
+    qp_known = bool(qp_iters) and None not in qp_iters  # HPIPM's count, where reported
+    qp_ms = [ms for _, ms in timing["qp_calls"]]
     metrics = {
         "base_err_max_m": float(err.max()),
         "base_err_1s_m": float(err[k1]) if k1 < err.size else None,
@@ -197,7 +201,9 @@ def _metrics(robot: Solo12, run: BalanceRun, timing: dict, failed: int) -> dict:
         "solve_ms_max": float(solve.max()),
         "step_ms_median": float(np.median(timing["step_ms"])),
         "iters_median": float(np.median(timing["iters"])),
-        "qp_solves": int(timing["qp_solves"]),
+        "qp_solves": len(qp_iters),
+        "qp_iters_median": float(np.median(qp_iters)) if qp_known else None,
+        "qp_solve_ms_median": float(np.median(qp_ms)) if qp_ms else None,
         "failed_solves": int(failed),
         "generated": bool(run.generated),
         "final_state": run.q[:, -1],
