@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from solo12_robot import needs_solo12
 
 from fivelink import limits
 from fivelink.errors import ConfigError
@@ -25,7 +26,7 @@ def _common_checks(m):
     assert m["foot_drift_max_m"] < 1e-4
 
 
-@pytest.mark.usefixtures("solo12")
+@needs_solo12
 def test_short_run_in_process_stops_the_base():
     run = balance(BalanceConfig(duration=0.6, codegen=False))
     m = run.metrics
@@ -36,7 +37,7 @@ def test_short_run_in_process_stops_the_base():
 
 
 @pytest.mark.slow
-@pytest.mark.usefixtures("solo12")
+@needs_solo12
 def test_generated_run_meets_the_targets():
     """N = 20 generated C: <= 2 ms per step, within 1 cm of standing at 1 s, no slip."""
     run = balance(BalanceConfig())

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import pytest
+from solo12_robot import needs_solo12
 
 from fivelink.cli import main
 
@@ -41,7 +42,7 @@ def test_bad_values_are_refused_before_any_work(argv, fragment, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.usefixtures("solo12")
+@needs_solo12
 def test_json_holds_the_figures(tmp_path, capsys):
     path = tmp_path / "solo12.json"
     assert main(["solo12-balance", "--duration", "1.2", "--json", str(path)]) == 0

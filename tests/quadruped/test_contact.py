@@ -13,11 +13,14 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
+from solo12_robot import needs_solo12, robot
 
 from fivelink.errors import ModelError
 from fivelink.quadruped.rigid_body import RigidBodyStance
 from fivelink.quadruped.solo12 import FEET
 from fivelink.robot.contact import PointContacts, torques_for_forces
+
+pytestmark = needs_solo12
 
 TOL = 1e-9
 SEEDS = range(5)
@@ -56,6 +59,11 @@ def _pinocchio_kkt(robot, q, v, tau):
     K = np.block([[M, -J.T], [J, np.zeros((12, 12))]])
     sol = np.linalg.solve(K, np.concatenate([c.S.T @ tau - h, -gamma]))
     return sol[: model.nv], sol[model.nv :]
+
+
+@pytest.fixture(scope="module")
+def solo12():
+    return robot()
 
 
 @pytest.fixture(scope="module")
