@@ -10,8 +10,9 @@ with the same weights: its optimum is a finite-horizon LQR, solved here by its
 Riccati recursion. The NMPC must reproduce it from the quaternion state.
 
 Tolerance 1e-7 on the inputs [N m] and angles [rad] (of order 1): the QP adds 1e-9 on
-the diagonal of the Hessian (regularization) and the Gauss-Newton iterations and IPOPT
-stop at 1e-10 (relative step, KKT), so the solvers sit ~1e-9 from the exact optimum; a
+the diagonal of the Hessian (regularization), the Gauss-Newton iterations stop at a
+relative step of 1e-12 and IPOPT, FATROP and sqpmethod at tolerance 1e-10, so the
+solvers sit ~1e-9 from the exact optimum; a
 wrong Jacobian of the difference or a Euclidean error in the cost moves the inputs by
 1e-2 or more.
 """
@@ -81,7 +82,7 @@ def _controller(backend: str, **kw):
     return nmpc.RegulatorNMPC(*args, Q_term=P, **opts, **lie, **kw)
 
 
-@pytest.mark.parametrize("backend", ["rti", "ipopt"])
+@pytest.mark.parametrize("backend", ["rti", "ipopt", "fatrop", "sqp"])
 @pytest.mark.parametrize("sign", [1.0, -1.0])
 def test_quaternion_regulator_reaches_the_known_optimum(backend, sign):
     """The optimum of the scalar LQR, from a start stored as q or as -q (the same
