@@ -12,9 +12,9 @@ Riccati recursion. The NMPC must reproduce it from the quaternion state.
 Tolerance 1e-7 on the inputs [N m] and angles [rad] (of order 1): the QP adds 1e-9 on
 the diagonal of the Hessian (regularization), the Gauss-Newton iterations stop at a
 relative step of 1e-12 and IPOPT, FATROP and sqpmethod at tolerance 1e-10, so the
-solvers sit ~1e-9 from the exact optimum; a
-wrong Jacobian of the difference or a Euclidean error in the cost moves the inputs by
-1e-2 or more.
+solvers sit ~1e-9 from the exact optimum. A difference only first-order right (2 vec
+of q0^-1 q1 for the logarithm) moves the inputs by 0.05 (measured), and a Euclidean
+error sees the start stored as -q 2 away from its rotation.
 """
 
 from __future__ import annotations
