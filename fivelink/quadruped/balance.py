@@ -174,7 +174,8 @@ def balance(config: BalanceConfig | None = None) -> BalanceRun:
 
 
 def _metrics(robot: Solo12, run: BalanceRun, timing: dict, failed: int) -> dict:
-    """The run's figures (JSON keys of the package's schema where they apply)."""
+    """The run's figures (JSON keys of the package's schema where they apply;
+    ``final_error`` is the base's distance from standing at the end [m])."""
     q0 = robot.q_standing
     err = np.linalg.norm(run.q[:3] - q0[:3, None], axis=0)
     rot = [np.linalg.norm(pin.difference(robot.model, q0, qk)[3:6]) for qk in run.q.T]
