@@ -4,7 +4,9 @@
 :class:`SolveResult` whose ``u0`` is the input to apply (eq 13).
 
 Warm start: the previous solution shifted by one stage (primal, and the multipliers
-where the back end takes them); the first solve starts from the reference window.
+where the back end takes them); the first solve starts from the reference window (on a
+Lie-group state from the measured state held over the horizon: q and -q are one
+rotation, but the dynamics rows, in x's own coordinates, see them 2 apart).
 
 Shrinking horizon (finite references): one NLP of the longest horizon N is built; at
 sample k with R = T - k reference intervals left and R < N, the stages 0..R-1 carry
@@ -174,16 +176,24 @@ class _RecedingHorizon(abc.ABC):
         return [p.name for p in params if p.kind is p.KEYWORD_ONLY]
 
     def _check_terminal_cost(self, terminal_cost):
+        lie = not self.ocp.space.euclidean
+        if lie and isinstance(terminal_cost, str) and terminal_cost == "tvlqr":
+            raise ConfigurationError(
+                "terminal_cost 'tvlqr' linearizes along the reference in x's own "
+                "coordinates; with state_difference give 'lqr' or an (ndx, ndx) matrix"
+            )
         if terminal_cost is None or (
             isinstance(terminal_cost, str) and terminal_cost in ("lqr", "tvlqr")
         ):
             return terminal_cost
-        valid = f"None, 'lqr', 'tvlqr' or a finite ({self.nx}, {self.nx}) matrix"
+        n = self.ocp.ndx
+        kinds = "None, 'lqr'" if lie else "None, 'lqr', 'tvlqr'"
+        valid = f"{kinds} or a finite ({n}, {n}) matrix"
         try:
             P = None if isinstance(terminal_cost, str) else np.asarray(terminal_cost, float)
         except (TypeError, ValueError):
             P = None
-        if P is None or P.shape != (self.nx, self.nx) or not np.all(np.isfinite(P)):
+        if P is None or P.shape != (n, n) or not np.all(np.isfinite(P)):
             shown = repr(terminal_cost) if P is None else f"a {P.shape} array"
             raise ConfigurationError(f"terminal_cost is {shown}; valid: {valid}")
         return P
@@ -262,7 +272,10 @@ class _RecedingHorizon(abc.ABC):
         if self._terminal_cost == "tvlqr":
             return self._riccati()[end_index]
         if end_index not in self._P_cache:
-            A, B = linearize(self.ocp.F, x_end, u_end)
+            if self.ocp.space.euclidean:
+                A, B = linearize(self.ocp.F, x_end, u_end)
+            else:  # in tangent coordinates, where Q_term and P live
+                A, B = self.ocp.space.linearize(self.ocp.F, x_end, u_end)
             self._P_cache[end_index] = lqr_terminal_cost(A, B, self.ocp.Q_term, self.ocp.R)
         return self._P_cache[end_index]
 
@@ -401,7 +414,10 @@ class _RecedingHorizon(abc.ABC):
     def _initial_guess(self, x, x_ref, u_ref):
         ocp = self.ocp
         if self._prev is None:
-            X0 = x_ref.copy()
+            if ocp.space.euclidean:
+                X0 = x_ref.copy()
+            else:  # hold x: the rows join a quaternion q and a reference's -q by a jump
+                X0 = np.repeat(x[:, None], ocp.N + 1, axis=1)
             X0[:, 0] = x
             U0 = np.clip(u_ref, ocp.u_min[:, None], ocp.u_max[:, None])
             return ocp.pack(X0, U0), None, None, False
