@@ -23,7 +23,19 @@ ALLOWED = {
     "study": {"robot", "world", "plant", "gaits", "control", "viz"},
     "campaign": {"robot", "world", "plant", "gaits", "control", "climb", "viz"},
     "viz": {"robot"},
-    "cli": {"robot", "world", "plant", "gaits", "control", "climb", "study", "campaign", "viz"},
+    "quadruped": {"robot"},
+    "cli": {
+        "robot",
+        "world",
+        "plant",
+        "gaits",
+        "control",
+        "climb",
+        "study",
+        "campaign",
+        "viz",
+        "quadruped",
+    },
 }
 
 
