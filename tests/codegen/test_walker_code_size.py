@@ -8,8 +8,8 @@ from test_codegen import _qp_factor_tables
 
 import codegen
 from fivelink.robot.model import default_walker
-from fivelink.study import track as ex
 from fivelink.study.bench import BACKEND_CASES
+from fivelink.study.track import TrackConfig, _controller, reference
 
 
 @pytest.mark.slow
@@ -21,11 +21,11 @@ def test_five_link_generated_code_size_does_not_grow_with_the_horizon(name):
     backend, options = BACKEND_CASES[name]
     sizes = []
     for N in (10, 100):
-        cfg = ex.TrackConfig(
+        cfg = TrackConfig(
             N=N, backend=backend, codegen=False, contact_constraints=False, solver_options=options
         )
-        x_ref, u_ref = ex.reference(cfg)
-        ctl = ex._controller(cfg, default_walker(), x_ref, u_ref)
+        x_ref, u_ref = reference(cfg)
+        ctl = _controller(cfg, default_walker(), x_ref, u_ref)
         source, _ = codegen.generate_source(ctl.backend.solver)
         sizes.append(len(source) - (_qp_factor_tables(source) if name == "sqp" else 0))
     assert sizes[1] < 2 * sizes[0], sizes
