@@ -282,10 +282,12 @@ class _RecedingHorizon(abc.ABC):
     def problem_data(self, x, k: int = 0, w_preview=None) -> ProblemData:
         """What one solve at state x (nx,), sample k hands to the back end."""
         x = np.asarray(x, float).reshape(self.nx)
-        sample = self._samples.get(k) if w_preview is None and type(k) is int else None
+        # only an index _window would accept is looked up (numpy ints too: the climb's)
+        cached = w_preview is None and isinstance(k, (int, np.integer)) and not isinstance(k, bool)
+        sample = self._samples.get(k) if cached else None
         if sample is None:
             sample = self._sample(k, w_preview)
-            if w_preview is None and len(self._samples) < MAX_CACHED_SAMPLES:
+            if cached and len(self._samples) < MAX_CACHED_SAMPLES:
                 self._samples[k] = sample
         p = sample.p.copy()
         p[: self.nx] = x  # the parameter vector opens with x_0 (OCP.parameters)

@@ -94,10 +94,10 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     print(f"campaign: {len(tasks)} runs ({sweep.describe()}), store '{store.path}'", flush=True)
     stream = None if args.quiet else sys.stderr
     finished = set(store.records())
-    todo = any(t.key not in finished for t in tasks)
+    any_unfinished = any(t.key not in finished for t in tasks)
     engine = dask_client(args.workers, args.scheduler, args.connect_timeout)
     try:
-        with engine if todo else nullcontext() as client:
+        with engine if any_unfinished else nullcontext() as client:
             _warn_threads(client)
             run = run_campaign(client, store, tasks, progress=stream)
     except KeyboardInterrupt:
