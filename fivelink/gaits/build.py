@@ -11,13 +11,14 @@ line passes a Dask client's): each gait and each transition is then one task, th
 chains (up, down) run side by side after the flat gait, every transition is independent,
 and the results are those of the serial build (the same solves from the same inputs).
 IPOPT's solution moves in its last digits (about 5e-9) with the number of threads of
-the OpenBLAS inside the casadi wheel, so every build solves with one (:func:`one_blas_thread`).
+the OpenBLAS inside the casadi wheel, and with whether an earlier solve in the process
+ran threaded: the package runs it on one thread from its import on
+(:mod:`fivelink.gaits.collocation`), and every build also asks for one
+(:func:`one_blas_thread`) in case other code changed it.
 """
 
 from __future__ import annotations
 
-import ctypes
-import functools
 import json
 import sys
 import time
@@ -31,6 +32,7 @@ import numpy as np
 from .. import limits
 from ..errors import ConfigError, GaitError
 from ..robot.model import default_walker
+from .collocation import casadi_openblas
 from .gait import Gait, GaitOptions
 from .library import GaitLibrary
 from .problems import gait_problem, optimize_transition
@@ -64,26 +66,11 @@ _SHARED = Path(__file__).resolve().parents[3] / "shared"
 FROST_INDEX = _SHARED / "reference" / "frost_rabbit_stairs" / "index.json"
 
 
-@functools.cache
-def _casadi_openblas():
-    """casadi's own OpenBLAS (ctypes), or None where the wheel has none."""
-    import casadi
-
-    for path in sorted(Path(casadi.__file__).parent.glob("libcasadi-tp-openblas*")):
-        try:
-            lib = ctypes.CDLL(str(path))
-            lib.openblas_get_num_threads()
-            return lib
-        except (OSError, AttributeError):
-            continue
-    return None
-
-
 @contextmanager
 def one_blas_thread() -> Iterator[None]:
     """Solve with one thread in casadi's OpenBLAS (IPOPT's linear algebra), then restore
     the count: a build then gives the same bits on any machine and worker."""
-    lib = _casadi_openblas()
+    lib = casadi_openblas()
     before = lib.openblas_get_num_threads() if lib is not None else None
     if lib is not None:
         lib.openblas_set_num_threads(1)

@@ -14,9 +14,12 @@ parameters and the boundary conditions. The formulation's reasons: docs/gaits.md
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import time
 from abc import ABC, abstractmethod
 from dataclasses import asdict
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -27,7 +30,36 @@ from .bezier import bezier, bezier_derivative, derivative_coefficients, fit_bezi
 from .gait import Gait, GaitOptions
 from .metrics import gait_metrics
 
-__all__ = ["StepNLP", "Rows"]
+__all__ = ["StepNLP", "Rows", "casadi_openblas"]
+
+
+@functools.cache
+def casadi_openblas():
+    """casadi's own OpenBLAS (ctypes; IPOPT's MUMPS calls it), or None where the wheel
+    has none."""
+    for path in sorted(Path(ca.__file__).parent.glob("libcasadi-tp-openblas*")):
+        try:
+            lib = ctypes.CDLL(str(path))
+            lib.openblas_get_num_threads()
+            return lib
+        except (OSError, AttributeError):
+            continue
+    return None
+
+
+def _one_ipopt_blas_thread() -> None:
+    """IPOPT's linear algebra on one thread for the whole process, from before its first
+    solve. Its solutions move in their last digits (5e-9) with the thread count, and
+    also with whether any earlier solve in the process ran threaded (a library built
+    after one climb differed from a fresh build's by 2e-8); on these KKT systems
+    (about 2,600 rows) a second thread is no faster (a step plan 130-160 ms either way,
+    measured)."""
+    lib = casadi_openblas()
+    if lib is not None:
+        lib.openblas_set_num_threads(1)
+
+
+_one_ipopt_blas_thread()
 
 GRAVITY = 9.81  # [m/s^2], only to scale the force rows
 # Variable scaling (IPOPT works on w / scale): contact forces in body weights,

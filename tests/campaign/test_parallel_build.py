@@ -25,8 +25,13 @@ def _same(a, b) -> None:
     assert a.meta.get("key") == b.meta.get("key")
 
 
-def test_transitions_on_workers_are_the_serial_ones(tmp_path):
+def test_transitions_on_workers_are_the_serial_ones(tmp_path, monkeypatch):
+    """Bit for bit, also after another IPOPT solve in this process (a gait solved on
+    demand, as a climb does): its solutions once moved in their last digits (2e-8) with
+    whether an earlier solve had run on two OpenBLAS threads."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path / "cache"))
     shipped = default_library()
+    shipped.gait_at(0.083)  # an IPOPT solve before the build
     lib = GaitLibrary([shipped.get(0.0, "flat"), shipped.get(0.05, "up")])
     serial = build_transitions(lib, tmp_path / "serial", progress=False)
     with dask_client(workers=2) as client:
