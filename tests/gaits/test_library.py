@@ -193,3 +193,24 @@ def test_format_table_with_frost_and_comparison():
     table = format_table(LIBRARY, frost_index=FROST / "index.json")
     assert "FROST iterations" in table
     assert f"{frost[0.05]['umax']:.3f}" in table
+
+
+def test_transition_guess_is_the_stored_step_or_the_bilinear_blend():
+    """A warm start for a step plan between rises off the library: the stored T(a -> b)
+    between library rises; between others, the bilinear blend of the four stored
+    transitions around (a, b) with the weights of a and b between their library rises
+    (exact at every node: the blend is linear in the arrays); refused outside the
+    library's range."""
+    assert LIBRARY.transition_guess(0.05, 0.10) is LIBRARY.transition(0.05, 0.10, solve=False)
+    a, b = 0.083, -0.062  # between 0.075 and 0.10, and between -0.075 and -0.06
+    wa, wb = (a - 0.075) / 0.025, (b + 0.075) / 0.015
+    guess = LIBRARY.transition_guess(a, b)
+    assert guess.height == b
+    T = {(x, y): LIBRARY.transition(x, y, solve=False) for x in (0.075, 0.1) for y in (-0.075, -0.06)}
+    expected = (
+        (1 - wa) * ((1 - wb) * T[0.075, -0.075].x + wb * T[0.075, -0.06].x)
+        + wa * ((1 - wb) * T[0.1, -0.075].x + wb * T[0.1, -0.06].x)
+    )
+    np.testing.assert_allclose(guess.x, expected, atol=1e-12)
+    with pytest.raises(GaitLibraryError, match="outside the library's range"):
+        LIBRARY.transition_guess(0.05, 0.25)
