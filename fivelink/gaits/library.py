@@ -297,14 +297,10 @@ class GaitLibrary:
 
     def _around(self, height: float) -> tuple[float, float, float]:
         """(lower, upper, weight): the library rises around a signed rise [m] and its
-        place between them (a library rise: itself twice, weight 0)."""
+        place between them (a library rise: itself twice, weight 0); the rise is one
+        :meth:`transition` took (inside the range)."""
         signed = self._signed_height(height, None)
         levels = sorted(g.height for g in self._gaits)
-        if not levels[0] - MATCH_TOL <= signed <= levels[-1] + MATCH_TOL:
-            raise GaitLibraryError(
-                f"stair height {signed:+.3f} m is outside the library's range "
-                f"[{levels[0]:+.3f}, {levels[-1]:+.3f}] m"
-            )
         for h in levels:
             if abs(h - signed) <= MATCH_TOL:
                 return h, h, 0.0

@@ -212,5 +212,5 @@ def test_transition_guess_is_the_stored_step_or_the_bilinear_blend():
         + wa * ((1 - wb) * T[0.1, -0.075].x + wb * T[0.1, -0.06].x)
     )
     np.testing.assert_allclose(guess.x, expected, atol=1e-12)
-    with pytest.raises(GaitLibraryError, match="outside the library's range"):
+    with pytest.raises(GaitLibraryError, match="outside the gait library's range"):
         LIBRARY.transition_guess(0.05, 0.25)
