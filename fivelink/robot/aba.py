@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from .kinematics import Kinematics, sx_vector
-from .linalg import ltdl, ltdl_solve, positive_reciprocal
+from .linalg import ltdl, ltdl_solve
 from .spatial import const, force_cross, lincomb, matTvec, matvec, sym_add
 
 __all__ = ["aba"]
@@ -37,17 +37,16 @@ class _JointSolve:
     def __init__(self, D: ca.SX):
         self.n = D.shape[0]
         if self.n == 1:
-            self.inv = positive_reciprocal(D[0, 0])
+            self.inv = 1 / D[0, 0]
         else:
             self.chain = list(range(-1, self.n - 1))
-            self.inv = ca.SX(self.n, 1)
-            self.L, self.d = ltdl(D, self.chain, self.inv)
+            self.L, self.d = ltdl(D, self.chain)
 
     def solve(self, b: ca.SX) -> ca.SX:
         """D^-1 b for b (n, k)."""
         if self.n == 1:
             return self.inv * b
-        return ltdl_solve(self.L, self.d, self.chain, b, self.inv)
+        return ltdl_solve(self.L, self.d, self.chain, b)
 
 
 def _projected(Ia: ca.SX, U: ca.SX, Ud: ca.SX, zero: list[int]) -> ca.SX:

@@ -9,32 +9,20 @@ from __future__ import annotations
 
 import casadi as ca
 
-__all__ = ["ltdl", "ltdl_solve", "solve_spd", "positive_reciprocal"]
+__all__ = ["ltdl", "ltdl_solve", "solve_spd"]
 
 
-def positive_reciprocal(x: ca.SX) -> ca.SX:
-    """1 / x for x > 0 (a pivot of an SPD matrix), as a value that products keep: CasADi
-    folds y * (1 / x) back into y / x, and gcc keeps each division (about 4x a
-    multiplication's cost); |1 / x| is the same number for x > 0 and is not folded."""
-    return ca.fabs(1 / x)
-
-
-def ltdl(D: ca.SX, parents: list[int], reciprocal: ca.SX | None = None) -> tuple[ca.SX, ca.SX]:
+def ltdl(D: ca.SX, parents: list[int]) -> tuple[ca.SX, ca.SX]:
     """Factor D = L^T diag(d) L, L unit lower triangular on the tree ``parents``.
 
-    Featherstone's LTDL (RBDA, Table 6.3). Returns (L (n, n), d (n, 1)) as SX. With
-    ``reciprocal`` (an (n, 1) SX to fill), it also receives 1 / d, and the
-    factorization multiplies by it instead of dividing (one division per row, not
-    one per entry: a division costs several multiplications).
+    Featherstone's LTDL (RBDA, Table 6.3). Returns (L (n, n), d (n, 1)) as SX.
     """
     n = D.shape[0]
     H = ca.SX(D)
     for k in range(n - 1, -1, -1):
         i = parents[k]
-        if reciprocal is not None:
-            reciprocal[k] = positive_reciprocal(H[k, k])  # final: the rows below are done
         while i >= 0:
-            a = H[k, i] / H[k, k] if reciprocal is None else H[k, i] * reciprocal[k]
+            a = H[k, i] / H[k, k]
             j = i
             while j >= 0:
                 H[i, j] = H[i, j] - a * H[k, j]
@@ -51,11 +39,8 @@ def ltdl(D: ca.SX, parents: list[int], reciprocal: ca.SX | None = None) -> tuple
     return L, d
 
 
-def ltdl_solve(
-    L: ca.SX, d: ca.SX, parents: list[int], b: ca.SX, reciprocal: ca.SX | None = None
-) -> ca.SX:
-    """Solve L^T diag(d) L x = b (b (n, k)), on the tree; multiplying by
-    ``reciprocal`` = 1 / d (from :func:`ltdl`) where given, else dividing by d."""
+def ltdl_solve(L: ca.SX, d: ca.SX, parents: list[int], b: ca.SX) -> ca.SX:
+    """Solve L^T diag(d) L x = b (b (n, k)), on the tree."""
     n = L.shape[0]
     z = ca.SX(b)
     for k in range(n - 1, -1, -1):  # L^T z = b: eliminate from the leaves up
@@ -64,7 +49,7 @@ def ltdl_solve(
             z[i, :] = z[i, :] - L[k, i] * z[k, :]
             i = parents[i]
     for k in range(n):
-        z[k, :] = z[k, :] / d[k] if reciprocal is None else z[k, :] * reciprocal[k]
+        z[k, :] = z[k, :] / d[k]
     for k in range(n):  # L x = w: substitute from the root down
         i = parents[k]
         while i >= 0:
