@@ -202,8 +202,8 @@ class GaitLibrary:
         start = _finite_state(start, "a transition")
         if not np.isfinite(shift):
             raise StateError(f"a transition needs a finite shift [m], got {shift}")
-        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT, fast)
         initial = self.transition_guess(before, after) if fast else None
+        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT, fast, initial)
         path = user_cache(TRANSITION_DIR, f"state_{key[:16]}_to_{gait_file_name(b.height)}")
 
         def solve() -> Gait:

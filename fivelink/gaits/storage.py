@@ -208,14 +208,19 @@ def state_transition_key(
     shift: float,
     reset_weight: float,
     fast: bool = False,
+    guess: Gait | None = None,
 ) -> str:
     """SHA-256 of a step planned from the state `start` (its bytes), with the stance toe
     `shift` [m] past its landing point, towards `after` with that reset weight (and
-    the settings of a plan against a deadline with ``fast``)."""
+    the settings of a plan against a deadline with ``fast``), from the initial guess
+    `guess` when one is given (a warm start can end in another local optimum)."""
     digest = hashlib.sha256(transition_key(before, after).encode())
     digest.update(np.ascontiguousarray(start, dtype=float).tobytes())
     digest.update(repr((float(shift), reset_weight)).encode())
     _plan_digest(digest, after, fast)
+    if guess is not None:
+        for array in (guess.x, guess.u, guess.x_mid, guess.u_mid, guess.bezier):
+            digest.update(np.ascontiguousarray(array, dtype=float).tobytes())
     return digest.hexdigest()
 
 
