@@ -246,14 +246,20 @@ def _transition_task(before: Gait, after: Gait, key: str) -> Gait:
 Outcome = Gait | GaitError
 
 
-def _outcomes(pairs, walker, executor: Executor | None) -> Iterator[tuple[int, Outcome]]:
+def _outcomes(
+    pairs, walker, executor: Executor | None, solve=None
+) -> Iterator[tuple[int, Outcome]]:
     """(index of the pair, its transition or the GaitError of its optimization), in
     pair order in this process, as they finish on an executor."""
     if executor is None:
         for i, (a, b) in enumerate(pairs):
             try:
                 with one_blas_thread():
-                    gait = _solve_transition(walker, a, b, transition_key(a, b))
+                    if solve is None:
+                        gait = _solve_transition(walker, a, b, transition_key(a, b))
+                    else:
+                        gait = solve(a, b)
+                        gait.meta["key"] = transition_key(a, b)
             except GaitError as exc:
                 yield i, exc
             else:
@@ -298,13 +304,18 @@ def build_transitions(
     *,
     walker=None,
     executor: Executor | None = None,
+    solve: Callable[[Gait, Gait], Gait] | None = None,
 ) -> dict[tuple[float, float], Gait]:
     """The transition step between every ordered pair of different gaits of `library`,
     written to out_dir (None: the library's own transitions folder) with an index.json
     of their figures. A pair whose optimization fails is listed in the index with its
     IPOPT status and left out. executor: run each transition as a task there (the
-    shipped walker). Returns {(before, after): gait}, in pair order."""
+    shipped walker). solve: the function that optimizes one transition (before, after)
+    instead of the library's NLP, e.g. a variant's (serial only). Returns
+    {(before, after): gait}, in pair order."""
     _check_executor(executor, walker)
+    if solve is not None and executor is not None:
+        raise ConfigError("a transition solver of its own runs serially: pass executor=None")
     walker = walker if walker is not None or executor is not None else default_walker()
     folder = Path(out_dir) if out_dir is not None else Path(library.path) / TRANSITION_DIR
     gaits = list(library)
@@ -312,7 +323,7 @@ def build_transitions(
     rows: list[dict | None] = [None] * len(pairs)
     solved: dict[int, Gait] = {}
     t_start = time.perf_counter()
-    for n, (i, outcome) in enumerate(_outcomes(pairs, walker, executor), 1):
+    for n, (i, outcome) in enumerate(_outcomes(pairs, walker, executor, solve), 1):
         a, b = pairs[i]
         rows[i] = row = _transition_row(a, b, outcome)
         if row["file"] is not None:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import casadi as ca
@@ -28,12 +28,15 @@ from ..checks import number
 from ..errors import ConfigError, GaitError
 from ..gaits.gait import Gait, GaitOptions
 from ..gaits.library import GaitLibrary
-from ..gaits.problems import GaitProblem, gait_problem
+from ..gaits.problems import GaitProblem, TransitionProblem, gait_problem
 from ..robot.coordinates import NQ
 
 __all__ = [
     "SwingBoundOptions",
     "SwingBoundProblem",
+    "SwingBoundTransitionProblem",
+    "natural_swing_library",
+    "NATURAL_SWING_M",
     "swing_height",
     "torque_ladder",
     "LADDER",
@@ -78,11 +81,9 @@ class SwingBoundOptions(GaitOptions):
         ]
 
 
-class SwingBoundProblem(GaitProblem):
-    """The periodic gait NLP with the swing toe at most ``swing_height_max`` above the
-    highest of the treads behind, under and ahead of the stance toe."""
-
-    _name = "gait_swing_bound"
+class _SwingBound:
+    """The swing toe at most ``options.swing_height_max`` above the highest of the
+    treads behind, under and ahead of the stance toe, at every node and midpoint."""
 
     def _swing_rows(self, v: dict, behind, ahead, shift, rows) -> None:
         super()._swing_rows(v, behind, ahead, shift, rows)
@@ -94,6 +95,59 @@ class SwingBoundProblem(GaitProblem):
         z = ca.horzcat(toe.map(K + 1)(v["x"][:NQ, :]), toe.map(K)(v["x_mid"][:NQ, :]))[1, :]
         top = ca.fmax(ca.fmax(0.0, -behind), ahead)
         rows.add(z - top, -ca.inf, bound)
+
+
+class SwingBoundProblem(_SwingBound, GaitProblem):
+    """The periodic gait NLP with the swing-toe bound."""
+
+    _name = "gait_swing_bound"
+
+
+class SwingBoundTransitionProblem(_SwingBound, TransitionProblem):
+    """The transition step NLP (exact reset) with the swing-toe bound."""
+
+    _name = "transition_swing_bound"
+
+
+NATURAL_SWING_M = 0.2
+"""[m] the natural-swing set's bound on the swing toe over the higher tread"""
+
+
+def natural_swing_library(walker, library, out, bound=NATURAL_SWING_M, log=None) -> GaitLibrary:
+    """The gait library solved again with the swing toe at most ``bound`` [m] over the
+    higher tread: each gait from the library's gait of its rise, then every transition
+    between them (exact reset) from the blend of its two gaits, both NLPs with the
+    bound; written to ``out`` (a gait library folder with its transitions) and loaded."""
+    from ..gaits.build import build_transitions
+    from ..gaits.problems import transition_options
+    from ..gaits.storage import write_index, write_library
+
+    gaits = []
+    for g in library:
+        options = SwingBoundOptions(**g.meta["options"], swing_height_max=bound)
+        gaits.append(SwingBoundProblem(walker, options).solve(g.height, g))
+        if log:
+            log(f"natural swing gait {g.height:+g} m: cost {gaits[-1].meta['cost']:.4f}")
+    index_path = write_library(gaits, out)
+    index = json.loads(index_path.read_text())
+    index["description"] = (
+        f"RABBIT stair gaits with the swing toe at most {bound:g} m over the higher tread "
+        "(a measurement, not the shipped library)"
+    )
+    index["variant"] = {"swing_height_max": bound}
+    write_index(out, index)
+    bounded = GaitLibrary.load(out)
+    problems: dict = {}
+
+    def solve(before: Gait, after: Gait) -> Gait:
+        base = transition_options(after)
+        options = SwingBoundOptions(**asdict(base), swing_height_max=bound)
+        if options not in problems:
+            problems[options] = SwingBoundTransitionProblem(walker, options)
+        return problems[options].solve(before, after)
+
+    build_transitions(bounded, Path(out) / "transitions", progress=log is not None, solve=solve)
+    return GaitLibrary.load(out)
 
 
 def swing_height(walker, gait: Gait, samples: int = 401) -> float:

@@ -67,3 +67,29 @@ def test_swing_bound_holds_and_costs_torque():
     assert swing_height(walker, bounded) <= 0.20 + 5e-3
     assert bounded.meta["cost"] > gait.meta["cost"]
     assert np.isfinite(bounded.meta["max_abs_u"])
+
+
+def test_natural_swing_library_has_its_own_transitions(tmp_path, monkeypatch):
+    """A two-gait natural-swing library (flat, 0.05 m up): its gaits and the
+    transitions between them keep the swing toe at most 0.20 m over the higher tread
+    (to 5 mm between the collocation points, as above), against 0.37 m for the
+    shipped transition; each transition's impact leads to the start of its own
+    library's gait (exact reset, IPOPT's 1e-10 with room: 1e-7), and the library finds
+    them by their keys."""
+    from fivelink.gaits.build import build_transitions
+    from fivelink.robot.coordinates import reset_map
+    from fivelink.study.gait_variants import natural_swing_library
+
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path / "cache"))
+    walker, shipped = default_walker(), default_library()
+    lib = GaitLibrary([shipped.get(0.0, "flat"), shipped.get(0.05, "up")])
+    natural = natural_swing_library(walker, lib, tmp_path / "natural")
+    assert swing_height(walker, shipped.transition(0.0, 0.05, solve=False)) > 0.3
+    for a, b in ((0.0, 0.05), (0.05, 0.0)):
+        step = natural.transition(a, b, solve=False)
+        assert step is not None
+        assert swing_height(walker, step) <= 0.20 + 5e-3
+        x_reset = reset_map(walker, step.x[:, -1])[0]
+        np.testing.assert_allclose(x_reset, natural.get(b).x[:, 0], atol=1e-7)
+    with pytest.raises(ConfigError, match="runs serially"):
+        build_transitions(lib, tmp_path / "x", executor=object(), solve=lambda a, b: a)
