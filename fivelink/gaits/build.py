@@ -19,6 +19,7 @@ ran threaded: the package runs it on one thread from its import on
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 import time
@@ -246,20 +247,15 @@ def _transition_task(before: Gait, after: Gait, key: str) -> Gait:
 Outcome = Gait | GaitError
 
 
-def _outcomes(
-    pairs, walker, executor: Executor | None, solve=None
-) -> Iterator[tuple[int, Outcome]]:
+def _outcomes(pairs, executor: Executor | None, solve) -> Iterator[tuple[int, Outcome]]:
     """(index of the pair, its transition or the GaitError of its optimization), in
-    pair order in this process, as they finish on an executor."""
+    pair order in this process (by ``solve``), as they finish on an executor."""
     if executor is None:
         for i, (a, b) in enumerate(pairs):
             try:
                 with one_blas_thread():
-                    if solve is None:
-                        gait = _solve_transition(walker, a, b, transition_key(a, b))
-                    else:
-                        gait = solve(a, b)
-                        gait.meta["key"] = transition_key(a, b)
+                    gait = solve(a, b)
+                    gait.meta["key"] = transition_key(a, b)
             except GaitError as exc:
                 yield i, exc
             else:
@@ -323,7 +319,9 @@ def build_transitions(
     rows: list[dict | None] = [None] * len(pairs)
     solved: dict[int, Gait] = {}
     t_start = time.perf_counter()
-    for n, (i, outcome) in enumerate(_outcomes(pairs, walker, executor, solve), 1):
+    if solve is None:
+        solve = functools.partial(optimize_transition, walker)
+    for n, (i, outcome) in enumerate(_outcomes(pairs, executor, solve), 1):
         a, b = pairs[i]
         rows[i] = row = _transition_row(a, b, outcome)
         if row["file"] is not None:

@@ -297,8 +297,8 @@ class GaitLibrary:
 
     def _around(self, height: float) -> tuple[float, float, float]:
         """(lower, upper, weight): the library rises around a signed rise [m] and its
-        place between them (a library rise: itself twice, weight 0); the rise is one
-        :meth:`transition` took (inside the range)."""
+        place between them (a library rise: itself twice, weight 0); the rise is inside
+        the range (checked by the lookup before)."""
         signed = self._signed_height(height, None)
         levels = sorted(g.height for g in self._gaits)
         for h in levels:
@@ -316,12 +316,9 @@ class GaitLibrary:
         gait = self.gait_at(height, solve=False)
         if gait is not None:
             return gait
-        signed = self._signed_height(height, None)
-        levels = sorted(g.height for g in self._gaits)
-        hi = next(h for h in levels if h > signed)
-        lo = max(h for h in levels if h < signed)
-        blend = blend_gaits(self.get(lo), self.get(hi), (signed - lo) / (hi - lo))
-        return replace(blend, height=signed, meta={"blend_of": [lo, hi]})
+        lo, hi, weight = self._around(height)
+        blend = blend_gaits(self.get(lo), self.get(hi), weight)
+        return replace(blend, height=self._signed_height(height, None), meta={"blend_of": [lo, hi]})
 
     def _periodic(self, height: float, walker, fast: bool) -> Gait:
         return self.seed(height) if fast else self.gait_at(height, walker)

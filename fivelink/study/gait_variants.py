@@ -120,22 +120,18 @@ def natural_swing_library(walker, library, out, bound=NATURAL_SWING_M, log=None)
     bound; written to ``out`` (a gait library folder with its transitions) and loaded."""
     from ..gaits.build import build_transitions
     from ..gaits.problems import transition_options
-    from ..gaits.storage import write_index, write_library
 
     gaits = []
     for g in library:
         options = SwingBoundOptions(**g.meta["options"], swing_height_max=bound)
-        gaits.append(SwingBoundProblem(walker, options).solve(g.height, g))
+        gaits.append(_solve(walker, options, g.height, g))
         if log:
             log(f"natural swing gait {g.height:+g} m: cost {gaits[-1].meta['cost']:.4f}")
-    index_path = write_library(gaits, out)
-    index = json.loads(index_path.read_text())
-    index["description"] = (
+    description = (
         f"RABBIT stair gaits with the swing toe at most {bound:g} m over the higher tread "
         "(a measurement, not the shipped library)"
     )
-    index["variant"] = {"swing_height_max": bound}
-    write_index(out, index)
+    _write_variant(gaits, out, description, {"swing_height_max": bound})
     bounded = GaitLibrary.load(out)
     problems: dict = {}
 
@@ -243,7 +239,6 @@ def build_low_torque_set(
     torque ladder; a rise whose ladder stops above ``bound`` is left out. Returns (the
     gaits, {rise: ladder result without its gait}); with ``out``, writes them as a gait
     library there (index.json records the settings as ``variant``)."""
-    from ..gaits.storage import write_index, write_library
 
     gaits, results = [], {}
     ladder = tuple(b for b in LADDER if b > bound) + (bound,)
@@ -262,15 +257,19 @@ def build_low_torque_set(
         if log:
             log(f"{h:+g} m: lowest bound {res['lowest_bound_Nm']}, cost {res['lowest_cost']}")
     if out is not None and gaits:
-        index_path = write_library(gaits, out)
-        index = json.loads(index_path.read_text())
-        index["description"] = (
+        description = (
             "RABBIT stair gaits with a lower peak torque (an alternative set for Section VII "
             "of the study, not the shipped library)"
         )
-        index["variant"] = {**changes, "torque_max": bound}
-        index["left_out"] = {
-            f"{h:+g}": r for h, r in results.items() if h not in [g.height for g in gaits]
-        }
-        write_index(out, index)
+        left_out = {f"{h:+g}": r for h, r in results.items() if h not in [g.height for g in gaits]}
+        _write_variant(gaits, out, description, {**changes, "torque_max": bound}, left_out=left_out)
     return gaits, results
+
+
+def _write_variant(gaits, out, description: str, variant: dict, **extra) -> None:
+    """The gaits as a gait library in ``out``, its index.json naming the variant."""
+    from ..gaits.storage import write_index, write_library
+
+    index = json.loads(write_library(gaits, out).read_text())
+    index.update(description=description, variant=variant, **extra)
+    write_index(out, index)

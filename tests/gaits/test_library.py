@@ -206,10 +206,11 @@ def test_transition_guess_is_the_stored_step_or_the_bilinear_blend():
     wa, wb = (a - 0.075) / 0.025, (b + 0.075) / 0.015
     guess = LIBRARY.transition_guess(a, b)
     assert guess.height == b
-    T = {(x, y): LIBRARY.transition(x, y, solve=False) for x in (0.075, 0.1) for y in (-0.075, -0.06)}
-    expected = (
-        (1 - wa) * ((1 - wb) * T[0.075, -0.075].x + wb * T[0.075, -0.06].x)
-        + wa * ((1 - wb) * T[0.1, -0.075].x + wb * T[0.1, -0.06].x)
+    T = {
+        (x, y): LIBRARY.transition(x, y, solve=False) for x in (0.075, 0.1) for y in (-0.075, -0.06)
+    }
+    expected = (1 - wa) * ((1 - wb) * T[0.075, -0.075].x + wb * T[0.075, -0.06].x) + wa * (
+        (1 - wb) * T[0.1, -0.075].x + wb * T[0.1, -0.06].x
     )
     np.testing.assert_allclose(guess.x, expected, atol=1e-12)
     with pytest.raises(GaitLibraryError, match="outside the gait library's range"):
