@@ -46,6 +46,10 @@ __all__ = ["StepReference", "StepPlan", "StepPlanner", "gait_for_rise", "blend_r
 
 _SAME_RISE = 1e-12  # [m] two rises closer than this need no transition step
 _RESET_SETTLED = 1e-6  # a planned impact this close to its gait's start leads onto that gait
+PREBUILT_LAG_S = 0.4
+"""[s] the reveal NLPs of a real-time climb are built before it starts for a walker up
+to this late on its reference (a plant with D x 1.1 lagged 0.2-0.4 s at the reveal; a
+node built inside the loop costs 0.15-0.4 s and makes its plan late)"""
 
 
 @dataclass
@@ -199,8 +203,9 @@ class StepPlanner:
             reveal_node(config.preview_s, self._options)
 
     def _build_plans(self) -> None:
-        """Build the NLPs of the plans before the climb starts (about 1 s each), so that
-        a plan's wall time inside the loop is its solve."""
+        """Build the NLPs of the plans before the climb starts (the step's about 1 s,
+        each reveal's 0.15-0.4 s), so that a plan's wall time inside the loop is its
+        solve."""
         options = plan_options(self.first_gait, fast=True)
         transition_problem(self.walker, options, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
         cfg = self.config
@@ -209,10 +214,13 @@ class StepPlanner:
         h = options.duration / (options.nodes - 1)
         at = options.duration - cfg.preview_s + cfg.reveal_deadline_s
         node = int(np.ceil(at / h - 1e-9))
-        nodes = [node, node + 1]  # a walker late on its reference reveals a node later
+        # the node after the deadline, a node later, and the earlier ones a walker late
+        # on its reference reveals at
+        lag = int(np.ceil(PREBUILT_LAG_S / h - 1e-9))
+        nodes = set(range(node - lag, node + 2))
         if cfg.spacing > 0:
-            nodes.append(reveal_node(cfg.preview_s, options))  # the candidates' node
-        for n in nodes:
+            nodes.add(reveal_node(cfg.preview_s, options))  # the candidates' node
+        for n in sorted(nodes):
             if 1 <= n <= options.nodes - 3:
                 reveal_problem(self.walker, options, n, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
 

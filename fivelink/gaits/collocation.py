@@ -126,6 +126,23 @@ def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions):
     )
 
 
+def _partial_hessian(w, params, cost, g, curved: np.ndarray) -> ca.Function:
+    """IPOPT's Hessian of the Lagrangian (upper triangle) with only the rows `curved`
+    of g: an inexact Newton step where the others bend (IPOPT still converges, to the
+    same KKT tolerance, on the exact first derivatives)."""
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
+    idx = [int(i) for i in curved]
+    lagrangian = lam_f * cost + ca.dot(lam_g[idx], g[idx])
+    hess = ca.triu(ca.hessian(lagrangian, w)[0])
+    return ca.Function(
+        "nlp_hess_l",
+        [w, params, lam_f, lam_g],
+        [hess],
+        ["x", "p", "lam_f", "lam_g"],
+        ["triu_hess_gamma_x_x"],
+    )
+
+
 # ------------------------------------------------------------------ the NLP
 class Rows:
     """Constraint rows with their bounds, collected while building the NLP."""
@@ -134,18 +151,26 @@ class Rows:
         self.exprs: list = []
         self.lower: list[np.ndarray] = []
         self.upper: list[np.ndarray] = []
+        self.curved: list[np.ndarray] = []
 
     def equal(self, expr) -> None:
         self.add(expr, 0.0, 0.0)
 
-    def add(self, expr, lower: float, upper: float) -> None:
+    def add(self, expr, lower: float, upper: float, curved: bool = True) -> None:
+        """Rows lower <= expr <= upper; `curved` False leaves their curvature out of
+        the Hessian of the Lagrangian (:meth:`curved_rows`)."""
         expr = ca.vec(expr)
         self.exprs.append(expr)
         self.lower.append(np.full(expr.numel(), lower))
         self.upper.append(np.full(expr.numel(), upper))
+        self.curved.append(np.full(expr.numel(), bool(curved)))
 
     def stacked(self):
         return ca.vertcat(*self.exprs), np.concatenate(self.lower), np.concatenate(self.upper)
+
+    def curved_rows(self) -> np.ndarray:
+        """Indices of the rows whose curvature the Hessian holds."""
+        return np.flatnonzero(np.concatenate(self.curved))
 
 
 class StepNLP(ABC):
@@ -266,9 +291,11 @@ class StepNLP(ABC):
             **(WARM_START_OPTIONS | FAST_MUMPS_OPTIONS if self._warm_start else {}),
         }
         nlp = {"x": w, "p": params, "f": cost, "g": g}
-        self.solver = ca.nlpsol(
-            self._name, "ipopt", nlp, {"ipopt": ipopt, "print_time": False, "expand": True}
-        )
+        options = {"ipopt": ipopt, "print_time": False, "expand": True}
+        curved = self.curved_rows = rows.curved_rows()
+        if curved.size < g.numel():
+            options["hess_lag"] = _partial_hessian(w, params, cost, g, curved)
+        self.solver = ca.nlpsol(self._name, "ipopt", nlp, options)
         self._cost_fun = ca.Function("cost", [w, params], [cost])
 
     def _tail(self, v: dict):
@@ -371,7 +398,8 @@ class StepNLP(ABC):
             q_sub = Xm[:NQ, :] if 2 * j == n_sub else _hermite_positions(X, j / n_sub, dt)
             points.append(toe(q_sub[:, f:]))
         p = ca.horzcat(*points)
-        rows.add(p[1, :] - _stair_bound(p[0, :] + shift, behind, ahead, L, opt), 0.0, ca.inf)
+        clear = p[1, :] - _stair_bound(p[0, :] + shift, behind, ahead, L, opt)
+        rows.add(clear, 0.0, ca.inf, curved=opt.stair_curvature)
 
     def _impact_rows(self, v: dict, target, rows: Rows) -> None:
         """Reset map sends x_T to the target (or, with a reset weight, near it: see

@@ -244,6 +244,10 @@ class GaitOptions:
     """bound on the stance-toe drift at the nodes and midpoints [m] (safety, inactive)"""
     regularization: float = 0.0
     """weight of the integral of ||dq||^2 added to the cost"""
+    stair_curvature: bool = True
+    """whether IPOPT's Hessian holds the curvature of the swing toe's stair checks (False:
+    it leaves them out, two thirds of the Hessian's evaluation and a third of its
+    nonzeros, for plans made against a deadline; the checks themselves stay exact)"""
     tol: float = 1e-10
     """IPOPT tolerance (tight, so that rebuilds reproduce the cost)"""
     max_iter: int = 3000
@@ -257,6 +261,8 @@ class GaitOptions:
             for name, valid, ok in self._valid_ranges()
             if not ok(number(getattr(self, name)))
         ]
+        if not isinstance(self.stair_curvature, bool):
+            bad.append(f"stair_curvature = {self.stair_curvature!r} (valid: True or False)")
         if bad:
             raise ConfigError(f"invalid gait options: {'; '.join(bad)}")
 

@@ -379,13 +379,16 @@ def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
     :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`), against the model's errors; with
-    ``fast``, the tolerance and iteration cap of a plan made against a deadline."""
+    ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
+    plan made against a deadline."""
     options = replace(
         transition_options(after),
         mu_design=limits.MU_PLAN,
         normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
     )
-    return replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER) if fast else options
+    if not fast:
+        return options
+    return replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER, stair_curvature=False)
 
 
 def transition_options(gait: Gait) -> GaitOptions:

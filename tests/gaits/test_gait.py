@@ -327,6 +327,7 @@ def test_cold_start_guess_is_a_stance_pose(walker):
         ("knee_max", {"knee_max": 4.0}),
         ("pitch_min", {"pitch_min": 0.5}),
         ("pitch_max", {"pitch_max": 2.0}),
+        ("stair_curvature", {"stair_curvature": "no"}),
     ],
 )
 def test_posture_and_friction_options_are_validated(field, options):

@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import json
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -21,11 +22,15 @@ from fivelink import GaitLibrary
 from fivelink.errors import ConfigError, GaitError, GaitLibraryError, StateError
 from fivelink.gaits.gait import GaitOptions
 from fivelink.gaits.problems import (
+    PLAN_HELD_TORQUE,
+    REVEAL_RESET_WEIGHT,
     REVEAL_TAIL_SCALE,
     TransitionProblem,
     optimize_reveal,
+    plan_options,
     reveal_node,
     transition_options,
+    transition_problem,
 )
 from fivelink.gaits.storage import TRANSITION_DIR, shipped_gait_dir, transition_key
 from fivelink.robot.coordinates import reset_map
@@ -258,3 +263,53 @@ def test_transition_from_a_bad_state_is_refused():
         LIBRARY.transition_from(np.full(14, np.nan), 0.10, 0.05)
     with pytest.raises(StateError, match="nose setback"):
         LIBRARY.transition_from(LIBRARY.get(0.1, "up").x[:, 0], 0.10, 0.05, shift=0.2)
+
+
+# ------------------------------------------------------------------ fast plans
+def _plan_problems(walker):
+    """A step plan's NLP as a deadline gets it (no stair-check curvature in the
+    Hessian) and the same NLP with the exact Hessian."""
+    fast = plan_options(LIBRARY.get(0.05, "up"), fast=True)
+    exact = dataclasses.replace(fast, stair_curvature=True)
+    args = (REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
+    return transition_problem(walker, fast, *args), transition_problem(walker, exact, *args)
+
+
+def test_fast_plan_hessian_leaves_out_only_the_stair_checks(walker):
+    """The fast plan's Hessian of the Lagrangian is the exact one with the stair checks'
+    multipliers set to zero (the same to rounding), and differs from it where they are
+    not zero (the curvature it leaves out is theirs)."""
+    fast, exact = _plan_problems(walker)
+    assert not fast.options.stair_curvature
+    stair = np.setdiff1d(np.arange(fast.n_constraints), fast.curved_rows)
+    assert stair.size == 20 * fast.options.stair_checks_per_interval - 1  # the inner points
+    np.testing.assert_array_equal(exact.curved_rows, np.arange(exact.n_constraints))
+    rng = np.random.default_rng(0)
+    w = rng.uniform(-0.5, 0.5, fast.n_variables)
+    p = np.r_[0.05, 0.10, 0.0, LIBRARY.get(0.10, "up").x[:, 0]]
+    lam = rng.normal(size=fast.n_constraints)
+    lam[stair] = 0.0
+
+    def hessian(problem, lam_g):
+        h = problem.solver.get_function("nlp_hess_l")(w, p, 1.0, lam_g)
+        return np.array(ca.DM(h).full())
+
+    scale = np.abs(hessian(exact, lam)).max()
+    np.testing.assert_allclose(hessian(fast, lam), hessian(exact, lam), atol=1e-12 * scale)
+    lam[stair] = 1.0
+    assert np.abs(hessian(fast, lam) - hessian(exact, lam)).max() > 1e-3 * scale
+
+
+def test_fast_plan_converges_to_the_exact_hessian_plan(walker):
+    """Leaving curvature out of the Hessian changes IPOPT's path, not the KKT point it
+    stops at: from the same guess both plans reach the same step (tolerance 1e-6 on
+    the KKT conditions: cost within 1e-6, states within 1e-4) with dynamics defects
+    below the tolerance."""
+    before, after = LIBRARY.get(0.05, "up"), LIBRARY.get(0.10, "up")
+    start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
+    guess = LIBRARY.transition_guess(0.05, 0.10)
+    problems = _plan_problems(walker)
+    steps = [problem.solve(before, after, guess, start, 0.004) for problem in problems]
+    assert abs(steps[0].meta["cost"] - steps[1].meta["cost"]) < 1e-6
+    np.testing.assert_allclose(steps[0].x, steps[1].x, atol=1e-4)
+    assert np.abs(_defects(walker, steps[0])).max() < 1e-6
