@@ -32,6 +32,7 @@ from ..gaits.problems import (
     plan_options,
     reveal_node,
     reveal_problem,
+    step_plan_options,
     transition_problem,
 )
 from ..robot.coordinates import (
@@ -207,7 +208,8 @@ class StepPlanner:
         each reveal's 0.15-0.4 s), so that a plan's wall time inside the loop is its
         solve."""
         options = plan_options(self.first_gait, fast=True)
-        transition_problem(self.walker, options, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
+        step = step_plan_options(self.first_gait, fast=True)
+        transition_problem(self.walker, step, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
         cfg = self.config
         if cfg.preview_s is None or self._known_at_start:
             return
@@ -300,7 +302,10 @@ class StepPlanner:
 
     def plan_candidate(self, ref: StepReference, rise: float, start=None, at_s=None):
         """The late-reveal step onto the stair of `rise` (as :meth:`plan_reveal`
-        without candidates); None, with a warning, when it cannot be had."""
+        without candidates); None, with a warning, when it cannot be had, and None when
+        the step walked has no planned step to go on from (a blend of two gaits)."""
+        if ref.gait is None:
+            return None
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
         try:
             return self.library.reveal(

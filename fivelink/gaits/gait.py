@@ -162,6 +162,39 @@ class Gait:
         u = w0 * self.u[:, k] + wm * self.u_mid[:, k] + w1 * self.u[:, k + 1]
         return u[:, 0] if scalar else u
 
+    def slope_at(self, t) -> np.ndarray:
+        """Time derivative of :meth:`state_at` at times t: (14,) or (14, n)."""
+        scalar = np.ndim(t) == 0
+        k, tau, h = self._interval(np.atleast_1d(t))
+        d00, d01 = 6 * tau**2 - 6 * tau, -6 * tau**2 + 6 * tau
+        d10, d11 = 3 * tau**2 - 4 * tau + 1, 3 * tau**2 - 2 * tau
+        dx = (d00 * self.x[:, k] + d01 * self.x[:, k + 1]) / h
+        dx = dx + d10 * self.dx[:, k] + d11 * self.dx[:, k + 1]
+        return dx[:, 0] if scalar else dx
+
+    def on_grid(self, nodes: int) -> Gait:
+        """This gait on `nodes` equally spaced nodes: its interpolants' states, slopes
+        and torques there and at the new midpoints, forces linear between its nodes,
+        the same Bezier coefficients (a step planned on a coarse grid, walked and then
+        re-planned on the library's)."""
+        if nodes == self.nodes and np.allclose(np.diff(self.t), self.duration / (nodes - 1)):
+            return self
+        t = np.linspace(0.0, self.duration, int(nodes))
+        tm = (t[:-1] + t[1:]) / 2
+        lam = np.stack([np.interp(t, self.t, row) for row in self.lam])
+        return Gait(
+            height=self.height,
+            t=t,
+            x=self.state_at(t),
+            u=self.input_at(t),
+            x_mid=self.state_at(tm),
+            u_mid=self.input_at(tm),
+            dx=self.slope_at(t),
+            lam=lam,
+            bezier=self.bezier,
+            meta=dict(self.meta, resampled_from_nodes=self.nodes),
+        )
+
     def sample(self, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """(x_ref (14, n+1), u_ref (4, n)) at period dt [s], n = round(duration / dt):
         states at t = 0, dt, ..., n dt by :meth:`state_at`, torques at

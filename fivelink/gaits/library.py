@@ -29,6 +29,7 @@ from .problems import (
     optimize_transition,
     plan_options,
     reveal_node,
+    step_plan_options,
 )
 from .storage import (
     INDEX_NAME,
@@ -212,7 +213,7 @@ class GaitLibrary:
                 a,
                 b,
                 initial=initial,
-                options=plan_options(b, fast),
+                options=step_plan_options(b, fast),
                 start=start,
                 shift=shift,
                 reset_weight=REVEAL_RESET_WEIGHT,

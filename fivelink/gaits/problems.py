@@ -41,6 +41,8 @@ __all__ = [
     "optimize_reveal",
     "transition_options",
     "plan_options",
+    "step_plan_options",
+    "PLAN_STEP_NODES",
     "transition_guess",
     "reveal_node",
     "cold_start_guess",
@@ -166,7 +168,8 @@ class TransitionProblem(StepNLP):
         super().__init__(walker, options)
 
     def _guess(self, before: Gait, after: Gait) -> Gait:
-        return transition_guess(before, after)
+        n = self.options.nodes
+        return transition_guess(before.on_grid(n), after.on_grid(n))
 
     def _parameters(self, v: dict) -> tuple:
         params = ca.SX.sym("p", 3 + NX)
@@ -191,6 +194,7 @@ class TransitionProblem(StepNLP):
         L - shift, on the planned point; None: :meth:`_shift`). The result has height b,
         meta["from_height"] = a, meta["to_height"] = b, meta["shift_m"] = shift.
         Raises GaitError when IPOPT fails."""
+        before = before.on_grid(self.options.nodes)  # a walked plan on a coarser grid
         shift = self._shift(before) if shift is None else float(shift)
         if not (math.isfinite(shift) and abs(shift) < self.options.nose_setback):
             raise StateError(
@@ -286,8 +290,10 @@ class RevealProblem(TransitionProblem):
     def _guess(self, before: Gait, after: Gait) -> Gait:
         """The gait of a up to the reveal, then moving linearly in the phase onto the
         gait of b at touchdown."""
-        s_r = self._free / (self.options.nodes - 1)
-        return blend_gaits(before, after, lambda s: np.clip((s - s_r) / (1 - s_r), 0.0, 1.0))
+        n = self.options.nodes
+        s_r = self._free / (n - 1)
+        weight = lambda s: np.clip((s - s_r) / (1 - s_r), 0.0, 1.0)  # noqa: E731
+        return blend_gaits(before.on_grid(n), after.on_grid(n), weight)
 
     def _shift(self, before: Gait) -> float:
         """A late-reveal step goes on from the walked step, with its shift."""
@@ -373,6 +379,18 @@ reproducible builds; a controller tracks the plan, so 1e-6 on the dynamics defec
 far below what it can see)"""
 PLAN_MAX_ITER = 150
 """iteration cap of a plan made against a deadline (warm-started plans take 15-60)"""
+
+
+PLAN_STEP_NODES = 11
+"""collocation nodes of a whole step planned against a deadline (the library's 21 halve
+its time per IPOPT iteration; a late reveal keeps the walked step's grid)"""
+
+
+def step_plan_options(after: Gait, fast: bool = False) -> GaitOptions:
+    """:func:`plan_options` of a whole step planned during a climb; with ``fast`` on
+    :data:`PLAN_STEP_NODES` nodes."""
+    options = plan_options(after, fast)
+    return replace(options, nodes=PLAN_STEP_NODES) if fast else options
 
 
 def plan_options(after: Gait, fast: bool = False) -> GaitOptions:

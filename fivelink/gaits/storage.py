@@ -22,7 +22,13 @@ from ..cache import touch
 from ..errors import FiveLinkError, StorageError
 from ..fileio import atomic_write, cache_dir, json_default, write_text
 from .gait import Gait
-from .problems import PLAN_HELD_TORQUE, REVEAL_TAIL_SCALE, plan_options, transition_options
+from .problems import (
+    PLAN_HELD_TORQUE,
+    REVEAL_TAIL_SCALE,
+    plan_options,
+    step_plan_options,
+    transition_options,
+)
 
 __all__ = [
     "INDEX_NAME",
@@ -191,13 +197,30 @@ def transition_key(before: Gait, after: Gait) -> str:
     digest = hashlib.sha256()
     _digest_gait(digest, before)
     _digest_gait(digest, after)
-    digest.update(json.dumps(asdict(transition_options(after)), sort_keys=True).encode())
+    digest.update(_options_json(transition_options(after)))
     return digest.hexdigest()
 
 
-def _plan_digest(digest, after: Gait, fast: bool = False) -> None:
-    """Add what a step planned during a climb towards `after` is built with."""
-    digest.update(json.dumps(asdict(plan_options(after, fast)), sort_keys=True).encode())
+# options fields added after the shipped library's keys were computed, with the value
+# every one of those keys was computed with: left out of a key at that value, so that
+# the stored keys stay valid, and in it otherwise
+_LATER_FIELDS = {"stair_curvature": True}
+
+
+def _options_json(options) -> bytes:
+    """The options as a key holds them (see _LATER_FIELDS)."""
+    fields = asdict(options)
+    for name, value in _LATER_FIELDS.items():
+        if fields.get(name) == value:
+            del fields[name]
+    return json.dumps(fields, sort_keys=True).encode()
+
+
+def _plan_digest(digest, after: Gait, fast: bool = False, step: bool = False) -> None:
+    """Add what a plan during a climb towards `after` is built with (``step``: a whole
+    step's, else a late reveal's)."""
+    options = step_plan_options(after, fast) if step else plan_options(after, fast)
+    digest.update(_options_json(options))
     digest.update(repr(PLAN_HELD_TORQUE).encode())
 
 
@@ -217,7 +240,7 @@ def state_transition_key(
     digest = hashlib.sha256(transition_key(before, after).encode())
     digest.update(np.ascontiguousarray(start, dtype=float).tobytes())
     digest.update(repr((float(shift), reset_weight)).encode())
-    _plan_digest(digest, after, fast)
+    _plan_digest(digest, after, fast, step=True)
     if guess is not None:
         for array in (guess.x, guess.u, guess.x_mid, guess.u_mid, guess.bezier):
             digest.update(np.ascontiguousarray(array, dtype=float).tobytes())

@@ -305,6 +305,22 @@ def test_direction_and_validation():
         dataclasses.replace(gait, x=gait.x[:, :-1])
 
 
+def test_on_grid_keeps_the_interpolants():
+    """A gait moved onto a finer grid and back has its nodes and slopes again (the
+    Hermite cubic through them passes through its own nodes with its own slopes; the
+    finer grid holds the coarse nodes); slope_at is the derivative of state_at
+    (central differences, step 1e-6 s: truncation 1e-12, rounding 1e-10 of O(1))."""
+    gait = LIBRARY.get(0.10, "up")
+    assert gait.on_grid(gait.nodes) is gait
+    back = gait.on_grid(2 * gait.nodes - 1).on_grid(gait.nodes)
+    np.testing.assert_allclose(back.x, gait.x, atol=1e-12)
+    np.testing.assert_allclose(back.dx, gait.dx, atol=1e-10)
+    np.testing.assert_allclose(back.u, gait.u, atol=1e-12)
+    t, h = np.array([0.013, 0.31, 0.77]), 1e-6
+    finite = (gait.state_at(t + h) - gait.state_at(t - h)) / (2 * h)
+    np.testing.assert_allclose(gait.slope_at(t), finite, atol=1e-6)
+
+
 # ----------------------------------------------------------------- optimizer
 def test_cold_start_guess_is_a_stance_pose(walker):
     """The hand-made guess keeps the stance toe at the origin, swaps the legs, and lies

@@ -23,6 +23,7 @@ from fivelink.errors import ConfigError, GaitError, GaitLibraryError, StateError
 from fivelink.gaits.gait import GaitOptions
 from fivelink.gaits.problems import (
     PLAN_HELD_TORQUE,
+    PLAN_STEP_NODES,
     REVEAL_RESET_WEIGHT,
     REVEAL_TAIL_SCALE,
     TransitionProblem,
@@ -313,3 +314,23 @@ def test_fast_plan_converges_to_the_exact_hessian_plan(walker):
     assert abs(steps[0].meta["cost"] - steps[1].meta["cost"]) < 1e-6
     np.testing.assert_allclose(steps[0].x, steps[1].x, atol=1e-4)
     assert np.abs(_defects(walker, steps[0])).max() < 1e-6
+
+
+def test_step_plan_against_a_deadline_on_the_coarse_grid(tmp_path, monkeypatch, walker):
+    """A whole step planned against a deadline is solved on PLAN_STEP_NODES nodes: it
+    starts at the walker's state, lands on the planned point and meets its own
+    Hermite-Simpson defects; a late reveal on top of it is planned on the library's
+    grid with the walked plan's interpolants as its fixed past."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    before = LIBRARY.get(0.10, "up")
+    start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
+    step = LIBRARY.transition_from(start, 0.10, 0.05, shift=0.008, walker=walker, fast=True)
+    assert step.nodes == PLAN_STEP_NODES
+    np.testing.assert_array_equal(step.x[:, 0], start)
+    end = np.array(walker.p_swing(step.x[:7, -1])).ravel()
+    np.testing.assert_allclose(end, [L - 0.008, 0.05], atol=1e-6)
+    assert np.abs(_defects(walker, step)).max() < 1e-6
+    reveal = LIBRARY.reveal(step, 0.075, 0.3, walker=walker, fast=True)
+    assert reveal.nodes == OPTIONS.nodes
+    walked = reveal.t[reveal.t < reveal.meta["reveal_s"] - 1e-12]
+    np.testing.assert_allclose(reveal.x[:, : walked.size], step.state_at(walked), atol=1e-12)
