@@ -73,9 +73,14 @@ MUMPS_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0, "mumps_pivot_
 # rebuilds reproduce it bit for bit)
 FAST_MUMPS_OPTIONS = {"mumps_pivot_order": 2}
 # IPOPT from a good initial point (a plan warm-started from a stored step): a small
-# initial barrier and small bound pushes keep it near that point (half the iterations)
+# initial barrier and small bound pushes keep it near that point (half the iterations);
+# the adaptive barrier update (which fails on cold starts) takes a median of 12 instead
+# of 14 iterations on 12 recorded climb step plans, 18 instead of 24 on 18 reveals (the
+# same KKT points but one, another local optimum); real-time climbs of seeds 1000-1009
+# (D x 1.1, noise 0.1): step plans 132 instead of 148 ms (median), 5 instead of 2 climbed
 WARM_START_OPTIONS = {
     "warm_start_init_point": "yes",
+    "mu_strategy": "adaptive",
     "mu_init": 1e-4,
     "warm_start_bound_push": 1e-6,
     "warm_start_mult_bound_push": 1e-6,
