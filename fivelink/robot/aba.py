@@ -73,7 +73,7 @@ def aba(kin: Kinematics, tau: ca.SX, gravity: bool = True) -> ca.SX:
     Ia = [b.inertia.matrix() for b in tree.bodies]
     pA = [force_cross(kin.vel[k], b.inertia.apply(kin.vel[k])) for k, b in enumerate(tree.bodies)]
     c = [kin.bias(k) for k in range(nb)]
-    U, solves, u = [None] * nb, [None] * nb, [None] * nb
+    U, Ud, solves, u = [None] * nb, [None] * nb, [None] * nb, [None] * nb
     for k in range(nb - 1, -1, -1):
         b = tree.bodies[k]
         S = kin.S[k]
@@ -87,11 +87,11 @@ def aba(kin: Kinematics, tau: ca.SX, gravity: bool = True) -> ca.SX:
         u[k] = tau[b.iv] - matTvec(S, pA[k])
         if b.parent < 0:
             continue
-        Ud = solves[k].solve(U[k].T).T  # U D^-1 (6, nv)
+        Ud[k] = solves[k].solve(U[k].T).T  # U D^-1 (6, nv)
         axes = _axis_indices(b.joint.S)
         zero = axes if axes is not None and not arm.any() else []
-        Ia_a = _projected(Ia[k], U[k], Ud, zero)
-        pa = pA[k] + matvec(Ia_a, c[k]) + matvec(Ud, u[k])
+        Ia_a = _projected(Ia[k], U[k], Ud[k], zero)
+        pa = pA[k] + matvec(Ia_a, c[k]) + matvec(Ud[k], u[k])
         Ia[b.parent] = sym_add(Ia[b.parent], kin.up_sym6(k, Ia_a))
         pA[b.parent] = pA[b.parent] + kin.up_force(k, pa)
     g = tree.gravity
@@ -107,6 +107,8 @@ def aba(kin: Kinematics, tau: ca.SX, gravity: bool = True) -> ca.SX:
             a_in = ca.SX.zeros(6, 1)
         if np.array_equal(b.joint.S, np.eye(6)) and not tree.armature[b.iv].any():
             qk = solves[k].solve(u[k]) - a_in  # free flyer: U = D = Ia
+        elif Ud[k] is not None:  # D^-1 u is ready before a_in: no solve after it
+            qk = solves[k].solve(u[k]) - matTvec(Ud[k], a_in)
         else:
             qk = solves[k].solve(u[k] - matTvec(U[k], a_in))
         qdd[b.iv] = qk
