@@ -222,6 +222,32 @@ def complete_hpipm_options(source: str) -> str:
     return _HPIPM_MODE_LINE.sub(add, source)
 
 
+# CasADi 3.7-3.8 applies the FATROP options (tol, mu_init, max_iter, ...) only when its
+# generated solve finds no FATROP solver yet. When the bounds change which rows are
+# inequalities (a row released to (-inf, inf) is left out), casadi_fatrop_presolve
+# destroys the solver and creates a new one, which then runs on FATROP's defaults. The
+# patch marks that re-creation and applies the options to the new solver too.
+_FATROP_DESTROY = "      fatrop_ocp_c_destroy(d->solver);\n      d->solver = 0;\n"
+_FATROP_NEW = (
+    "    int new_solver = (d->solver == 0);\n    casadi_fatrop_presolve(d);\n    if (new_solver) {"
+)
+
+
+def reapply_fatrop_options(source: str) -> str:
+    """Apply the FATROP options also to a solver the presolve re-created (see above);
+    the source unchanged when it has no such code."""
+    if source.count(_FATROP_DESTROY) != 1 or _FATROP_NEW not in source:
+        return source
+    out = source.replace(_FATROP_DESTROY, _FATROP_DESTROY + "      fl_fatrop_recreated = 1;\n")
+    out = out.replace(
+        _FATROP_NEW,
+        "    int new_solver = (d->solver == 0);\n    fl_fatrop_recreated = 0;\n"
+        "    casadi_fatrop_presolve(d);\n    if (new_solver || fl_fatrop_recreated) {",
+    )
+    anchor = "void casadi_fatrop_presolve("
+    return out.replace(anchor, "static int fl_fatrop_recreated = 0;\n" + anchor, 1)
+
+
 def _libraries_for(source: str) -> list[str]:
     """Link flags for the solvers the generated source calls."""
     libs = []
@@ -452,7 +478,7 @@ def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) ->
             gen.generate()
         finally:
             os.chdir(cwd)
-        source = complete_hpipm_options((Path(tmp) / name).read_text())
+        source = reapply_fatrop_options(complete_hpipm_options((Path(tmp) / name).read_text()))
     return instrument(source, fun.name())
 
 

@@ -43,6 +43,7 @@ import numpy as np
 from codegen.fastcall import FastCall
 
 from .errors import ConfigurationError
+from .fatrop_bounds import StructureKeepingBounds
 from .ocp import OCP
 from .riccati import lq_solve
 
@@ -139,6 +140,7 @@ class _NlpsolBackend(_Backend):
         codegen: bool,
         codegen_options: dict | None,
         name: str,
+        gauss_newton: bool = False,
     ):
         super().__init__(ocp)
         self.name = name
@@ -147,7 +149,7 @@ class _NlpsolBackend(_Backend):
         stage = ocp.stage_nlp
         approx = options.get(plugin, {}).get("hessian_approximation", "exact")
         exact = options.get("hessian_approximation", approx) == "exact"
-        options = {**options, **stage.solver_options(plugin, exact)}
+        options = {**options, **stage.solver_options(plugin, exact, gauss_newton)}
         self.solver = ca.nlpsol(f"{name.replace('-', '_')}_N{ocp.N}", plugin, stage.nlp(), options)
         self._call = self._in_process  # (a buffer call would leave solver.stats() empty)
         if codegen:
@@ -177,6 +179,10 @@ class _NlpsolBackend(_Backend):
         w0[ocp.x_index[ocp.N]] = x_next + ocp.previews(data.p)[:, last]
         return w0
 
+    def _bounds(self, data: ProblemData) -> tuple:
+        """(lbx, ubx, lbg, ubg) handed to the solver."""
+        return data.lbx, data.ubx, data.lbg, data.ubg
+
     def _in_process(self, *args) -> list[np.ndarray]:
         sol = self.solver.call(list(args))
         return [np.array(v, float).reshape(-1) for v in sol]
@@ -186,10 +192,11 @@ class _NlpsolBackend(_Backend):
         lam_x0 = self._zeros_w if cold else data.lam_x0
         lam_g0 = self._zeros_g if cold else data.lam_g0
         w0 = self._complete_shift(data) if data.warm else data.w0
+        lbx, ubx, lbg, ubg = self._bounds(data)
         # nlpsol inputs (x0, p, lbx, ubx, lbg, ubg, lam_x0, lam_g0), outputs (x, f, g,
         # lam_x, lam_g, lam_p)
         t0 = time.perf_counter()
-        sol = self._call(w0, data.p, data.lbx, data.ubx, data.lbg, data.ubg, lam_x0, lam_g0)
+        sol = self._call(w0, data.p, lbx, ubx, lbg, ubg, lam_x0, lam_g0)
         call_s = time.perf_counter() - t0
         w = sol[0]
         out = RawSolution(w=w, lam_g=sol[4], lam_x=sol[3], status="", success=False, iterations=-1)
@@ -281,6 +288,18 @@ def _cap_hit(status: str) -> str | None:
     if status.startswith(("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded")):
         return "time"
     return None
+
+
+class _FatropBackend(_NlpsolBackend):
+    """FATROP with the released bounds that keep its structure (see
+    :mod:`nmpc.fatrop_bounds`): no solver re-created inside a solve."""
+
+    def __init__(self, ocp, options, codegen, codegen_options, gauss_newton: bool):
+        super().__init__(ocp, "fatrop", options, codegen, codegen_options, "fatrop", gauss_newton)
+        self._structure = StructureKeepingBounds(ocp)
+
+    def _bounds(self, data: ProblemData) -> tuple:
+        return self._structure.apply(data.lbx, data.ubx, data.lbg, data.ubg)
 
 
 class _SqpBackend(_NlpsolBackend):
@@ -595,7 +614,9 @@ def make_backend(
       (200), ``max_wall_time`` [s] (none), ``warm_start`` (True), ``ipopt`` (raw IPOPT
       options, applied last);
     - fatrop: ``tol`` (1e-8), ``max_iter`` (200), ``warm_start`` (True: mu_init 1e-5,
-      FATROP takes the shifted primal point only), ``fatrop`` (raw options);
+      FATROP takes the shifted primal point only), ``hessian`` ("exact" |
+      "gauss-newton": the least-squares cost's Hessian, no curvature of the rows;
+      refused for a Lie-group state or a tracked output), ``fatrop`` (raw options);
     - sqp: ``rti`` (False), ``tol`` (primal and dual, 1e-8), ``max_iter`` (50; refused
       with ``rti``, which is one iteration);
     - rti: ``iterations``, ``qp_solver`` ("hpipm" | "qrqp" | ...), ``qp_options``,
@@ -654,6 +675,11 @@ def _fatrop(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
     }
     if opts.pop("warm_start", True):
         fatrop["mu_init"] = 1e-5
+    hessian = opts.pop("hessian", "exact")
+    if hessian not in ("exact", "gauss-newton"):
+        raise ConfigurationError(
+            f"fatrop hessian must be 'exact' or 'gauss-newton', got {hessian!r}"
+        )
     fatrop.update(opts.pop("fatrop", {}))
     _no_left(opts, "fatrop")
     d = ocp.dims
@@ -670,7 +696,7 @@ def _fatrop(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
         "fatrop": fatrop,
         "debug": False,
     }
-    return _NlpsolBackend(ocp, "fatrop", options, codegen, codegen_options, "fatrop")
+    return _FatropBackend(ocp, options, codegen, codegen_options, hessian == "gauss-newton")
 
 
 def _sqp(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:

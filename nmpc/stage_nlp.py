@@ -30,6 +30,7 @@ import casadi as ca
 import numpy as np
 
 from .assembly import apply_linear_map, scatter_map
+from .errors import ConfigurationError
 
 if TYPE_CHECKING:
     from .ocp import OCP
@@ -120,6 +121,16 @@ class StageNLP:
         self.hess_sparsity = H.sparsity()
         self.lag_stage = ca.Function(
             "lag_stage", [x, u, nu_k, sigma, *par], [gz, ca.vertcat(*H.nonzeros())], cse
+        )
+        # Gauss-Newton: the cost's Hessian alone (exact for these least-squares terms
+        # when the residuals are linear in z; no curvature of the rows), on the exact
+        # Hessian's pattern so the same index tables place it
+        H_gn = ca.hessian(sigma * l_k, z)[0]
+        if not H_gn.sparsity().is_subset(H.sparsity()):
+            raise AssertionError("the cost Hessian's pattern is not within the Lagrangian's")
+        H_gn = ca.project(H_gn, H.sparsity())
+        self.lag_stage_gn = ca.Function(
+            "lag_stage_gn", [x, u, nu_k, sigma, *par], [gz, ca.vertcat(*H_gn.nonzeros())], cse
         )
         HN, gN = ca.hessian(sigma * l_N, x)
         self.lag_term_grad = ca.Function("lag_term_grad", [x, sigma, *term_par], [gN])
@@ -216,13 +227,15 @@ class StageNLP:
         grad = ca.vertcat(ca.vec(gz), gN, gs)[self._grad_order.tolist()]
         return grad + ca.mtimes(self.M_w.T, lam)
 
-    def _lagrangian(self, w, p, sigma, lam, triu: bool):
-        """(dL/dw (n_w,), d2L/dw2 (n_w, n_w), upper triangle if ``triu``)."""
+    def _lagrangian(self, w, p, sigma, lam, triu: bool, gauss_newton: bool = False):
+        """(dL/dw (n_w,), d2L/dw2 (n_w, n_w), upper triangle if ``triu``); with
+        ``gauss_newton`` the Hessian is the cost's alone (the gradient stays exact)."""
         ocp = self.ocp
         N, nv = ocp.N, ocp.nx + ocp.nh
         X, U, S, stage_par, term_par = self._split(w, p)
         nu = ca.reshape(ca.mtimes(self.M_V.T, lam), nv, N)
-        gz, hz = self.lag_stage.map(N)(X[:, :N], U, nu, sigma, *stage_par)
+        stage = self.lag_stage_gn if gauss_newton else self.lag_stage
+        gz, hz = stage.map(N)(X[:, :N], U, nu, sigma, *stage_par)
         gN, hN = self.lag_term(X[:, N], sigma, *term_par)
         gs = sigma * (ocp.slack_weight + 2 * ocp.slack_quadratic * S)
         hs = 2 * ocp.slack_quadratic * sigma * ca.MX.ones(S.numel())
@@ -246,6 +259,8 @@ class StageNLP:
         - ``nlp_grad``: (w, p, sigma, lam_g) -> (f, g, grad_w L, grad_p L)
         - ``nlp_hess_l``: (w, p, sigma, lam_g) -> (grad L, hess L (n_w, n_w))
         - ``nlp_hess_l_triu`` / ``nlp_hess_l_full``: -> hess L (upper triangle / full)
+        - ``nlp_hess_l_gn``: as ``nlp_hess_l`` with the Gauss-Newton Hessian (the
+          cost's; see :meth:`solver_options`)
         """
         if name in self._cache:
             return self._cache[name]
@@ -268,22 +283,35 @@ class StageNLP:
             g = self._rows(w, p, self._values(w))
             grad_x = self._lagrangian_gradient(w, p, sigma, lam)
             fun = ca.Function(name, [w, p, sigma, lam], [f, g, grad_x, grad_p])
-        elif name in ("nlp_hess_l", "nlp_hess_l_triu", "nlp_hess_l_full"):
-            grad, H = self._lagrangian(w, p, sigma, lam, triu=name.endswith("triu"))
-            out = [grad, H] if name == "nlp_hess_l" else [H]
+        elif name in ("nlp_hess_l", "nlp_hess_l_triu", "nlp_hess_l_full", "nlp_hess_l_gn"):
+            gn = name == "nlp_hess_l_gn"
+            grad, H = self._lagrangian(w, p, sigma, lam, name.endswith("triu"), gn)
+            out = [grad, H] if name in ("nlp_hess_l", "nlp_hess_l_gn") else [H]
             fun = ca.Function("nlp_hess_l", [w, p, sigma, lam], out)
         else:
             raise KeyError(name)
         self._cache[name] = fun
         return fun
 
-    def solver_options(self, plugin: str, exact_hessian: bool = True) -> dict:
+    def solver_options(
+        self, plugin: str, exact_hessian: bool = True, gauss_newton: bool = False
+    ) -> dict:
         """The nlpsol options that hand ``plugin`` ("ipopt", "fatrop", "sqpmethod")
         these functions instead of letting it differentiate the NLP: IPOPT and
         sqpmethod take them as options, FATROP from the solver's function cache (under
         the names it looks up). ``exact_hessian`` False leaves the Hessian out (for a
-        quasi-Newton solver). The graph is not expanded to SX (that would flatten it)
-        and lam_p is not computed."""
+        quasi-Newton solver). ``gauss_newton`` (FATROP only) hands it the cost's
+        Hessian instead of the Lagrangian's: the Gauss-Newton Hessian of the least
+        squares, refused unless its residuals are linear (a vector space, no output).
+        The graph is not expanded to SX (that would flatten it) and lam_p is not
+        computed."""
+        if gauss_newton and plugin != "fatrop":
+            raise ConfigurationError(f"the Gauss-Newton Hessian is FATROP's only, not {plugin}'s")
+        if gauss_newton and not (self.ocp.space.euclidean and self.ocp.output is None):
+            raise ConfigurationError(
+                "the Gauss-Newton Hessian needs residuals linear in (x, u): a vector-space "
+                "state and no tracked output"
+            )
         # nlp_grad (f, g and the Lagrangian's gradients at the solution) goes to the
         # cache of every plugin: derived by AD, it would differentiate the whole graph
         cache = {"nlp_grad": self.function("nlp_grad")}
@@ -299,7 +327,9 @@ class StageNLP:
             cache["nlp_grad_f"] = self.function("nlp_grad_f_only")
             cache["nlp_jac_g"] = self.function("nlp_jac_g")
             if exact_hessian:
-                cache["nlp_hess_l"] = self.function("nlp_hess_l")
+                cache["nlp_hess_l"] = self.function(
+                    "nlp_hess_l_gn" if gauss_newton else "nlp_hess_l"
+                )
             opts = {}
         else:
             raise KeyError(f"unknown plugin {plugin!r}; valid: {', '.join(PLUGINS)}")

@@ -48,7 +48,9 @@ BACKEND_CASES = {
     "rti": ("rti", {}),
     "sqp-rti": ("sqp", {"rti": True}),
     "sqp": ("sqp", {"tol": CONVERGED_TOL}),
-    "fatrop": ("fatrop", {"tol": CONVERGED_TOL}),
+    # the least-squares cost's Hessian: the same KKT point, same iterations on the
+    # walker, a third of the evaluation time (docs/benchmark.md)
+    "fatrop": ("fatrop", {"tol": CONVERGED_TOL, "hessian": "gauss-newton"}),
     "ipopt": ("ipopt", {"tol": CONVERGED_TOL}),
 }
 SOLVE_KEYS = [

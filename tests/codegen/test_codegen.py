@@ -231,3 +231,22 @@ def test_cache_folder_is_named_by_its_caller(tmp_path, monkeypatch):
     monkeypatch.setenv("APP_CACHE", str(tmp_path / "mine"))
     assert cache_dir("someapp", "APP_CACHE") == tmp_path / "mine"
     assert cache_dir("someapp", None) == tmp_path / "xdg" / "someapp"
+
+
+def test_generated_fatrop_keeps_its_options_when_its_structure_changes(private_cache):
+    """Bounds that change which entries are inequalities make the generated FATROP
+    create its solver again inside the call; the options (here max_iter = 2, fewer
+    than the cold start needs) hold for the new solver too (CasADi 3.8 leaves it at
+    FATROP's defaults: 200 iterations, and the solve converges)."""
+    ctl = pendulum_regulator("fatrop", codegen=True, solver_options={"max_iter": 2})
+    assert ctl.generated
+    data = ctl.problem_data(np.array([1.0, 0.0]), 0)
+    zeros = np.zeros(ctl.ocp.n_w), np.zeros(ctl.ocp.n_g)
+    stats = ctl.backend.compile_info[0].solver_stats
+    lbx, ubx = data.lbx.copy(), data.ubx.copy()
+    rate = ctl.ocp.x_index[3][1]
+    for lo, hi in ((lbx[rate], ubx[rate]), (-np.inf, np.inf), (lbx[rate], ubx[rate])):
+        lbx[rate], ubx[rate] = lo, hi
+        ctl.backend._call(data.w0, data.p, lbx, ubx, data.lbg, data.ubg, *zeros)
+        last = stats()  # FATROP counts its start as an iteration: 3 for max_iter = 2
+        assert last["return_status"] == 1 and last["iterations"] == 3, last  # the cap

@@ -115,12 +115,14 @@ def _same_problem(backend, **options):
 
 
 def test_every_back_end_finds_the_same_solution():
-    """ipopt, fatrop, sqp and Gauss-Newton SQP (rti iterated) reach one KKT point: the
-    Gauss-Newton Hessian changes the path, not the fixed point (1e-6)."""
+    """ipopt, fatrop (exact and Gauss-Newton Hessian), sqp and Gauss-Newton SQP (rti
+    iterated) reach one KKT point: the Gauss-Newton Hessian changes the path, not the
+    fixed point (1e-6)."""
     ref = _same_problem("ipopt", tol=1e-10)
     assert ref.success
     others = {
         "fatrop": _same_problem("fatrop", tol=1e-10),
+        "fatrop gauss-newton": _same_problem("fatrop", tol=1e-10, hessian="gauss-newton"),
         "sqp": _same_problem("sqp", tol=1e-10),
         "rti x40": _same_problem("rti", iterations=40),
     }

@@ -129,8 +129,33 @@ def test_options_that_cannot_be_honoured_are_refused():
         _regulator("sqp", max_wall_time=0.01)
     with pytest.raises(ConfigurationError, match="max_iter is refused"):
         _regulator("sqp", rti=True, max_iter=3)
-    with pytest.raises(ConfigurationError, match="unknown option"):
+    with pytest.raises(ConfigurationError, match="hessian must be"):
         _regulator("fatrop", hessian="limited-memory")
+    with pytest.raises(ConfigurationError, match="linear in"):  # a nonlinear output cost
+        _rich_ocp().stage_nlp.solver_options("fatrop", gauss_newton=True)
+    with pytest.raises(ConfigurationError, match="FATROP's only"):
+        _rich_ocp().stage_nlp.solver_options("ipopt", gauss_newton=True)
+
+
+def test_gauss_newton_hessian_is_the_costs_with_the_exact_gradient():
+    """nlp_hess_l_gn: the Hessian of sigma f alone (no curvature of the rows) and the
+    exact gradient of the Lagrangian (1e-10: the same expressions)."""
+    ocp = _rich_ocp()
+    rng = np.random.default_rng(1)
+    w, p = rng.normal(size=ocp.n_w), rng.normal(size=ocp.n_p)
+    lam, sigma = rng.normal(size=ocp.n_g), 0.7
+    nlp = ocp.nlp()
+    lf = ca.SX.sym("lf")
+    ref = ca.Function("ref", [nlp["x"], nlp["p"], lf], [ca.hessian(lf * nlp["f"], nlp["x"])[0]])
+    gL, H = (
+        np.array(ca.densify(v)) for v in ocp.stage_nlp.function("nlp_hess_l")(w, p, sigma, lam)
+    )
+    gL_gn, H_gn = (
+        np.array(ca.densify(v)) for v in ocp.stage_nlp.function("nlp_hess_l_gn")(w, p, sigma, lam)
+    )
+    np.testing.assert_allclose(H_gn, np.array(ca.densify(ref(w, p, sigma))), atol=1e-10)
+    np.testing.assert_allclose(gL_gn, gL, atol=1e-10)
+    assert np.max(np.abs(H - H_gn)) > 1e-3  # the rows' curvature is left out
 
 
 def test_sqp_rti_stops_at_its_one_iteration_by_design():
@@ -149,3 +174,44 @@ def test_warm_start_predicts_the_last_state():
     w0 = ctl.backend._complete_shift(data)
     residual = ctl.ocp.dynamics_residual(w0, data.p)
     np.testing.assert_allclose(residual[:, -1], ctl.ocp.previews(data.p)[:, -1], atol=1e-12)
+
+
+def _inequality_pattern(lb, ub) -> tuple:
+    """Per entry: equality (0), inequality (1) or free (2), as CasADi's FATROP
+    interface classifies it (a free entry is left out of FATROP's stages)."""
+    free = np.isneginf(lb) & np.isposinf(ub)
+    return tuple(np.where(lb == ub, 0, np.where(free, 2, 1)))
+
+
+def test_fatrop_keeps_its_structure_through_the_shrinking_horizon():
+    """The state bounds released past the reference end reach FATROP as far finite
+    bounds: every sample hands it one pattern of inequalities (so its solver is not
+    created again), and the solution is IPOPT's with the bounds released (1e-6, both
+    at tol 1e-10; the far bound is never near)."""
+    T, N = 30, 10
+    t = np.arange(T + 1) * 0.05
+    x_ref = np.vstack([0.5 * np.sin(t), 0.5 * np.cos(t)])
+    u_ref = np.zeros((1, T))
+
+    def controller(backend):
+        return nmpc.TrackingNMPC(
+            pendulum(), 2, 1, 0.05, N, 1.0, 0.1, x_ref, u_ref, backend=backend,
+            u_min=-20, u_max=20, x_min=[-np.inf, -3.0], x_max=[np.inf, 3.0],
+            codegen=False, solver_options={"tol": 1e-10},
+        )  # fmt: skip
+
+    fatrop, ipopt = controller("fatrop"), controller("ipopt")
+    patterns = set()
+    for k in (0, T - N, T - 6, T - 2):
+        x = x_ref[:, k] + [0.01, 0.0]
+        data = fatrop.problem_data(x, k)
+        nominal = np.isposinf(fatrop.ocp.variable_bounds()[1]).sum()
+        released = np.isposinf(data.ubx).sum() - nominal
+        assert (released > 0) == (data.live < N)  # the shrunk samples release bounds
+        lbx, ubx, lbg, ubg = fatrop.backend._bounds(data)
+        patterns.add(_inequality_pattern(lbx, ubx) + _inequality_pattern(lbg, ubg))
+        a, b = fatrop.step(x, k), ipopt.step(x, k)
+        assert a.success and b.success, (a.status, b.status)
+        np.testing.assert_allclose(a.U, b.U, atol=1e-6)
+        np.testing.assert_allclose(a.X, b.X, atol=1e-6)
+    assert len(patterns) == 1
