@@ -105,7 +105,8 @@ def run_task(task: Task) -> dict:
         result = climb(task.config)
         metrics, rows = result.metrics, result.rows
     except Exception as exc:  # a run that raises is a result of the sweep, not a crash
-        error = "".join(traceback.format_exception_only(type(exc), exc)).strip()
+        # the whole traceback: a run that raised must be debuggable from its record
+        error = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__)).strip()
     failure = metrics.get("failure") if error is None else f"error: {error.splitlines()[-1]}"
     return {
         "key": task.key,

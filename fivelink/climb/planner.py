@@ -207,8 +207,8 @@ class StepPlanner:
         """Build the NLPs of the plans before the climb starts (the step's about 1 s,
         each reveal's 0.15-0.4 s), so that a plan's wall time inside the loop is its
         solve."""
-        options = plan_options(self.first_gait, fast=True)
-        step = step_plan_options(self.first_gait, fast=True)
+        options = plan_options(self.first_gait, **self._fast("reveal"))
+        step = step_plan_options(self.first_gait, **self._fast("step"))
         transition_problem(self.walker, step, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
         cfg = self.config
         if cfg.preview_s is None or self._known_at_start:
@@ -309,7 +309,7 @@ class StepPlanner:
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
         try:
             return self.library.reveal(
-                ref.gait, rise, preview, self.walker, start=start, fast=self.config.realtime
+                ref.gait, rise, preview, self.walker, start=start, **self._fast("reveal")
             )
         except (GaitError, GaitLibraryError, ConfigError) as exc:
             warnings.warn(
@@ -428,7 +428,7 @@ class StepPlanner:
             if start is not None:
                 state, shift = start
                 return lib.transition_from(
-                    state, previous, rise, shift, self.walker, fast=config.realtime
+                    state, previous, rise, shift, self.walker, **self._fast("step")
                 )
             return lib.transition(previous, rise)
         except (GaitError, GaitLibraryError, StateError) as exc:
@@ -456,6 +456,15 @@ class StepPlanner:
         )
 
     # ------------------------------------------------------------ helpers
+    def _fast(self, kind: str) -> dict:
+        """How a plan of `kind` ("step", "reveal") is solved: in real time against its
+        deadline (IPOPT stopped there: a later plan is discarded anyway), else exactly."""
+        cfg = self.config
+        if not cfg.realtime:
+            return {"fast": False}
+        deadline = cfg.step_deadline_s if kind == "step" else cfg.reveal_deadline_s
+        return {"fast": True, "deadline_s": deadline}
+
     def _gait(self, rise: float, solve: bool = True) -> Gait:
         return gait_for_rise(self.library, rise, self.failures, solve)
 

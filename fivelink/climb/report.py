@@ -12,8 +12,11 @@ __all__ = ["step_row", "climb_metrics", "plan_metrics", "state_violation", "form
 def step_row(step: int, rise: float, event, ref, states: np.ndarray, k_refs, solve_ms) -> dict:
     """The figures of a completed step. ``states`` (14, n): the step's pre-impact plant
     states; ``k_refs``: the reference sample tracked at each; tracking errors are the
-    2-norm of the 7 positions against those samples."""
-    err = np.linalg.norm(states[:7] - ref.x_ref[:7, np.asarray(k_refs)], axis=0)
+    2-norm of the 7 positions against those samples (a sample past the end of the
+    step's last reference, tracked on a longer one before a late reveal shortened the
+    step, against that reference's end)."""
+    k = np.minimum(np.asarray(k_refs), ref.x_ref.shape[1] - 1)
+    err = np.linalg.norm(states[:7] - ref.x_ref[:7, k], axis=0)
     return {
         "step": step,
         "rise_m": rise,

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import asdict
@@ -288,6 +289,7 @@ class StepNLP(ABC):
             "acceptable_tol": opt.tol,
             "constr_viol_tol": opt.tol,
             "max_iter": opt.max_iter,
+            **({"max_wall_time": opt.max_wall_s} if math.isfinite(opt.max_wall_s) else {}),
             "mu_strategy": "monotone",  # the adaptive strategy fails on cold starts
             "print_level": opt.print_level,
             "sb": "yes",

@@ -285,6 +285,8 @@ class GaitOptions:
     """IPOPT tolerance (tight, so that rebuilds reproduce the cost)"""
     max_iter: int = 3000
     """IPOPT iteration limit"""
+    max_wall_s: float = math.inf
+    """[s] IPOPT wall-time limit (a plan against a deadline stops at it: late anyway)"""
     print_level: int = 0
     """IPOPT print level (0 silent, 5 one line per iteration)"""
 
@@ -334,6 +336,7 @@ class GaitOptions:
             ("regularization", ">= 0", lambda v: v >= 0),
             ("tol", "> 0", lambda v: v > 0),
             ("max_iter", "an integer >= 1", lambda v: whole(v) and v >= 1),
+            ("max_wall_s", "> 0 s (inf: no limit)", lambda v: v > 0),
             ("print_level", "an integer in [0, 12]", lambda v: whole(v) and 0 <= v <= 12),
         ]
 

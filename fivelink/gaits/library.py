@@ -186,6 +186,7 @@ class GaitLibrary:
         shift: float = 0.0,
         walker=None,
         fast: bool = False,
+        deadline_s: float | None = None,
     ) -> Gait:
         """The step from the state `start` (14,, stance frame) where a step on a
         stair of rise `before` [m] left the walker, with its stance toe `shift` [m] past
@@ -196,15 +197,17 @@ class GaitLibrary:
         (:func:`~fivelink.gaits.problems.plan_options`). Computed (about 1 s) and cached
         by its key. ``fast``: a plan against a deadline (:func:`~fivelink.gaits.problems.
         plan_options`), warm-started from the stored transition step, with no gait
-        optimized for a rise off the library (its seed instead, :meth:`seed`). Raises
-        StateError for a non-finite start or shift, GaitLibraryError for a rise outside
-        the range, GaitError when the optimization fails."""
+        optimized for a rise off the library (its seed instead, :meth:`seed`), and with
+        `deadline_s` [s] IPOPT stopped at it. Raises StateError for a non-finite start
+        or shift, GaitLibraryError for a rise outside the range, GaitError when the
+        optimization fails (or runs past the deadline)."""
         a, b = self._periodic(before, walker, fast), self._periodic(after, walker, fast)
         start = _finite_state(start, "a transition")
         if not np.isfinite(shift):
             raise StateError(f"a transition needs a finite shift [m], got {shift}")
         initial = self.transition_guess(before, after) if fast else None
-        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT, fast, initial)
+        options = step_plan_options(b, fast, deadline_s)
+        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT, options, initial)
         path = user_cache(TRANSITION_DIR, f"state_{key[:16]}_to_{gait_file_name(b.height)}")
 
         def solve() -> Gait:
@@ -213,7 +216,7 @@ class GaitLibrary:
                 a,
                 b,
                 initial=initial,
-                options=step_plan_options(b, fast),
+                options=options,
                 start=start,
                 shift=shift,
                 reset_weight=REVEAL_RESET_WEIGHT,
@@ -232,6 +235,7 @@ class GaitLibrary:
         reset_weight: float | None = REVEAL_RESET_WEIGHT,
         start: np.ndarray | None = None,
         fast: bool = False,
+        deadline_s: float | None = None,
     ) -> Gait:
         """The late-reveal step: the gait of signed rise `before` (or the step
         `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
@@ -239,7 +243,7 @@ class GaitLibrary:
         near the start of its gait (to ``meta["reset_state"]``); from `start` (14,, the
         walker's own state at the reveal, stance frame) when given. The walked step
         itself when it already lands on `after`. Computed (about 0.1 s) and cached by
-        :func:`~fivelink.gaits.storage.reveal_key` (``fast``: as for
+        :func:`~fivelink.gaits.storage.reveal_key` (``fast``, `deadline_s`: as for
         :meth:`transition_from`). Raises ConfigError for a preview that is not a late
         reveal, GaitLibraryError for a rise outside the range, GaitError when the
         optimization fails."""
@@ -247,11 +251,11 @@ class GaitLibrary:
         b = self._periodic(after, walker, fast)
         if abs(a.height - b.height) <= MATCH_TOL:
             return a
-        options = plan_options(b, fast)
+        options = plan_options(b, fast, deadline_s)
         node = reveal_node(preview_s, options)
         if start is not None:
             start = _finite_state(start, "a reveal")
-        key = reveal_key(a, b, node, reset_weight, start, fast)
+        key = reveal_key(a, b, node, reset_weight, options, start)
         t_r = options.duration * node / (options.nodes - 1)
         name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
 

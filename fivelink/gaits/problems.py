@@ -386,19 +386,21 @@ PLAN_STEP_NODES = 11
 its time per IPOPT iteration; a late reveal keeps the walked step's grid)"""
 
 
-def step_plan_options(after: Gait, fast: bool = False) -> GaitOptions:
+def step_plan_options(
+    after: Gait, fast: bool = False, deadline_s: float | None = None
+) -> GaitOptions:
     """:func:`plan_options` of a whole step planned during a climb; with ``fast`` on
     :data:`PLAN_STEP_NODES` nodes."""
-    options = plan_options(after, fast)
+    options = plan_options(after, fast, deadline_s)
     return replace(options, nodes=PLAN_STEP_NODES) if fast else options
 
 
-def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
+def plan_options(after: Gait, fast: bool = False, deadline_s: float | None = None) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
     :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`), against the model's errors; with
     ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
-    plan made against a deadline."""
+    plan made against a deadline, and with `deadline_s` [s] IPOPT stopped at it."""
     options = replace(
         transition_options(after),
         mu_design=limits.MU_PLAN,
@@ -406,7 +408,8 @@ def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
     )
     if not fast:
         return options
-    return replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER, stair_curvature=False)
+    options = replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER, stair_curvature=False)
+    return options if deadline_s is None else replace(options, max_wall_s=float(deadline_s))
 
 
 def transition_options(gait: Gait) -> GaitOptions:

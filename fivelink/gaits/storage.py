@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import re
 import sys
 import warnings
@@ -22,13 +23,7 @@ from ..cache import touch
 from ..errors import FiveLinkError, StorageError
 from ..fileio import atomic_write, cache_dir, json_default, write_text
 from .gait import Gait
-from .problems import (
-    PLAN_HELD_TORQUE,
-    REVEAL_TAIL_SCALE,
-    plan_options,
-    step_plan_options,
-    transition_options,
-)
+from .problems import PLAN_HELD_TORQUE, REVEAL_TAIL_SCALE, transition_options
 
 __all__ = [
     "INDEX_NAME",
@@ -204,7 +199,7 @@ def transition_key(before: Gait, after: Gait) -> str:
 # options fields added after the shipped library's keys were computed, with the value
 # every one of those keys was computed with: left out of a key at that value, so that
 # the stored keys stay valid, and in it otherwise
-_LATER_FIELDS = {"stair_curvature": True}
+_LATER_FIELDS = {"stair_curvature": True, "max_wall_s": math.inf}
 
 
 def _options_json(options) -> bytes:
@@ -216,10 +211,8 @@ def _options_json(options) -> bytes:
     return json.dumps(fields, sort_keys=True).encode()
 
 
-def _plan_digest(digest, after: Gait, fast: bool = False, step: bool = False) -> None:
-    """Add what a plan during a climb towards `after` is built with (``step``: a whole
-    step's, else a late reveal's)."""
-    options = step_plan_options(after, fast) if step else plan_options(after, fast)
+def _plan_digest(digest, options) -> None:
+    """Add what a plan during a climb is built with: its options, the held torque."""
     digest.update(_options_json(options))
     digest.update(repr(PLAN_HELD_TORQUE).encode())
 
@@ -230,17 +223,17 @@ def state_transition_key(
     start: np.ndarray,
     shift: float,
     reset_weight: float,
-    fast: bool = False,
+    options,
     guess: Gait | None = None,
 ) -> str:
     """SHA-256 of a step planned from the state `start` (its bytes), with the stance toe
     `shift` [m] past its landing point, towards `after` with that reset weight (and
-    the settings of a plan against a deadline with ``fast``), from the initial guess
+    the options it is solved with), from the initial guess
     `guess` when one is given (a warm start can end in another local optimum)."""
     digest = hashlib.sha256(transition_key(before, after).encode())
     digest.update(np.ascontiguousarray(start, dtype=float).tobytes())
     digest.update(repr((float(shift), reset_weight)).encode())
-    _plan_digest(digest, after, fast, step=True)
+    _plan_digest(digest, options)
     if guess is not None:
         for array in (guess.x, guess.u, guess.x_mid, guess.u_mid, guess.bezier):
             digest.update(np.ascontiguousarray(array, dtype=float).tobytes())
@@ -252,14 +245,14 @@ def reveal_key(
     after: Gait,
     node: int,
     reset_weight: float | None,
+    options,
     start: np.ndarray | None = None,
-    fast: bool = False,
 ) -> str:
     """SHA-256 of what a late-reveal step depends on: its transition key, its options
     (:func:`~fivelink.gaits.problems.plan_options`), the reveal node, the reset weight,
     and the walker's state at the reveal when the step starts from it."""
     digest = hashlib.sha256(transition_key(before, after).encode())
-    _plan_digest(digest, after, fast)
+    _plan_digest(digest, options)
     shift = before.meta.get("shift_m", 0.0)
     digest.update(json.dumps([int(node), reset_weight, REVEAL_TAIL_SCALE, shift]).encode())
     key = digest.hexdigest()

@@ -119,3 +119,26 @@ def test_reveals_interpolate_plans_made_before_the_rise_is_known(instant_plans):
     assert all(p["applied"] for p in batches + reveals)
     assert all(p["deadline_s"] == 0.0 for p in reveals)
     assert result.metrics["failure"] is None
+
+
+def test_step_row_of_a_step_a_late_reveal_shortened():
+    """A late reveal can shorten the step (its free duration): the samples tracked on
+    the longer reference before it are measured against the new reference's end, not
+    an index past it."""
+    from types import SimpleNamespace
+
+    from fivelink.climb.report import step_row
+
+    x_ref = np.zeros((14, 196))  # 195 samples after a reveal shortened the step
+    ref = SimpleNamespace(x_ref=x_ref, plan_start_s=0.0, plan_reveal_s=0.0, gait=None)
+    states = np.ones((14, 4))
+    event = SimpleNamespace(
+        time=1.0,
+        toe=np.zeros(2),
+        touchdown_error_m=0.0,
+        landing_offset_m=0.0,
+        min_normal_force_N=100.0,
+        max_friction_ratio=0.3,
+    )
+    row = step_row(1, 0.05, event, ref, states, [193, 194, 195, 199], [0.1] * 4)
+    assert row["pos_err_max"] == pytest.approx(np.sqrt(7))

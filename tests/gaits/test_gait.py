@@ -344,6 +344,7 @@ def test_cold_start_guess_is_a_stance_pose(walker):
         ("pitch_min", {"pitch_min": 0.5}),
         ("pitch_max", {"pitch_max": 2.0}),
         ("stair_curvature", {"stair_curvature": "no"}),
+        ("max_wall_s", {"max_wall_s": 0.0}),
     ],
 )
 def test_posture_and_friction_options_are_validated(field, options):

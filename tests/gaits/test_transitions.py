@@ -334,3 +334,16 @@ def test_step_plan_against_a_deadline_on_the_coarse_grid(tmp_path, monkeypatch, 
     assert reveal.nodes == OPTIONS.nodes
     walked = reveal.t[reveal.t < reveal.meta["reveal_s"] - 1e-12]
     np.testing.assert_allclose(reveal.x[:, : walked.size], step.state_at(walked), atol=1e-12)
+
+
+def test_plan_stops_at_its_deadline(tmp_path, monkeypatch, walker):
+    """A plan against a deadline is stopped there by IPOPT (it would be discarded as
+    late): a deadline of 1 ms ends it with IPOPT's wall-time status, as a GaitError;
+    without a deadline the same plan converges."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    before = LIBRARY.get(0.10, "up")
+    start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
+    with pytest.raises(GaitError, match="Maximum_WallTime_Exceeded"):
+        LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True, deadline_s=1e-3)
+    step = LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
+    assert step.meta["status"] == "Solve_Succeeded"
