@@ -48,9 +48,10 @@ BACKEND_CASES = {
     "rti": ("rti", {}),
     "sqp-rti": ("sqp", {"rti": True}),
     "sqp": ("sqp", {"tol": CONVERGED_TOL}),
-    # the least-squares cost's Hessian: the same KKT point, same iterations on the
-    # walker, a third of the evaluation time (docs/benchmark.md)
-    "fatrop": ("fatrop", {"tol": CONVERGED_TOL, "hessian": "gauss-newton"}),
+    # the exact Hessian, as the study: with hessian="gauss-newton" FATROP is 10-15 %
+    # faster at N = 100, but its generated C grows 2.05x from N = 10 to 100 (its fixed
+    # part shrinks, the per-stage tables stay; docs/benchmark.md)
+    "fatrop": ("fatrop", {"tol": CONVERGED_TOL}),
     "ipopt": ("ipopt", {"tol": CONVERGED_TOL}),
 }
 SOLVE_KEYS = [
