@@ -168,8 +168,7 @@ class TransitionProblem(StepNLP):
         super().__init__(walker, options)
 
     def _guess(self, before: Gait, after: Gait) -> Gait:
-        n = self.options.nodes
-        return transition_guess(before.on_grid(n), after.on_grid(n))
+        return transition_guess(before, after)
 
     def _parameters(self, v: dict) -> tuple:
         params = ca.SX.sym("p", 3 + NX)
@@ -194,7 +193,8 @@ class TransitionProblem(StepNLP):
         L - shift, on the planned point; None: :meth:`_shift`). The result has height b,
         meta["from_height"] = a, meta["to_height"] = b, meta["shift_m"] = shift.
         Raises GaitError when IPOPT fails."""
-        before = before.on_grid(self.options.nodes)  # a walked plan on a coarser grid
+        # on this problem's grid (a walked plan, or the library's gaits for a coarse plan)
+        before, after = before.on_grid(self.options.nodes), after.on_grid(self.options.nodes)
         shift = self._shift(before) if shift is None else float(shift)
         if not (math.isfinite(shift) and abs(shift) < self.options.nose_setback):
             raise StateError(
@@ -290,10 +290,8 @@ class RevealProblem(TransitionProblem):
     def _guess(self, before: Gait, after: Gait) -> Gait:
         """The gait of a up to the reveal, then moving linearly in the phase onto the
         gait of b at touchdown."""
-        n = self.options.nodes
-        s_r = self._free / (n - 1)
-        weight = lambda s: np.clip((s - s_r) / (1 - s_r), 0.0, 1.0)  # noqa: E731
-        return blend_gaits(before.on_grid(n), after.on_grid(n), weight)
+        s_r = self._free / (self.options.nodes - 1)
+        return blend_gaits(before, after, lambda s: np.clip((s - s_r) / (1 - s_r), 0.0, 1.0))
 
     def _shift(self, before: Gait) -> float:
         """A late-reveal step goes on from the walked step, with its shift."""
@@ -400,15 +398,14 @@ def plan_options(after: Gait, fast: bool = False, deadline_s: float | None = Non
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
     :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`), against the model's errors; with
     ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
-    plan made against a deadline, and with `deadline_s` [s] IPOPT stopped at it."""
+    plan made against a deadline; with `deadline_s` [s], IPOPT stopped at it."""
     options = replace(
         transition_options(after),
         mu_design=limits.MU_PLAN,
         normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
     )
-    if not fast:
-        return options
-    options = replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER, stair_curvature=False)
+    if fast:
+        options = replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER, stair_curvature=False)
     return options if deadline_s is None else replace(options, max_wall_s=float(deadline_s))
 
 
