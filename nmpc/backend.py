@@ -25,8 +25,8 @@ class RawSolution:
     """What a back end returns for one solve."""
 
     w: np.ndarray  # (n_w,) primal solution
-    lam_g: np.ndarray  # (n_g,) row multipliers
-    lam_x: np.ndarray  # (n_w,) bound multipliers
+    lam_g: np.ndarray | None  # (n_g,) row multipliers (None: the back end keeps none)
+    lam_x: np.ndarray | None  # (n_w,) bound multipliers
     status: str
     success: bool
     iterations: int  # -1 when the solver does not report it

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import abc
 import inspect
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -100,6 +101,8 @@ class ProblemData:
 
 MAX_CACHED_SAMPLES = 4096
 """samples whose problem data (all but the state) a controller keeps"""
+SAMPLES_PER_BUILD = 32
+"""samples built at once when a solve meets one not kept (see _keep_samples_from)"""
 
 
 @dataclass(frozen=True)
@@ -113,13 +116,23 @@ class _Sample:
     u_ref: np.ndarray  # (nu, N)
 
 
+def _sample_indices(ks) -> np.ndarray:
+    """ks (K sample indices) as an int array, each checked as checks.integer checks one."""
+    arr = np.asarray(ks)
+    if arr.dtype.kind in "iu" and arr.ndim == 1 and (arr.size == 0 or arr.min() >= 0):
+        return arr.astype(int)
+    return np.array([integer(k, "sample index k", 0) for k in ks], dtype=int)
+
+
 def _check_x(x, nx: int) -> np.ndarray:
     arr = np.asarray(x, dtype=float).reshape(-1)
     if arr.size != nx:
         raise ConfigurationError(f"state has {arr.size} entries, expected {nx}")
-    if not np.all(np.isfinite(arr)):
-        k = int(np.flatnonzero(~np.isfinite(arr))[0])
-        raise NMPCError(f"state entry {k} is {arr[k]}; the controller needs a finite state")
+    if not math.isfinite(arr.sum()):  # one reduction; a sum of finite entries can overflow
+        bad = np.flatnonzero(~np.isfinite(arr))
+        if bad.size:
+            k = int(bad[0])
+            raise NMPCError(f"state entry {k} is {arr[k]}; the controller needs a finite state")
     return arr
 
 
@@ -164,7 +177,7 @@ class _RecedingHorizon(abc.ABC):
         self._terminal_cost = self._check_terminal_cost(terminal_cost)
         self._terminal_constraint = self._check_terminal_constraint(terminal_constraint)
         self._P_cache: dict[int, np.ndarray] = {}
-        self._bounds_cache: dict = {}
+        self._live_cache: dict = {}  # what depends on the live stage count alone
         self._forget_samples()
         self.reset()
 
@@ -240,8 +253,8 @@ class _RecedingHorizon(abc.ABC):
     def set_disturbance(self, w) -> None:
         """Offset-free NMPC: predict with x_{k+1} = F(x_k, u_k) + w over the whole
         horizon, w (nx,) an estimate of the model's one-step error (added to any eq 17
-        preview); None clears it."""
-        self._forget_samples()
+        preview); None clears it. It is added to each solve's parameters: the kept
+        samples stay (an estimate that changes every sample rebuilds nothing)."""
         if w is None:
             self.disturbance = None
             return
@@ -260,9 +273,10 @@ class _RecedingHorizon(abc.ABC):
 
     # --------------------------------------------------------------- one step
     @abc.abstractmethod
-    def _window(self, k: int):
-        """(x_ref (nx, N+1), u_ref (nu, N), running weights (N,), terminal weights
-        (N+1,), live stages, reference index of the terminal stage) at sample k."""
+    def _windows(self, ks) -> tuple:
+        """The windows of the samples ks (K indices): (x_ref (K, nx, N+1), u_ref (K,
+        nu, N), running weights (K, N), terminal weights (K, N+1), live stages (K,),
+        reference index of the terminal stage (K,))."""
 
     def _terminal_matrix(self, end_index: int, x_end, u_end) -> np.ndarray | None:
         if self._terminal_cost is None:
@@ -285,39 +299,67 @@ class _RecedingHorizon(abc.ABC):
         # only an index _window would accept is looked up (numpy ints too: the climb's)
         cached = w_preview is None and isinstance(k, (int, np.integer)) and not isinstance(k, bool)
         sample = self._samples.get(k) if cached else None
+        if sample is None and cached:
+            self._keep_samples_from(int(k))
+            sample = self._samples.get(k)
         if sample is None:
-            sample = self._sample(k, w_preview)
-            if cached and len(self._samples) < MAX_CACHED_SAMPLES:
-                self._samples[k] = sample
+            sample = self._build_samples([k], w_preview)[0]
         p = sample.p.copy()
         p[: self.nx] = x  # the parameter vector opens with x_0 (OCP.parameters)
+        if self.disturbance is not None:  # on every dynamics row, on top of the previews
+            p[self.ocp.preview_slice] += np.tile(self.disturbance, self.N)
         w0, lam_g0, lam_x0, warm = self._initial_guess(x, sample.x_ref, sample.u_ref)
         return ProblemData(
             w0, p, *sample.bounds, lam_g0, lam_x0, warm, sample.live, sample.u_ref[:, 0]
         )
 
     def _forget_samples(self) -> None:
-        """The reference, a preview, the disturbance or the set point changed."""
+        """The reference, a preview or the set point changed."""
         self._samples: dict[int, _Sample] = {}
 
-    def _sample(self, k: int, w_preview) -> _Sample:
-        """What a solve at sample k needs besides the state: the same at every call
-        until the reference, a preview, the disturbance or the set point changes (each
-        of their setters forgets the cached samples)."""
-        ocp = self.ocp
-        x_ref, u_ref, c, t, live, end_index = self._window(k)
-        w = self._preview_window(k) if w_preview is None else np.asarray(w_preview, float)
-        if self.disturbance is not None:  # on every row, on top of the previews
-            w = (np.zeros((self.nx, self.N)) if w is None else w) + self.disturbance[:, None]
-        P = self._terminal_matrix(end_index, x_ref[:, live], u_ref[:, max(live - 1, 0)])
-        y_ref = None if self._y_window is None else np.array(self._y_window(x_ref))
-        p = ocp.parameters(np.zeros(self.nx), x_ref, u_ref, w, c, t, P, y_ref)
-        box = None
-        if self._terminal_constraint is not None:
-            lo, hi = self._terminal_constraint
-            box = (x_ref[:, live] + lo, x_ref[:, live] + hi)
-        bounds = (*self._bounds(live, box), *self._rows(live))
-        return _Sample(p, bounds, live, x_ref, u_ref)
+    def _keep_samples_from(self, k: int) -> None:
+        """Build and keep samples k, k+1, ... (SAMPLES_PER_BUILD of them, within
+        MAX_CACHED_SAMPLES): built together their code runs from a warm cache, where a
+        control loop's single sample finds it cold after the plant's step."""
+        room = MAX_CACHED_SAMPLES - len(self._samples)
+        ks = [j for j in range(k, k + min(SAMPLES_PER_BUILD, room)) if j not in self._samples]
+        if ks:
+            self._samples.update(zip(ks, self._build_samples(ks, None)))
+
+    def _build_samples(self, ks, w_preview) -> list[_Sample]:
+        """What a solve at each sample k of ks needs besides the state: the same at every
+        call until the reference, a preview or the set point changes (each of their
+        setters forgets the kept samples). Their parameter vectors are built in one
+        pass (OCP.parameter_rows)."""
+        ocp, nx, N, K = self.ocp, self.nx, self.N, len(ks)
+        X_ref, U_ref, c, t, lives, ends = self._windows(ks)
+        if w_preview is not None:
+            W = np.broadcast_to(np.reshape(np.asarray(w_preview, float), (nx, N)), (K, nx, N))
+        else:
+            W = np.zeros((K, nx, N))
+            for i, k in enumerate(ks) if self._has_previews() else ():
+                W[i] = self._preview_window(k)
+        P = np.broadcast_to(ocp.Q_term, (K, *ocp.Q_term.shape))
+        if self._terminal_cost is not None:
+            P = np.stack(
+                [
+                    self._terminal_matrix(int(e), x[:, n], u[:, max(n - 1, 0)])
+                    for e, x, u, n in zip(ends, X_ref, U_ref, lives)
+                ]
+            )
+        Y_ref = np.zeros((K, 0, N + 1))
+        if self._y_window is not None:
+            Y_ref = np.stack([np.array(self._y_window(x)) for x in X_ref])
+        rows = ocp.parameter_rows(X_ref, U_ref, W, c, t, P, Y_ref)
+        samples = []
+        for p, x_ref, u_ref, live in zip(rows, X_ref, U_ref, lives.tolist()):
+            box = None
+            if self._terminal_constraint is not None:
+                lo, hi = self._terminal_constraint
+                box = (x_ref[:, live] + lo, x_ref[:, live] + hi)
+            bounds = (*self._bounds(live, box), *self._rows(live))
+            samples.append(_Sample(p, bounds, live, x_ref, u_ref))
+        return samples
 
     def controller_state(self, x) -> np.ndarray:
         """The controller's own state of a plant state x (the identity here; a
@@ -333,14 +375,14 @@ class _RecedingHorizon(abc.ABC):
     def _bounds(self, live: int, box):
         if box is not None:
             return self.ocp.variable_bounds(live, box, live)
-        if live not in self._bounds_cache:
-            self._bounds_cache[live] = self.ocp.variable_bounds(live, None, live)
-        return self._bounds_cache[live]
+        if live not in self._live_cache:
+            self._live_cache[live] = self.ocp.variable_bounds(live, None, live)
+        return self._live_cache[live]
 
     def _rows(self, live: int):
-        if ("rows", live) not in self._bounds_cache:
-            self._bounds_cache[("rows", live)] = self.ocp.row_bounds(live)
-        return self._bounds_cache[("rows", live)]
+        if ("rows", live) not in self._live_cache:
+            self._live_cache[("rows", live)] = self.ocp.row_bounds(live)
+        return self._live_cache[("rows", live)]
 
     def step(self, x, k: int = 0, w_preview=None) -> SolveResult:
         """Solve at state x (nx,), sample k; ``w_preview`` (nx, N) overrides the preview
@@ -426,7 +468,12 @@ class _RecedingHorizon(abc.ABC):
         w, lam_g, lam_x = self._prev
         w0 = w[ocp.shift_w]
         w0[ocp.x_index[0]] = x
+        if lam_g is None:  # a back end that keeps no multipliers
+            return w0, None, None, True
         return w0, lam_g[ocp.shift_g], lam_x[ocp.shift_w], True
+
+    def _has_previews(self) -> bool:
+        return False
 
     def _preview_window(self, k: int):
         return None
@@ -464,6 +511,11 @@ class TrackingNMPC(_RecedingHorizon):
         if not (np.all(np.isfinite(x_ref)) and np.all(np.isfinite(u_ref))):
             raise ConfigurationError("the reference contains NaN or inf")
         self.x_ref, self.u_ref, self.T = x_ref, u_ref, T
+        # the reference held at its last sample for N more, one row per sample: the
+        # shrinking horizon's clipped window is then a slice, its transpose a view
+        hold = self.N
+        self._x_rows = np.hstack([x_ref, np.repeat(x_ref[:, -1:], hold, axis=1)]).T.copy()
+        self._u_rows = np.hstack([u_ref, np.repeat(u_ref[:, -1:], hold, axis=1)]).T.copy()
         self._preview: dict[int, np.ndarray] = {}
         self._P_cache = {}
         self._forget_samples()
@@ -486,30 +538,31 @@ class TrackingNMPC(_RecedingHorizon):
         self._preview = {}
         self._forget_samples()
 
+    def _has_previews(self) -> bool:
+        return bool(self._preview)
+
     def _preview_window(self, k: int):
+        if not self._preview:
+            return None
         W = np.zeros((self.nx, self.N))
         for j in range(self.N):
             if k + j in self._preview:
                 W[:, j] = self._preview[k + j]
         return W
 
-    def _window(self, k: int):
+    def _windows(self, ks):
         N, T = self.N, self.T
-        k = integer(k, "sample index k", 0)
-        remaining = T - k
-        if not self.shrinking or remaining >= N:
-            live = N
-        else:  # past the end one live stage keeps aiming at the final reference state
-            live = max(remaining, 1)
-        idx_x = np.minimum(k + np.arange(N + 1), T)
-        idx_u = np.minimum(k + np.arange(N), T - 1)
-        x_ref = self.x_ref[:, idx_x]
-        u_ref = self.u_ref[:, idx_u]
-        c = np.ones(N)
-        c[live:] = self.dead_weight
-        t = np.zeros(N + 1)
-        t[live] = 1.0
-        return x_ref, u_ref, c, t, live, int(idx_x[live])
+        ks = _sample_indices(ks)
+        remaining = T - ks
+        live = np.full(ks.size, N)
+        if self.shrinking:  # past the end one live stage keeps aiming at the final state
+            live = np.where(remaining >= N, N, np.maximum(remaining, 1))
+        first = np.minimum(ks, T)[:, None]  # from T on every window entry is the last
+        x_ref = self._x_rows[first + np.arange(N + 1)].transpose(0, 2, 1)
+        u_ref = self._u_rows[first + np.arange(N)].transpose(0, 2, 1)
+        c = np.where(np.arange(N) < live[:, None], 1.0, self.dead_weight)
+        t = (np.arange(N + 1) == live[:, None]).astype(float)
+        return x_ref, u_ref, c, t, live, np.minimum(ks + live, T)
 
 
 class RegulatorNMPC(_RecedingHorizon):
@@ -525,10 +578,10 @@ class RegulatorNMPC(_RecedingHorizon):
         self._P_cache = {}
         self._forget_samples()
 
-    def _window(self, k: int):
-        N = self.N
-        x_ref = np.repeat(self.x_set[:, None], N + 1, axis=1)
-        u_ref = np.repeat(self.u_set[:, None], N, axis=1)
-        t = np.zeros(N + 1)
-        t[N] = 1.0
-        return x_ref, u_ref, np.ones(N), t, N, 0
+    def _windows(self, ks):
+        N, K = self.N, _sample_indices(ks).size
+        x_ref = np.broadcast_to(self.x_set[None, :, None], (K, self.nx, N + 1))
+        u_ref = np.broadcast_to(self.u_set[None, :, None], (K, self.nu, N))
+        t = np.zeros((K, N + 1))
+        t[:, N] = 1.0
+        return x_ref, u_ref, np.ones((K, N)), t, np.full(K, N), np.zeros(K, int)

@@ -351,6 +351,12 @@ class OCP(GaussNewtonQP):
         self._x_sel = np.concatenate(self.x_index[:N])
         self._u_sel = np.concatenate(self.u_index)
 
+    @property
+    def preview_slice(self) -> slice:
+        """Where p holds w (nx, N), the dynamics rows' right-hand sides (column-major)."""
+        start = int(sum(self._p_sizes[:3]))
+        return slice(start, start + self._p_sizes[3])
+
     def split_parameters(self, p):
         """(x_init, x_ref (nx, N+1), u_ref (nu, N), w (nx, N), c (N,), t (N+1,), P,
         y_ref (ny, N+1)) as slices of the parameter vector p (SX or MX)."""
@@ -421,8 +427,22 @@ class OCP(GaussNewtonQP):
         if self.ny and y_ref is None:
             raise ConfigurationError("this problem tracks an output: y_ref is needed")
         y_ref = np.zeros((0, N + 1)) if not self.ny else np.asarray(y_ref, float)
-        parts = [x_init, x_ref, u_ref, w, c, t, P, y_ref.reshape(self.ny, N + 1)]
-        return np.concatenate([np.asarray(a).reshape(-1, order="F") for a in parts])
+        parts = [x_ref, u_ref, w, c.reshape(N), t, P, y_ref.reshape(self.ny, N + 1)]
+        p = self.parameter_rows(*(a[None] for a in parts))[0]
+        p[:nx] = x_init
+        return p
+
+    def parameter_rows(self, x_ref, u_ref, w, c, t, P, y_ref) -> np.ndarray:
+        """(K, n_p): the parameter vectors of K samples with x_0 = 0, from the parts of
+        :meth:`parameters` stacked on a first axis of K (every part given, shapes as
+        there: x_ref (K, nx, N+1), ..., y_ref (K, ny, N+1))."""
+        K = len(x_ref)
+        parts = [np.zeros((K, self.nx))]
+        for a in (x_ref, u_ref, w, c, t, P, y_ref):
+            a = np.asarray(a, float)
+            # CasADi's column-major order within each sample
+            parts.append(a.transpose(0, 2, 1).reshape(K, -1) if a.ndim == 3 else a)
+        return np.concatenate(parts, axis=1)
 
     def row_bounds(self, live: int | None = None):
         """(lbg, ubg) of the rows; with ``live`` < N the path and slack rows of the

@@ -280,7 +280,7 @@ class _GaussNewtonRTI(_Backend):
         w = data.w0
         bounds = (data.lbx, data.ubx, data.lbg, data.ubg)
         done, ok, qp_solves, qp_iterations = 0, True, 0, 0
-        while done < self.iterations:
+        while True:
             done += 1
             # views of the call's output buffers: copied below before the next call
             try:
@@ -294,12 +294,16 @@ class _GaussNewtonRTI(_Backend):
                 n = self._qp_iterations()
                 qp_iterations = None if n < 0 or qp_iterations is None else qp_iterations + n
             ok = bool(np.isfinite(viol) and viol <= FEAS_TOL and np.all(np.isfinite(w)))
-            if not ok or step <= self.step_tol * max(1.0, float(np.max(np.abs(w)))):
+            if not ok or done >= self.iterations:
                 break
+            if step <= self.step_tol * max(1.0, float(np.max(np.abs(w)))):
+                break
+        # no multipliers: an iteration starts from the primal point alone (a warm
+        # start's shifted multipliers would go unread)
         return RawSolution(
             w=w,
-            lam_g=out[1].copy(),
-            lam_x=out[2].copy(),
+            lam_g=None,
+            lam_x=None,
             status="rti" if ok else f"qp failed (violation {viol:.2e})",
             success=ok,
             iterations=done,

@@ -25,7 +25,7 @@ median over samples of its time over the package's time at the same sample, and 
 closed loop the position rms against the reference and the touchdown's landing offset.
 
 Run in its own environment (the Crocoddyl wheels need pin 4.0.0; see
-``benchmarks/peers/README.md``):
+``docs/benchmark.md``):
 
     OMP_NUM_THREADS=1 python benchmarks/peers/crocoddyl.py --repeats 5 --json out.json
 """
@@ -284,6 +284,9 @@ def run(repeats: int, modes=("closed", "same")) -> dict:
         for _rep in range(repeats):
             for c in ctls.values():  # a cold start for everyone
                 if hasattr(c, "reset"):
+                    # the reference set anew: every sample's problem data is built
+                    # again, as in a loop that meets each sample once
+                    c.set_reference(x_ref, u_ref)
                     c.reset()
                 else:
                     c._prev = None
@@ -343,9 +346,14 @@ def _summary(names, ours, times, quality) -> dict:
         for rep_ours, rep_n in zip(times[ours], times[n]):
             m = min(len(rep_ours), len(rep_n))
             ratios.append(rep_n[:m] / rep_ours[:m])
+        every = np.concatenate(times[n])
         row = {
-            "step_ms_median": 1e3 * float(np.median(np.concatenate(times[n]))),
+            "step_ms_median": 1e3 * float(np.median(every)),
+            "step_ms_mean": 1e3 * float(np.mean(every)),
+            "step_ms_p95": 1e3 * float(np.percentile(every, 95)),
             "ratio_to_package_median": float(np.median(np.concatenate(ratios))),
+            # total time over the package's total: what the medians leave out
+            "ratio_of_means": float(np.mean(every) / np.mean(np.concatenate(times[ours]))),
         }
         if quality[n]:
             row["pos_err_rms"] = float(np.median([q["pos_err_rms"] for q in quality[n]]))
@@ -368,13 +376,18 @@ def main(argv=None) -> int:
             f"\n{mode}: {'closed loop' if mode == 'closed' else 'same states'}, "
             f"{args.repeats} repeats"
         )
-        print("| controller | step ms (median) | ratio to the package | pos rms | landing mm |")
+        print(
+            "| controller | step ms median / mean / p95 | ratio to the package: median "
+            "/ of means | pos rms | landing mm |"
+        )
         print("|---|---|---|---|---|")
         for n, r in rows.items():
             pos = r.get("pos_err_rms")
             land = r.get("landing_offset_mm")
             print(
-                f"| {n} | {r['step_ms_median']:.4g} | {r['ratio_to_package_median']:.3g} | "
+                f"| {n} | {r['step_ms_median']:.4g} / {r['step_ms_mean']:.4g} / "
+                f"{r['step_ms_p95']:.4g} | {r['ratio_to_package_median']:.3g} / "
+                f"{r['ratio_of_means']:.3g} | "
                 f"{'-' if pos is None else f'{pos:.5f}'} | "
                 f"{'-' if land is None else f'{land:.2f}'} |"
             )

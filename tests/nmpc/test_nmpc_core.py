@@ -199,8 +199,9 @@ def test_shrinking_horizon_ends_on_the_reference_end():
         # the terminal (equality) stage is the window end, the reference end once shrunk
         np.testing.assert_allclose(res.X[:, live], x_ref[:, min(k + live, T)], atol=1e-6)
     # one sample before the end: one live stage, terminal weight on it, the rest ~0
-    _, _, c, t_w, live, end = ctl._window(T - 1)
-    assert live == 1 and end == T and t_w[1] == 1.0 and np.all(c[1:] == ctl.dead_weight)
+    _, _, c, t_w, live, end = ctl._windows([T - 1])
+    assert live[0] == 1 and end[0] == T and t_w[0, 1] == 1.0
+    assert np.all(c[0, 1:] == ctl.dead_weight)
 
 
 def test_errors_name_the_bad_value():
@@ -304,3 +305,71 @@ def test_path_constraints_hold_and_back_ends_agree():
     # IPOPT relaxes bounds by bound_relax_factor (1e-8, relative) before it solves
     assert np.max(values) <= 1.5 + 1e-7 and np.max(values) > 1.5 - 1e-6  # active
     np.testing.assert_allclose(gn.U, exact.U, atol=1e-6)
+
+
+def _window_alone(ctl, k):
+    """A sample's window, weights and terminal stage from the shrinking-horizon rule
+    (module docstring of nmpc.controller), computed on their own."""
+    N, T = ctl.N, ctl.T
+    live = N if T - k >= N else max(T - k, 1)
+    x_ref = ctl.x_ref[:, np.minimum(k + np.arange(N + 1), T)]
+    u_ref = ctl.u_ref[:, np.minimum(k + np.arange(N), T - 1)]
+    c = np.where(np.arange(N) < live, 1.0, ctl.dead_weight)
+    t = (np.arange(N + 1) == live).astype(float)
+    return x_ref, u_ref, c, t, live
+
+
+def test_each_sample_gets_its_own_window_preview_and_terminal_matrix():
+    """The samples built together (SAMPLES_PER_BUILD at a time) hold what each one
+    built alone by OCP.parameters holds: its window, shrinking weights, the previews
+    that fall in it, the LQR terminal matrix at its window end, the disturbance."""
+    N, T = 5, 23
+    rng = np.random.default_rng(3)
+    x_ref = 0.3 * rng.standard_normal((2, T + 1))
+    u_ref = 0.3 * rng.standard_normal((1, T))
+    ctl = nmpc.TrackingNMPC(
+        pendulum(), 2, 1, 0.05, N, 1.0, 0.1, x_ref, u_ref, backend="ipopt", terminal_cost="lqr"
+    )
+    previews = {3: [0.0, 0.2], 20: [0.1, -0.1]}
+    for k_abs, w in previews.items():
+        ctl.set_preview(k_abs, w)
+    d = np.array([0.01, -0.02])
+    ctl.set_disturbance(d)
+    x = np.array([0.1, -0.2])
+    for k in [0, 1, 2, 3, T - N, T - 3, T - 1, T, T + 4, 40]:
+        xr, ur, c, t, live = _window_alone(ctl, k)
+        W = np.zeros((2, N))
+        for j in range(N):
+            W[:, j] = previews.get(k + j, [0.0, 0.0])
+        A, B = nmpc.terminal.linearize(ctl.ocp.F, xr[:, live], ur[:, live - 1])
+        P = lqr_terminal_cost(A, B, ctl.ocp.Q_term, ctl.ocp.R)
+        expected = ctl.ocp.parameters(x, xr, ur, W + d[:, None], c, t, P)
+        data = ctl.problem_data(x, k)
+        np.testing.assert_allclose(data.p, expected, rtol=1e-12, atol=1e-14)
+        assert data.live == live
+
+
+def test_a_disturbance_estimate_moves_every_dynamics_row():
+    """Offset-free prediction: x_{k+1} = F(x_k, u_k) + d on every stage, also after the
+    estimate changes between solves (the kept samples do not hold it)."""
+    N, T = 6, 30
+    ctl = nmpc.TrackingNMPC(
+        pendulum(),
+        2,
+        1,
+        0.05,
+        N,
+        1.0,
+        0.1,
+        np.zeros((2, T + 1)),
+        np.zeros((1, T)),
+        backend="ipopt",
+        u_min=-5,
+        u_max=5,
+    )
+    for d in ([0.0, 0.05], [0.02, -0.04], None):
+        ctl.set_disturbance(d)
+        res = ctl.step([0.2, 0.0], 4)
+        residual = ctl.ocp.dynamics_residual(ctl.ocp.pack(res.X, res.U), None)
+        expected = np.zeros(2) if d is None else np.array(d)
+        np.testing.assert_allclose(residual, np.repeat(expected[:, None], N, axis=1), atol=1e-8)
