@@ -4,6 +4,7 @@ returns, its base class, and compiling a Function as C with an in-process fallba
 from __future__ import annotations
 
 import abc
+import math
 import re
 import warnings
 from dataclasses import dataclass, field
@@ -18,6 +19,12 @@ if TYPE_CHECKING:
     from .controller import ProblemData
 
 FEAS_TOL = 1e-6  # largest constraint violation accepted as "solved" where no status exists
+
+
+def all_finite(a: np.ndarray) -> bool:
+    """No NaN or inf in a: one reduction, the entrywise test only when the sum is not
+    finite (a sum of finite entries can overflow)."""
+    return math.isfinite(a.sum()) or bool(np.all(np.isfinite(a)))
 
 
 @dataclass

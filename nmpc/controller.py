@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import abc
 import inspect
-import math
 import time
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
+from .backend import all_finite
 from .checks import integer, nonnegative, vector
 from .errors import ConfigurationError, NMPCError
 from .ocp import OCP
@@ -128,11 +128,9 @@ def _check_x(x, nx: int) -> np.ndarray:
     arr = np.asarray(x, dtype=float).reshape(-1)
     if arr.size != nx:
         raise ConfigurationError(f"state has {arr.size} entries, expected {nx}")
-    if not math.isfinite(arr.sum()):  # one reduction; a sum of finite entries can overflow
-        bad = np.flatnonzero(~np.isfinite(arr))
-        if bad.size:
-            k = int(bad[0])
-            raise NMPCError(f"state entry {k} is {arr[k]}; the controller needs a finite state")
+    if not all_finite(arr):
+        k = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise NMPCError(f"state entry {k} is {arr[k]}; the controller needs a finite state")
     return arr
 
 
@@ -397,7 +395,7 @@ class _RecedingHorizon(abc.ABC):
             raw, error = None, str(err).strip().splitlines()[-1]
         solve_time = time.perf_counter() - t0
         self.solves += 1
-        if raw is not None and raw.success and np.all(np.isfinite(raw.w)):
+        if raw is not None and raw.success and all_finite(raw.w):
             return self._accepted(raw, data, solve_time)
         return self._failed(raw, data, solve_time, error)
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from codegen.fastcall import FastCall
 
-from .backend import FEAS_TOL, RawSolution, _Backend, _block, _compile, _reason
+from .backend import FEAS_TOL, RawSolution, _Backend, _block, _compile, _reason, all_finite
 from .errors import ConfigurationError
 from .ocp import OCP
 from .riccati import lq_solve
@@ -293,7 +293,7 @@ class _GaussNewtonRTI(_Backend):
             if qp_used:  # None once one call's count is unknown
                 n = self._qp_iterations()
                 qp_iterations = None if n < 0 or qp_iterations is None else qp_iterations + n
-            ok = bool(np.isfinite(viol) and viol <= FEAS_TOL and np.all(np.isfinite(w)))
+            ok = viol <= FEAS_TOL and all_finite(w)  # False for a NaN violation too
             if not ok or done >= self.iterations:
                 break
             if step <= self.step_tol * max(1.0, float(np.max(np.abs(w)))):
