@@ -106,10 +106,21 @@ class PlanClock:
         """[s] plant time held for plans (0 in real time)"""
 
     def request(
-        self, kind: str, step: int, now: float, deadline_s: float, work: Callable[[], Any]
+        self,
+        kind: str,
+        step: int,
+        now: float,
+        deadline_s: float,
+        work: Callable[[], Any],
+        each: bool = False,
     ) -> Pending:
         """Run ``work`` for a plan of ``kind`` for ``step`` requested at plant time
-        ``now`` [s] with a deadline [s] (ignored offline)."""
+        ``now`` [s] with a deadline [s] (ignored offline).
+
+        ``each``: the work makes several plans one after the other and returns {key:
+        (plan, elapsed [s] from the work's start to that plan's end)}; the value is then
+        {key: plan} of the plans in by the deadline (each is late or not on its own;
+        the record is on time when the whole work is)."""
         value, wall = self.executor.poll(self.executor.submit(work))
         if self.realtime:
             record = PlanRecord(kind, step, now, deadline_s, wall, on_time=wall <= deadline_s)
@@ -118,6 +129,15 @@ class PlanClock:
             record = PlanRecord(kind, step, now, 0.0, wall)
             effect = now
             self.paused_s += wall
+        if each and value is not None:
+            value = {
+                key: plan
+                for key, (plan, elapsed) in value.items()
+                if not self.realtime or elapsed <= deadline_s
+            }
+            record.failed = not any(plan is not None for plan in value.values())
+            self.records.append(record)
+            return Pending(record, effect, value)
         record.failed = value is None
         record.iterations = _iterations(value)
         self.records.append(record)

@@ -16,6 +16,8 @@ walker's state then, and the plant waits for both. In real time nothing waits:
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from .clock import Pending, PlanClock
@@ -118,13 +120,23 @@ class PlanSchedule:
         limit = max(k_node - k_ref, 0) + PREDICTION_SLACK
 
         def plans():
+            t0 = time.perf_counter()
             predicted = self.predictor.to_sample(self.ctl, plant, x, ref, k, k_ref, k_node, limit)
             start = None if predicted is None else predicted.x
             if start is None and cfg.replans:
                 return None  # no prediction: the reveal falls back to its own plan
-            return {r: planner.plan_candidate(ref, r, start) for r in rises}
+            done = {}
+            # the middle of the range first: each candidate is in when its own solve
+            # ends by the deadline, and a staircase's rises are likelier there than at
+            # the range's ends (the hardest plans, the likeliest to run over)
+            for r in sorted(rises, key=abs):
+                if time.perf_counter() - t0 > deadline:
+                    break  # the rest could not be in by the deadline
+                plan = planner.plan_candidate(ref, r, start)
+                done[r] = (plan, time.perf_counter() - t0)
+            return done
 
-        pending = self.clock.request("candidates", step, plant.time, deadline, plans)
+        pending = self.clock.request("candidates", step, plant.time, deadline, plans, each=True)
         pending.payload.update(step=step, ref=ref)
         self.candidates = pending
 
@@ -134,9 +146,10 @@ class PlanSchedule:
         pending = self.candidates
         if pending is None or pending.payload["ref"] is not ref or not pending.ready(now):
             return None
-        if not pending.usable:
+        if pending.value is None:  # no prediction to plan them from
             return None
         rise = self.config.rises[step]
+        # the two around the true rise, when both came in by the deadline
         plans = {r: pending.value.get(r) for r in self.planner.candidate_rises(rise)}
         gait = interpolated(plans, rise)
         if gait is None:

@@ -38,6 +38,28 @@ def test_clock_applies_a_plan_at_its_deadline_and_discards_a_late_one():
     assert held.effect_s == 0.5 and held.usable and offline.paused_s >= 1.0
 
 
+def test_plans_made_one_after_another_are_each_in_by_their_own_end():
+    """Candidate plans run in turn: one that ended by the deadline is kept although the
+    whole work ran over it (then the record is late); offline every one is kept."""
+
+    def work():  # elapsed from the work's start to each plan's end [s]
+        return {0.0: ("a", 0.04), 0.1: ("b", 0.09), 0.2: ("c", 0.13)}
+
+    late = PlanClock(realtime=True, executor=_SlowExecutor(0.5)).request(
+        "candidates", 1, now=0.5, deadline_s=0.1, work=work, each=True
+    )
+    assert late.value == {0.0: "a", 0.1: "b"} and not late.record.on_time
+    assert not late.record.failed
+    offline = PlanClock(realtime=False).request(
+        "candidates", 1, now=0.5, deadline_s=0.1, work=work, each=True
+    )
+    assert offline.value == {0.0: "a", 0.1: "b", 0.2: "c"}
+    none_in = PlanClock(realtime=True).request(
+        "candidates", 1, now=0.5, deadline_s=0.01, work=work, each=True
+    )
+    assert none_in.value == {} and none_in.record.failed
+
+
 def test_realtime_climb_never_holds_the_plant():
     """Plant time advances by one sample per control step: the run's n samples span
     (n - 1) dt and no pause is charged; the same climb offline charges its plans."""
