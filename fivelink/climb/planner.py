@@ -81,6 +81,11 @@ class StepReference:
     """[s] wall time of the plan at the step's start"""
     plan_reveal_s: float | None = None
     """[s] wall time of the plan at the reveal"""
+    shift_m: float | None = None
+    """[m] how far the stance toe stands past its planned landing point, measured at
+    the touchdown, where the step's plan may have assumed another (real time: planned
+    from a predicted touchdown); the late reveal lands on the planned point from it.
+    None: as the plan assumed"""
 
     @property
     def samples(self) -> int:
@@ -309,9 +314,15 @@ class StepPlanner:
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
         try:
             return self.library.reveal(
-                ref.gait, rise, preview, self.walker, start=start, **self._fast("reveal")
+                ref.gait,
+                rise,
+                preview,
+                self.walker,
+                start=start,
+                shift=ref.shift_m,
+                **self._fast("reveal"),
             )
-        except (GaitError, GaitLibraryError, ConfigError) as exc:
+        except (GaitError, GaitLibraryError, ConfigError, StateError) as exc:
             warnings.warn(
                 f"no late-reveal step {ref.gait.height:+.3f} -> {rise:+.3f} m ({exc}); "
                 f"moving onto the periodic gait instead",

@@ -79,17 +79,24 @@ class PlanSchedule:
                 pending.value, plant.stance_toe, pending.record.wall_s
             )
         pending, now = self.step_plan, plant.time
+        # the plans in hand assumed a touchdown (predicted, or the planned one): the
+        # reveal lands on the planned point from where the toe came down
+        shift = self.planner.measured_start(plant, x)[1] if self.config.replans else None
         if pending is not None and pending.payload["step"] == step and pending.ready(now):
             self.step_plan = None
             if pending.usable:
                 pending.record.applied = True
-                return self.planner.step_reference(
+                ref = self.planner.step_reference(
                     pending.value, plant.stance_toe, pending.record.wall_s
                 )
+                ref.shift_m = shift
+                return ref
         elif pending is not None and pending.payload["step"] != step:
             self.step_plan = None
         fallback = self.planner.plan_step(step, None, solve=False)
-        return self.planner.step_reference(fallback, plant.stance_toe)
+        ref = self.planner.step_reference(fallback, plant.stance_toe)
+        ref.shift_m = shift
+        return ref
 
     # ------------------------------------------------------------ candidates
     def _speculates(self, ref: StepReference) -> bool:
@@ -234,6 +241,7 @@ class PlanSchedule:
         pending.record.applied = True
         new = self.planner.step_reference(pending.value, ref.toe, pending.record.wall_s)
         new.restart = False  # the fallback's solution is a fair warm start
+        new.shift_m = ref.shift_m
         return new
 
     # ------------------------------------------------------------ the clock

@@ -52,6 +52,9 @@ __all__ = ["GaitLibrary", "DIRECTIONS", "default_library"]
 
 DIRECTIONS = ("up", "down", "flat")
 MATCH_TOL = limits.HEIGHT_TOL
+SHIFT_TOL = 1e-3
+"""[m] a stance toe this close to where the walked step assumed needs no late-reveal
+solve to land on the planned point"""
 
 
 def _finite_state(x, what: str) -> np.ndarray:
@@ -236,26 +239,34 @@ class GaitLibrary:
         start: np.ndarray | None = None,
         fast: bool = False,
         deadline_s: float | None = None,
+        shift: float | None = None,
     ) -> Gait:
         """The late-reveal step: the gait of signed rise `before` (or the step
         `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
         before the planned touchdown, then onto the stair of `after`, its impact leading
         near the start of its gait (to ``meta["reset_state"]``); from `start` (14,, the
-        walker's own state at the reveal, stance frame) when given. The walked step
-        itself when it already lands on `after`. Computed (about 0.1 s) and cached by
+        walker's own state at the reveal, stance frame) when given. `shift` [m]: how far
+        the stance toe stands past its planned landing point, when it is not what the
+        walked step was planned with (None: the walked step's ``meta["shift_m"]``); the
+        step then lands on the planned point all the same. The walked step itself when
+        it already lands on `after` from that shift. Computed (about 0.1 s) and cached by
         :func:`~fivelink.gaits.storage.reveal_key` (``fast``, `deadline_s`: as for
         :meth:`transition_from`). Raises ConfigError for a preview that is not a late
         reveal, GaitLibraryError for a rise outside the range, GaitError when the
         optimization fails."""
         a = before if isinstance(before, Gait) else self._periodic(before, walker, fast)
         b = self._periodic(after, walker, fast)
-        if abs(a.height - b.height) <= MATCH_TOL:
+        walked_shift = float(a.meta.get("shift_m", 0.0))
+        shift = walked_shift if shift is None else float(shift)
+        if not np.isfinite(shift):
+            raise StateError(f"a reveal needs a finite shift [m], got {shift}")
+        if abs(a.height - b.height) <= MATCH_TOL and abs(shift - walked_shift) <= SHIFT_TOL:
             return a
         options = plan_options(b, fast, deadline_s)
         node = reveal_node(preview_s, options)
         if start is not None:
             start = _finite_state(start, "a reveal")
-        key = reveal_key(a, b, node, reset_weight, options, start)
+        key = reveal_key(a, b, node, reset_weight, options, start, shift)
         t_r = options.duration * node / (options.nodes - 1)
         name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
 
@@ -270,6 +281,7 @@ class GaitLibrary:
                 start=start,
                 held_torque=PLAN_HELD_TORQUE,
                 warm_start=fast,
+                shift=shift,
             )
 
         return self._memoized(key, [user_cache(REVEAL_DIR, name)], solve)

@@ -497,15 +497,17 @@ def optimize_reveal(
     start: np.ndarray | None = None,
     held_torque: bool = False,
     warm_start: bool = False,
+    shift: float | None = None,
 ) -> Gait:
     """Optimal late-reveal step (see :class:`RevealProblem`): the periodic gait
     `before` (rise a) walked until the rise b of `after` becomes known, `preview_s` [s]
     before the planned touchdown (at :func:`reveal_node`), then onto the stair of rise b
     with the impact leading to the start of `after`. `options`: None for
     :func:`transition_options` of `after`. `start`: the state at the reveal when it is
-    not before's (the walker's own). Raises GaitError when IPOPT fails, ConfigError for
-    a preview that is not a late reveal."""
+    not before's (the walker's own). `shift` [m]: the stance toe's distance past its
+    planned landing point (None: before's ``meta["shift_m"]``). Raises GaitError when
+    IPOPT fails, ConfigError for a preview that is not a late reveal."""
     options = options or transition_options(after)
     node = reveal_node(preview_s, options)
     problem = reveal_problem(walker, options, node, reset_weight, held_torque, warm_start)
-    return problem.solve(before, after, initial, start)
+    return problem.solve(before, after, initial, start, shift)

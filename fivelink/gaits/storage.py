@@ -247,13 +247,15 @@ def reveal_key(
     reset_weight: float | None,
     options,
     start: np.ndarray | None = None,
+    shift: float | None = None,
 ) -> str:
     """SHA-256 of what a late-reveal step depends on: its transition key, its options
     (:func:`~fivelink.gaits.problems.plan_options`), the reveal node, the reset weight,
-    and the walker's state at the reveal when the step starts from it."""
+    the stance toe's shift (None: the walked step's), and the walker's state at the
+    reveal when the step starts from it."""
     digest = hashlib.sha256(transition_key(before, after).encode())
     _plan_digest(digest, options)
-    shift = before.meta.get("shift_m", 0.0)
+    shift = before.meta.get("shift_m", 0.0) if shift is None else float(shift)
     digest.update(json.dumps([int(node), reset_weight, REVEAL_TAIL_SCALE, shift]).encode())
     key = digest.hexdigest()
     if start is None:

@@ -9,8 +9,11 @@ import pytest
 from fivelink.climb import ClimbConfig, climb
 from fivelink.climb import clock as clock_module
 from fivelink.climb.clock import InlineExecutor, PlanClock
+from fivelink.climb.planner import StepPlanner
+from fivelink.gaits.library import default_library
 
 RISES = (0.05, 0.05, -0.05)  # library rises: every plan is a lookup or a short solve
+LIB = default_library()
 
 
 class _SlowExecutor(InlineExecutor):
@@ -164,3 +167,15 @@ def test_step_row_of_a_step_a_late_reveal_shortened():
     )
     row = step_row(1, 0.05, event, ref, states, [193, 194, 195, 199], [0.1] * 4)
     assert row["pos_err_max"] == pytest.approx(np.sqrt(7))
+
+
+def test_a_reveal_from_a_toe_past_the_nose_setback_falls_back():
+    """A touchdown 0.3 m short of its planned point leaves no late-reveal step to plan
+    (the stance toe would stand off the tread): the planner says so and the reveal
+    falls back, the closed loop goes on."""
+    planner = StepPlanner(ClimbConfig(rises=RISES, preview_s=0.3, planning="realtime"), LIB)
+    ref = planner.step_reference(planner.plan_step(1, None, solve=False), np.zeros(2))
+    ref.shift_m = -0.3
+    with pytest.warns(UserWarning, match="no late-reveal step"):
+        assert planner.plan_candidate(ref, 0.10) is None
+    assert planner.failures[-1]["kind"] == "reveal"

@@ -226,6 +226,23 @@ def test_reveal_of_the_assumed_rise_is_the_walked_step():
     assert LIBRARY.reveal(0.05, 0.05, PREVIEW_S) is gait
 
 
+def test_reveal_lands_on_the_planned_point_from_the_toe_it_stands_on(walker):
+    """A stance toe 20 mm past its planned landing point (a touchdown other than the
+    walked step assumed): the rest of the step lands 20 mm shorter, on the planned
+    point (1e-6 m, as the landing rows), the walked past unchanged; also when the
+    revealed rise is the assumed one. A shift beyond the nose setback is refused."""
+    node = reveal_node(PREVIEW_S, OPTIONS)
+    for a, b in [(0.10, -0.05), (0.05, 0.05)]:
+        before = LIBRARY.get(a)
+        step = LIBRARY.reveal(a, b, PREVIEW_S, walker, shift=0.02)
+        end = np.array(walker.p_swing(step.x[:7, -1])).ravel()
+        np.testing.assert_allclose(end, [L - 0.02, b], atol=1e-6)
+        np.testing.assert_array_equal(step.x[:, : node + 1], before.x[:, : node + 1])
+        assert step.meta["shift_m"] == 0.02
+    with pytest.raises(StateError, match="nose setback"):
+        LIBRARY.reveal(0.10, -0.05, PREVIEW_S, walker, shift=-0.3)
+
+
 def test_exact_reset_after_a_late_reveal_is_infeasible(walker):
     """Why the reveal's reset is weighted: from flat ground with 0.15 m up revealed
     0.3 s before touchdown, no step lands with the impact exactly onto x_0(+0.15)
