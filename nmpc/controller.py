@@ -294,7 +294,7 @@ class _RecedingHorizon(abc.ABC):
     def problem_data(self, x, k: int = 0, w_preview=None) -> ProblemData:
         """What one solve at state x (nx,), sample k hands to the back end."""
         x = np.asarray(x, float).reshape(self.nx)
-        # only an index _window would accept is looked up (numpy ints too: the climb's)
+        # only an index _windows would accept is looked up (numpy ints too: the climb's)
         cached = w_preview is None and isinstance(k, (int, np.integer)) and not isinstance(k, bool)
         sample = self._samples.get(k) if cached else None
         if sample is None and cached:
@@ -335,8 +335,9 @@ class _RecedingHorizon(abc.ABC):
             W = np.broadcast_to(np.reshape(np.asarray(w_preview, float), (nx, N)), (K, nx, N))
         else:
             W = np.zeros((K, nx, N))
-            for i, k in enumerate(ks) if self._has_previews() else ():
-                W[i] = self._preview_window(k)
+            if self._has_previews():
+                for i, k in enumerate(ks):
+                    W[i] = self._preview_window(k)
         P = np.broadcast_to(ocp.Q_term, (K, *ocp.Q_term.shape))
         if self._terminal_cost is not None:
             P = np.stack(
