@@ -108,14 +108,10 @@ class PeerMPC:
         self.xr = [self._x(x_ref[:, i]) for i in range(self.T + 1)]
         self.ur = [self._u(u_ref[:, i]) for i in range(self.T)]
         self.u_max = limits.U_MAX * self.gear
-        state = crocoddyl.StateMultibody(self.model)
-        act = crocoddyl.ActuationModelFloatingBase(state)
-        nu = act.nu
-        fid = self.model.getFrameId(walker.stance_frame)
-        q = np.ones(14)
-        q[[0, 1, 7, 8]] = 0.0  # the base position and rate: not in the stance coordinates
-        qc = self._x(q)
-        rc = np.ones(4)[np.argsort(self.ui)]
+        self.state = crocoddyl.StateMultibody(self.model)
+        self.act = crocoddyl.ActuationModelFloatingBase(self.state)
+        self.fid = self.model.getFrameId(walker.stance_frame)
+        self.constraints = constraints
         self._keep, self.x_res, self.u_res, self.x_items, self.u_items, self.mgrs = (
             [],
             [],
@@ -124,87 +120,91 @@ class PeerMPC:
             [],
             [],
         )
-        three_d = constraints
-
-        def node(terminal):
-            contacts = crocoddyl.ContactModelMultiple(state, nu)
-            if three_d:
-                c = crocoddyl.ContactModel3D(
-                    state, fid, np.zeros(3), pin.LOCAL_WORLD_ALIGNED, nu, np.zeros(2)
-                )
-            else:
-                c = crocoddyl.ContactModel2D(state, fid, np.zeros(2), nu, np.zeros(2))
-            contacts.addContact("stance", c)
-            costs = crocoddyl.CostModelSum(state, nu)
-            wx = 2.0 * qc if terminal else 2.0 / DT * qc
-            xres = crocoddyl.ResidualModelState(state, self.xr[0].copy(), nu)
-            xcost = crocoddyl.CostModelResidual(
-                state, crocoddyl.ActivationModelWeightedQuad(wx), xres
-            )
-            costs.addCost("x", xcost, 1.0)
-            keep = [contacts, c, costs, xres, xcost]
-            ures = None
-            if not terminal:
-                wu = 2.0 / DT * rc / self.gear[np.argsort(self.ui)] ** 2
-                ures = crocoddyl.ResidualModelControl(state, self.ur[0].copy())
-                ucost = crocoddyl.CostModelResidual(
-                    state, crocoddyl.ActivationModelWeightedQuad(wu), ures
-                )
-                costs.addCost("u", ucost, 1.0)
-                keep += [ures, ucost]
-            damping = 1e-12 if three_d else 0.0
-            mgr = None
-            if constraints and not terminal:
-                mgr = crocoddyl.ConstraintModelManager(state, nu)
-                ub = self.u_max[np.argsort(self.ui)]
-                tau = crocoddyl.ResidualModelControl(state, nu)
-                mgr.addConstraint("tau", crocoddyl.ConstraintModelResidual(state, tau, -ub, ub))
-                cone = crocoddyl.FrictionCone(
-                    np.eye(3), limits.MU_CONTROL, 2, False, limits.NORMAL_FORCE_MIN_CONTROL
-                )
-                cres = crocoddyl.ResidualModelContactFrictionCone(state, fid, cone, nu, True)
-                mgr.addConstraint(
-                    "cone", crocoddyl.ConstraintModelResidual(state, cres, cone.lb, cone.ub)
-                )
-                dam = crocoddyl.DifferentialActionModelContactFwdDynamics(
-                    state, act, contacts, costs, mgr, damping, True
-                )
-                keep += [tau, cone, cres, mgr]
-            else:
-                dam = crocoddyl.DifferentialActionModelContactFwdDynamics(
-                    state, act, contacts, costs, damping, False
-                )
-            iam = crocoddyl.IntegratedActionModelEuler(dam, 0.0 if terminal else DT)
-            self._keep += [*keep, dam]
-            return iam, costs, xres, ures, mgr
-
         running = []
         for _ in range(N):
-            iam, costs, xres, ures, mgr = node(False)
+            iam, costs, xres, ures, mgr = self._node(False)
             running.append(iam)
             self.x_res.append(xres)
             self.u_res.append(ures)
             self.x_items.append(costs.costs["x"])
             self.u_items.append(costs.costs["u"])
             self.mgrs.append(mgr)
-        term, tcosts, self.term_res, _, _ = node(True)
+        term, tcosts, self.term_res, _, _ = self._node(True)
         self.term_item = tcosts.costs["x"]
         self._keep += running + [term]
         self.problem = crocoddyl.ShootingProblem(self.xr[0].copy(), running, term)
         self.problem.nthreads = 1
-        if solver == "fddp":
-            self.solver = crocoddyl.SolverFDDP(self.problem)
-        elif solver == "sqp":
-            self.solver = mim_solvers.SolverSQP(self.problem)
-        elif solver == "csqp":
-            self.solver = mim_solvers.SolverCSQP(self.problem)
-        else:
-            raise ValueError(f"solver {solver!r}: valid are fddp, sqp, csqp")
-        if solver in ("sqp", "csqp"):
-            self.solver.with_callbacks = False
-            self.solver.use_filter_line_search = False
+        self.solver = self._solver(solver)
         self._live = None
         self._prev = None
+
+    def _node(self, terminal: bool):
+        """One node: (integrated action model, its cost sum, state residual, control
+        residual, constraint manager)."""
+        state, nu, fid = self.state, self.act.nu, self.fid
+        q = np.ones(14)
+        q[[0, 1, 7, 8]] = 0.0  # the base position and rate: not in the stance coordinates
+        qc = self._x(q)
+        rc = np.ones(4)[np.argsort(self.ui)]
+        three_d = self.constraints
+        contacts = crocoddyl.ContactModelMultiple(state, nu)
+        if three_d:
+            c = crocoddyl.ContactModel3D(
+                state, fid, np.zeros(3), pin.LOCAL_WORLD_ALIGNED, nu, np.zeros(2)
+            )
+        else:
+            c = crocoddyl.ContactModel2D(state, fid, np.zeros(2), nu, np.zeros(2))
+        contacts.addContact("stance", c)
+        costs = crocoddyl.CostModelSum(state, nu)
+        wx = 2.0 * qc if terminal else 2.0 / DT * qc
+        xres = crocoddyl.ResidualModelState(state, self.xr[0].copy(), nu)
+        xcost = crocoddyl.CostModelResidual(state, crocoddyl.ActivationModelWeightedQuad(wx), xres)
+        costs.addCost("x", xcost, 1.0)
+        keep = [contacts, c, costs, xres, xcost]
+        ures = None
+        if not terminal:
+            wu = 2.0 / DT * rc / self.gear[np.argsort(self.ui)] ** 2
+            ures = crocoddyl.ResidualModelControl(state, self.ur[0].copy())
+            ucost = crocoddyl.CostModelResidual(
+                state, crocoddyl.ActivationModelWeightedQuad(wu), ures
+            )
+            costs.addCost("u", ucost, 1.0)
+            keep += [ures, ucost]
+        damping = 1e-12 if three_d else 0.0
+        mgr = None
+        if self.constraints and not terminal:
+            mgr = crocoddyl.ConstraintModelManager(state, nu)
+            ub = self.u_max[np.argsort(self.ui)]
+            tau = crocoddyl.ResidualModelControl(state, nu)
+            mgr.addConstraint("tau", crocoddyl.ConstraintModelResidual(state, tau, -ub, ub))
+            cone = crocoddyl.FrictionCone(
+                np.eye(3), limits.MU_CONTROL, 2, False, limits.NORMAL_FORCE_MIN_CONTROL
+            )
+            cres = crocoddyl.ResidualModelContactFrictionCone(state, fid, cone, nu, True)
+            mgr.addConstraint(
+                "cone", crocoddyl.ConstraintModelResidual(state, cres, cone.lb, cone.ub)
+            )
+            dam = crocoddyl.DifferentialActionModelContactFwdDynamics(
+                state, self.act, contacts, costs, mgr, damping, True
+            )
+            keep += [tau, cone, cres, mgr]
+        else:
+            dam = crocoddyl.DifferentialActionModelContactFwdDynamics(
+                state, self.act, contacts, costs, damping, False
+            )
+        iam = crocoddyl.IntegratedActionModelEuler(dam, 0.0 if terminal else DT)
+        self._keep += [*keep, dam]
+        return iam, costs, xres, ures, mgr
+
+    def _solver(self, solver: str):
+        if solver == "fddp":
+            return crocoddyl.SolverFDDP(self.problem)
+        if solver not in ("sqp", "csqp"):
+            raise ValueError(f"solver {solver!r}: valid are fddp, sqp, csqp")
+        out = (mim_solvers.SolverSQP if solver == "sqp" else mim_solvers.SolverCSQP)(self.problem)
+        out.with_callbacks = False
+        out.use_filter_line_search = False
+        return out
 
     def _x(self, x):
         out = np.empty(14)
