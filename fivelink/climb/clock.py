@@ -120,7 +120,8 @@ class PlanClock:
         ``each``: the work makes several plans one after the other and returns {key:
         (plan, elapsed [s] from the work's start to that plan's end)}; the value is then
         {key: plan} of the plans in by the deadline (each is late or not on its own;
-        the record is on time when the whole work is)."""
+        the record is on time when the whole work is). What the executor charges beyond
+        the work's own time counts before the first plan."""
         value, wall = self.executor.poll(self.executor.submit(work))
         if self.realtime:
             record = PlanRecord(kind, step, now, deadline_s, wall, on_time=wall <= deadline_s)
@@ -130,10 +131,12 @@ class PlanClock:
             effect = now
             self.paused_s += wall
         if each and value is not None:
+            own = max((elapsed for _, elapsed in value.values()), default=0.0)
+            before = max(wall - own, 0.0)
             value = {
                 key: plan
                 for key, (plan, elapsed) in value.items()
-                if not self.realtime or elapsed <= deadline_s
+                if not self.realtime or before + elapsed <= deadline_s
             }
             record.failed = not any(plan is not None for plan in value.values())
             self.records.append(record)

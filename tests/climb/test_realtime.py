@@ -27,6 +27,16 @@ class _SlowExecutor(InlineExecutor):
         return value, wall + self.extra
 
 
+class _Charged(InlineExecutor):
+    """Runs the work and charges exactly `wall` seconds for it."""
+
+    def __init__(self, wall: float):
+        self.wall = wall
+
+    def submit(self, work):
+        return work(), self.wall
+
+
 def test_clock_applies_a_plan_at_its_deadline_and_discards_a_late_one():
     clock = PlanClock(realtime=True, executor=_SlowExecutor(0.0))
     on_time = clock.request("step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan")
@@ -43,16 +53,21 @@ def test_clock_applies_a_plan_at_its_deadline_and_discards_a_late_one():
 
 def test_plans_made_one_after_another_are_each_in_by_their_own_end():
     """Candidate plans run in turn: one that ended by the deadline is kept although the
-    whole work ran over it (then the record is late); offline every one is kept."""
+    whole work ran over it (then the record is late); what the executor charges beyond
+    the work's own time comes first; offline every one is kept."""
 
     def work():  # elapsed from the work's start to each plan's end [s]
         return {0.0: ("a", 0.04), 0.1: ("b", 0.09), 0.2: ("c", 0.13)}
 
-    late = PlanClock(realtime=True, executor=_SlowExecutor(0.5)).request(
+    late = PlanClock(realtime=True, executor=_Charged(0.13)).request(
         "candidates", 1, now=0.5, deadline_s=0.1, work=work, each=True
     )
     assert late.value == {0.0: "a", 0.1: "b"} and not late.record.on_time
     assert not late.record.failed
+    queued = PlanClock(realtime=True, executor=_Charged(0.18)).request(
+        "candidates", 1, now=0.5, deadline_s=0.1, work=work, each=True
+    )
+    assert queued.value == {0.0: "a"}  # 0.05 s charged before the first plan
     offline = PlanClock(realtime=False).request(
         "candidates", 1, now=0.5, deadline_s=0.1, work=work, each=True
     )
