@@ -472,10 +472,8 @@ class _RecedingHorizon(abc.ABC):
         return w0, lam_g[ocp.shift_g], lam_x[ocp.shift_w], True
 
     def _has_previews(self) -> bool:
+        """Whether some sample's dynamics rows get a preview (_preview_window)."""
         return False
-
-    def _preview_window(self, k: int):
-        return None
 
 
 class TrackingNMPC(_RecedingHorizon):
@@ -541,8 +539,6 @@ class TrackingNMPC(_RecedingHorizon):
         return bool(self._preview)
 
     def _preview_window(self, k: int):
-        if not self._preview:
-            return None
         W = np.zeros((self.nx, self.N))
         for j in range(self.N):
             if k + j in self._preview:

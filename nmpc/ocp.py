@@ -354,15 +354,18 @@ class OCP(GaussNewtonQP):
     @property
     def preview_slice(self) -> slice:
         """Where p holds w (nx, N), the dynamics rows' right-hand sides (column-major)."""
-        start = int(sum(self._p_sizes[:3]))
-        return slice(start, start + self._p_sizes[3])
+        return self._p_parts()[3]
+
+    def _p_parts(self) -> list[slice]:
+        """The slices of p that split_parameters reads, in its order."""
+        cuts = np.cumsum([0] + self._p_sizes)
+        return [slice(int(a), int(b)) for a, b in zip(cuts[:-1], cuts[1:])]
 
     def split_parameters(self, p):
         """(x_init, x_ref (nx, N+1), u_ref (nu, N), w (nx, N), c (N,), t (N+1,), P,
         y_ref (ny, N+1)) as slices of the parameter vector p (SX or MX)."""
         nx, nu, N = self.nx, self.nu, self.N
-        cuts = np.cumsum([0] + self._p_sizes)
-        part = [p[int(a) : int(b)] for a, b in zip(cuts[:-1], cuts[1:])]
+        part = [p[cut] for cut in self._p_parts()]
         return (
             part[0],
             ca.reshape(part[1], nx, N + 1),

@@ -112,6 +112,10 @@ class PeerMPC:
         self.act = crocoddyl.ActuationModelFloatingBase(self.state)
         self.fid = self.model.getFrameId(walker.stance_frame)
         self.constraints = constraints
+        q = np.ones(14)
+        q[[0, 1, 7, 8]] = 0.0  # the base position and rate: not in the stance coordinates
+        self._qc = self._x(q)  # state weights in the peer's order
+        self._rc = np.ones(4)[np.argsort(self.ui)]  # input weights in the peer's order
         self._keep, self.x_res, self.u_res, self.x_items, self.u_items, self.mgrs = (
             [],
             [],
@@ -142,10 +146,7 @@ class PeerMPC:
         """One node: (integrated action model, its cost sum, state residual, control
         residual, constraint manager)."""
         state, nu, fid = self.state, self.act.nu, self.fid
-        q = np.ones(14)
-        q[[0, 1, 7, 8]] = 0.0  # the base position and rate: not in the stance coordinates
-        qc = self._x(q)
-        rc = np.ones(4)[np.argsort(self.ui)]
+        qc, rc = self._qc, self._rc
         three_d = self.constraints
         contacts = crocoddyl.ContactModelMultiple(state, nu)
         if three_d:

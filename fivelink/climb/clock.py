@@ -139,12 +139,12 @@ class PlanClock:
                 if not self.realtime or before + elapsed <= deadline_s
             }
             record.failed = not any(plan is not None for plan in value.values())
-            self.records.append(record)
-            return Pending(record, effect, value)
-        record.failed = value is None
-        record.iterations = _iterations(value)
+        else:
+            record.failed = value is None
+            record.iterations = _iterations(value)
+            value = value if record.on_time else None
         self.records.append(record)
-        return Pending(record, effect, value if record.on_time else None)
+        return Pending(record, effect, value)
 
     def instant(self, kind: str, step: int, now: float, value: Any) -> Pending:
         """A plan that needed no solve (made of plans already in), in effect at once."""
