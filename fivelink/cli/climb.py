@@ -76,6 +76,7 @@ def _config(args: argparse.Namespace):
         reveal_deadline_s=args.reveal_deadline,
         step_deadline_s=args.step_deadline,
         candidate_spacing=args.candidate_spacing,
+        mass_estimate=args.mass_estimate,
         **run_settings(args),
     )
 
@@ -205,6 +206,13 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         type=finite_float,
         default=0.20,
         help="[s] deadline of a step's plan in real time",
+    )
+    p.add_argument(
+        "--mass-estimate",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="real time: estimate the plant's mass-matrix scale online and predict the "
+        "plans' start states with it (default: on in real time; refused offline)",
     )
     p.add_argument(
         "--candidate-spacing",

@@ -100,6 +100,10 @@ class ClimbConfig:
     spacing around the walked one (in real time before the rise is known, so the plan
     is ready at the reveal) and interpolate between the two around the true rise; 0:
     plan the true rise itself once known; None: 0.1 in real time, 0 offline"""
+    mass_estimate: bool | None = None
+    """real time: estimate the plant's mass-matrix scale online and run the plans'
+    predictions on a model with it (:mod:`~fivelink.climb.mass_estimate`); None: on in
+    real time; refused offline (nothing is predicted there)"""
 
     def check(self) -> None:
         """ConfigError naming the first setting out of its valid range."""
@@ -118,6 +122,11 @@ class ClimbConfig:
         positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
         if self.candidate_spacing is not None:
             nonnegative(self.candidate_spacing, "candidate_spacing", "m", ConfigError)
+        if self.mass_estimate and not self.realtime:
+            raise ConfigError(
+                "mass_estimate is for planning='realtime' (its predictions); offline plans "
+                "start from the measured state"
+            )
         integer(self.failures_in_row, "failures_in_row", 1, error=ConfigError)
         integer(self.extra_samples, "extra_samples", 0, MAX_SAMPLES_PAST, ConfigError)
 
@@ -164,6 +173,11 @@ class ClimbConfig:
         if self.candidate_spacing is None:
             return DEFAULT_CANDIDATE_SPACING if self.realtime else 0.0
         return float(self.candidate_spacing)
+
+    @property
+    def estimates_mass(self) -> bool:
+        """Whether the predictions run on the estimated mass-matrix scale."""
+        return self.realtime if self.mass_estimate is None else bool(self.mass_estimate)
 
     @property
     def error_gain(self) -> float:

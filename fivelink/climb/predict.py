@@ -46,9 +46,12 @@ class Prediction:
 class ClosedLoopPredictor:
     """Runs the closed loop ahead on a nominal model of a plant."""
 
-    def __init__(self, plant: HybridPlant, phase_indexing: bool = True):
+    def __init__(self, plant: HybridPlant, phase_indexing: bool = True, estimate=None):
         self.model = plant.nominal_model(PREDICTION_SUBSTEPS)
         self.phase_indexing = phase_indexing
+        self.estimate = estimate
+        """a :class:`~.mass_estimate.MassScaleEstimate`: predict on its model (None:
+        on the nominal model)"""
 
     def to_sample(
         self, ctl, plant, x, ref: StepReference, k: int, k_ref: int, k_target: int, limit: int
@@ -67,7 +70,7 @@ class ClosedLoopPredictor:
         # a shallow copy: every attribute a solve changes is rebound, not mutated, so
         # the shadow's warm start and counters are its own and the real controller's stay
         shadow = copy.copy(ctl)
-        model = self.model
+        model = self.model if self.estimate is None else self.estimate.model()
         model.follow(plant)
         x = np.asarray(x, float).copy()
         for n in range(1, limit + 1):

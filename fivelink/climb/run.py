@@ -25,7 +25,9 @@ from ..robot.model import Walker, default_walker
 from ..world.staircase import Staircase
 from .clock import PlanClock
 from .config import ClimbConfig
+from .mass_estimate import MassScaleEstimate
 from .planner import StepPlanner, StepReference
+from .predict import PREDICTION_SUBSTEPS
 from .report import climb_metrics, plan_metrics, step_row
 from .schedule import PlanSchedule
 
@@ -79,7 +81,12 @@ class _Climb:
         self.stairs = Staircase.from_rises(list(config.rises), tread=config.tread)
         self.plant = HybridPlant.perturbed(walker, self.stairs, config, limits.U_MAX)
         self.ctl = _controller(config, walker, self.planner)
-        self.schedule = PlanSchedule(self.planner, self.clock, self.ctl, self.plant)
+        self.mass_estimate = None
+        if config.estimates_mass:
+            self.mass_estimate = MassScaleEstimate(self.plant, PREDICTION_SUBSTEPS)
+        self.schedule = PlanSchedule(
+            self.planner, self.clock, self.ctl, self.plant, self.mass_estimate
+        )
         self.model_error = ModelErrorEstimate(self.ctl, config.error_gain)
         self.xs = [self.planner.start_state()]
         self.us: list[np.ndarray] = []
@@ -141,6 +148,9 @@ class _Climb:
         x_next = self.plant.step(x, applied)
         if self.plant.last_event is None:
             self.model_error.update(x, applied, x_next)
+            if self.mass_estimate is not None:  # the torque commanded: the noise is unknown
+                commanded = np.clip(u0, self.plant.u_min, self.plant.u_max)
+                self.mass_estimate.update(x, commanded, x_next)
         else:
             self.model_error.clear()
         self.us.append(applied)
@@ -188,7 +198,21 @@ class _Climb:
         result.metrics["failed_plans"] = len(self.planner.failures)
         result.metrics["plan_failures"] = list(self.planner.failures)
         result.metrics.update(plan_metrics(self.clock))
+        result.metrics["mass_scale_estimate"] = self._mass_scale_estimate()
         return result
+
+    def _mass_scale_estimate(self) -> dict | None:
+        """The online D-scale estimate's median over the run and over its last second,
+        and how often it was 1 (None: not estimated)."""
+        history = [] if self.mass_estimate is None else self.mass_estimate.history
+        if not history:
+            return None
+        last = history[-int(round(1.0 / self.config.dt)) :]
+        return {
+            "median": float(np.median(history)),
+            "last_second_median": float(np.median(last)),
+            "share_at_1": float(np.mean(np.isclose(history, 1.0))),
+        }
 
     def total_failed_solves(self) -> int:
         """Failed controller solves over the run (the completed steps' and the last one's)."""

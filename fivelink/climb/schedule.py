@@ -36,10 +36,10 @@ predicted touchdown (a walker may come down a few samples early)"""
 class PlanSchedule:
     """The plans of one climb on the clock."""
 
-    def __init__(self, planner: StepPlanner, clock: PlanClock, ctl, plant):
+    def __init__(self, planner: StepPlanner, clock: PlanClock, ctl, plant, estimate=None):
         self.planner, self.clock, self.ctl = planner, clock, ctl
         self.config = planner.config
-        self.predictor = ClosedLoopPredictor(plant, self.config.phase_indexing)
+        self.predictor = ClosedLoopPredictor(plant, self.config.phase_indexing, estimate)
         self.reveal: Pending | None = None
         self.step_plan: Pending | None = None
         self.candidates: Pending | None = None

@@ -242,11 +242,12 @@ class HybridPlant:
         self.stance_toe_samples.append(self.stance_toe.copy())
         return x
 
-    def nominal_model(self, substeps: int | None = None) -> HybridPlant:
+    def nominal_model(self, substeps: int | None = None, mass_scale: float = 1.0) -> HybridPlant:
         """A plant of the controller's model for predictions: the walker's own
-        dynamics (no mass or input scale), no input noise, the same staircase, period,
-        torque bounds and failure limits; ``substeps`` (default: this plant's) may be
-        fewer for a cheap prediction. Its state follows a plant with :meth:`follow`."""
+        dynamics (no input scale; the mass matrix scaled by `mass_scale`, an estimate's,
+        1 for the model itself), no input noise, the same staircase, period, torque
+        bounds and failure limits; ``substeps`` (default: this plant's) may be fewer for
+        a cheap prediction. Its state follows a plant with :meth:`follow`."""
         return HybridPlant(
             self.walker,
             self.dt,
@@ -254,6 +255,7 @@ class HybridPlant:
             substeps=self.substeps if substeps is None else substeps,
             u_min=self.u_min,
             u_max=self.u_max,
+            mass_scale=mass_scale,
             limits=self.limits,
         )
 
@@ -365,6 +367,17 @@ class HybridPlant:
             x, u, probe, t = self._touchdown(x, u, tau, t)
             if self.failure is not None:
                 return self.failure.state.copy()
+        return x
+
+    def stance_flow(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(14,) the state one period after x under the held input u [N m] on this
+        plant's stance dynamics alone (its RK4 substeps; no contact events, no failure
+        checks, no noise, the plant's own state untouched): a one-period prediction."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        u = np.asarray(u, dtype=float).reshape(-1)
+        h = self.dt / self.substeps
+        for _ in range(self.substeps):
+            x = self._advance_fast.views(x, u, h)[0][:NX].copy()
         return x
 
     def _advance_by(self, x: np.ndarray, u: np.ndarray, h: float) -> tuple[np.ndarray, _Probe]:
