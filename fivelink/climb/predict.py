@@ -6,8 +6,10 @@ at the collocation node a reveal is planned from, or the state after the next im
 for a step's plan. Both come from running the closed loop forward from the present
 state: a shadow of the controller (its own warm start, counters and reference; the
 real one is untouched) tracking the same reference on the plant's nominal model (no
-mass or input scale, no noise), through the touchdown for a step's plan. The model's
-error is the prediction's error; the feedback after the plan takes effect corrects it.
+mass or input scale, no noise), or with a mass-scale estimate on the model its
+:meth:`~.mass_estimate.MassScaleEstimate.model` gives, through the touchdown for a
+step's plan. The model's error is the prediction's error; the feedback after the plan
+takes effect corrects it.
 """
 
 from __future__ import annotations
@@ -44,7 +46,7 @@ class Prediction:
 
 
 class ClosedLoopPredictor:
-    """Runs the closed loop ahead on a nominal model of a plant."""
+    """Runs the closed loop ahead on a model of a plant (nominal, or an estimate's)."""
 
     def __init__(self, plant: HybridPlant, phase_indexing: bool = True, estimate=None):
         self.model = plant.nominal_model(PREDICTION_SUBSTEPS)
