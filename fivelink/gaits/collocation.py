@@ -78,16 +78,23 @@ FAST_MUMPS_OPTIONS = {"mumps_pivot_order": 2}
 # the adaptive barrier update (which fails on cold starts) takes a median of 12 instead
 # of 14 iterations on 12 recorded climb step plans, 18 instead of 24 on 18 reveals (the
 # same KKT points but one, another local optimum); real-time climbs of seeds 1000-1009
-# (D x 1.1, noise 0.1): step plans 132 instead of 148 ms (median), 5 instead of 2 climbed
+# (D x 1.1, noise 0.1): step plans 132 instead of 148 ms (median), 5 instead of 2 climbed.
+# The pushes 1e-3 rather than 1e-6: a start far from the stored step (a lighter plant's)
+# leaves the point pushed 1e-6 from its bounds stuck there; on 24 step plans and 50
+# reveals recorded from D x 0.9 climbs (tuning seeds 0-2) the step plans took 342
+# instead of 473 iterations (median 11 instead of 13, the longest 64 instead of 149)
+# and the reveals 868 instead of 913 (longest 28 instead of 46), the same solutions to
+# 2.1e-4; 1e-4 and 1e-2 saved less
+WARM_START_PUSH = 1e-3
 WARM_START_OPTIONS = {
     "warm_start_init_point": "yes",
     "mu_strategy": "adaptive",
     "mu_init": 1e-4,
-    "warm_start_bound_push": 1e-6,
-    "warm_start_mult_bound_push": 1e-6,
-    "warm_start_slack_bound_push": 1e-6,
-    "warm_start_bound_frac": 1e-6,
-    "warm_start_slack_bound_frac": 1e-6,
+    "warm_start_bound_push": WARM_START_PUSH,
+    "warm_start_mult_bound_push": WARM_START_PUSH,
+    "warm_start_slack_bound_push": WARM_START_PUSH,
+    "warm_start_bound_frac": WARM_START_PUSH,
+    "warm_start_slack_bound_frac": WARM_START_PUSH,
 }
 
 

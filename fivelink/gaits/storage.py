@@ -22,6 +22,7 @@ from .. import limits
 from ..cache import touch
 from ..errors import FiveLinkError, StorageError
 from ..fileio import atomic_write, cache_dir, json_default, write_text
+from .collocation import WARM_START_OPTIONS
 from .gait import Gait
 from .problems import PLAN_HELD_TORQUE, REVEAL_TAIL_SCALE, transition_options
 
@@ -212,9 +213,12 @@ def _options_json(options) -> bytes:
 
 
 def _plan_digest(digest, options) -> None:
-    """Add what a plan during a climb is built with: its options, the held torque."""
+    """Add what a plan during a climb is built with: its options, the held torque, and
+    IPOPT's warm-start settings (a plan against a deadline is solved with them, and a
+    warm start can end in another local optimum)."""
     digest.update(_options_json(options))
     digest.update(repr(PLAN_HELD_TORQUE).encode())
+    digest.update(json.dumps(WARM_START_OPTIONS, sort_keys=True).encode())
 
 
 def state_transition_key(
