@@ -49,7 +49,8 @@ class ClosedLoopPredictor:
     """Runs the closed loop ahead on a model of a plant (nominal, or an estimate's)."""
 
     def __init__(self, plant: HybridPlant, phase_indexing: bool = True, estimate=None):
-        self.model = plant.nominal_model(PREDICTION_SUBSTEPS)
+        # the estimate holds its own models, the nominal one among them
+        self.model = plant.nominal_model(PREDICTION_SUBSTEPS) if estimate is None else None
         self.phase_indexing = phase_indexing
         self.estimate = estimate
         """a :class:`~.mass_estimate.MassScaleEstimate`: predict on its model (None:

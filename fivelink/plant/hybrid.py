@@ -370,11 +370,8 @@ class HybridPlant:
         return x
 
     def stance_flow(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """(14,) the state one period after x under the held input u [N m] on this
-        plant's stance dynamics alone (its RK4 substeps; no contact events, no failure
-        checks, no noise, the plant's own state untouched): a one-period prediction."""
-        x = np.asarray(x, dtype=float).reshape(-1)
-        u = np.asarray(u, dtype=float).reshape(-1)
+        """(14,) the state one period after x under the held input u [N m] on the stance
+        dynamics alone: RK4 substeps, no events, checks or noise, the plant untouched."""
         h = self.dt / self.substeps
         for _ in range(self.substeps):
             x = self._advance_fast.views(x, u, h)[0][:NX].copy()
