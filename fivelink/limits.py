@@ -29,6 +29,8 @@ __all__ = [
     "GAIT_KNEE_RANGE",
     "SWING_CLEARANCE",
     "RISER_CLEARANCE",
+    "TREAD_CLEARANCE_PLAN",
+    "TREAD_LIFT_RUN",
     "EDGE_MARGIN",
     "EDGE_RAMP",
     "TOUCHDOWN_VZ_MAX",
@@ -92,6 +94,15 @@ SWING_CLEARANCE = 0.10
 """[m] swing-toe height above the stance toe at mid-step"""
 RISER_CLEARANCE = 0.03
 """[m] height the swing toe keeps above the higher tread over each riser"""
+TREAD_CLEARANCE_PLAN = 0.03
+"""[m] height a step planned during a climb keeps its swing toe above the tread the
+toe lifted off from. Without it the plans' toe skims that tread: recorded real-time
+step plans dipped to 8-30 mm above it (median 30 mm) 0.2-0.3 s after lift-off, and a
+heavier plant's sagging swing leg then touched down there ("wrong tread": every such
+failure of seeds 0-19 at D x 1.1, noise 0.1)"""
+TREAD_LIFT_RUN = (0.02, 0.08)
+"""[m] where that clearance starts past the lift-off point, and the ramp it takes to
+reach its full height (the toe lifts about 30 mm in its first 0.05-0.10 m)"""
 EDGE_MARGIN = 0.02
 """[m] how far the gaits' stair bound carries each tread past its edge"""
 EDGE_RAMP = 0.02

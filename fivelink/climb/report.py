@@ -57,6 +57,7 @@ def climb_metrics(result, plant, failure: str | None, wall_s: float) -> dict:
         "steps_planned": len(result.config.rises),
         "failure": failure,
         "failure_time_s": pm["failure_time_s"] if failure == pm["failure"] else None,
+        "failure_detail": pm["failure_detail"] if failure == pm["failure"] else None,
         "touchdown_error_m_max": max((r["touchdown_error_m"] for r in rows), default=None),
         "min_normal_force_N": pm["min_normal_force_N"],
         "max_friction_ratio": pm["max_friction_ratio"],

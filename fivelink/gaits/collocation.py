@@ -25,6 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .. import limits
 from ..errors import GaitError, StateError
 from ..robot.coordinates import ACTUATED, NQ, NU, NX, REDUCED, reset_map
 from .bezier import bezier, bezier_derivative, derivative_coefficients, fit_bezier, hermite_basis
@@ -112,13 +113,16 @@ def _ramp(xi, width: float):
     return r**3 * (10 - 15 * r + 6 * r**2)
 
 
-def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions):
+def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions, x_lift=None):
     """C2 lower bound of the swing toe's height (symbolic in x and the two rises: behind
     the stance stair, its top at -behind, and ahead, the next stair's top): each stair's
     top reaches edge_margin past its edge, then a ramp of width edge_ramp joins the
     lower stair; the ramps sit before a rising riser (rise > 0), after a falling one.
     Over each riser (rise != 0) a bump of riser_clearance rises on a ramp that ends
-    edge_margin before the riser and falls on one that starts edge_margin after it."""
+    edge_margin before the riser and falls on one that starts edge_margin after it.
+    Over the stair behind, tread_clearance rises on a ramp past the toe's lift-off
+    point x_lift (:data:`~fivelink.limits.TREAD_LIFT_RUN`) and leaves with that
+    stair's top."""
     ramp, margin, lift = options.edge_ramp, options.edge_margin, options.riser_clearance
 
     def shift(rise):
@@ -130,13 +134,19 @@ def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions):
 
     riser_now = -options.nose_setback
     riser_next = step_length - options.nose_setback
-    return (
+    leaves_behind = _ramp(x - riser_now + shift(behind), ramp)  # 0 over the stair behind
+    bound = (
         -behind
-        + behind * _ramp(x - riser_now + shift(behind), ramp)
+        + behind * leaves_behind
         + ahead * _ramp(x - riser_next + shift(ahead), ramp)
         + bump(behind, riser_now)
         + bump(ahead, riser_next)
     )
+    if options.tread_clearance == 0 or x_lift is None:
+        return bound
+    start, run = limits.TREAD_LIFT_RUN
+    lifted = _ramp(x - x_lift - start, run)
+    return bound + options.tread_clearance * lifted * (1 - leaves_behind)
 
 
 def _partial_hessian(w, params, cost, g, curved: np.ndarray) -> ca.Function:
@@ -412,7 +422,8 @@ class StepNLP(ABC):
             q_sub = Xm[:NQ, :] if 2 * j == n_sub else _hermite_positions(X, j / n_sub, dt)
             points.append(toe(q_sub[:, f:]))
         p = ca.horzcat(*points)
-        clear = p[1, :] - _stair_bound(p[0, :] + shift, behind, ahead, L, opt)
+        x_lift = self._toe_swing(X[:, 0])[0][0] + shift
+        clear = p[1, :] - _stair_bound(p[0, :] + shift, behind, ahead, L, opt, x_lift)
         rows.add(clear, 0.0, ca.inf, curved=opt.stair_curvature)
 
     def _impact_rows(self, v: dict, target, rows: Rows) -> None:

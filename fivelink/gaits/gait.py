@@ -266,6 +266,10 @@ class GaitOptions:
     riser_clearance: float = limits.RISER_CLEARANCE
     """height the swing toe keeps above the higher stair's top over each riser, from
     edge_margin before it to edge_margin after it [m]"""
+    tread_clearance: float = 0.0
+    """height the swing toe keeps above the tread it lifted off from, reached over
+    :data:`~fivelink.limits.TREAD_LIFT_RUN` past its lift-off point and kept up to that
+    tread's edge [m] (0: the tread itself bounds it)"""
     stair_checks_per_interval: int = 6
     """swing-toe stair checks per interval: the node and n - 1 points of the Hermite
     cubic (n even, so that the midpoint is one of them)"""
@@ -325,6 +329,7 @@ class GaitOptions:
             ("edge_margin", ">= 0 m", lambda v: v >= 0),
             ("edge_ramp", "> 0 m", lambda v: v > 0),
             ("riser_clearance", "a finite number [m]", lambda v: math.isfinite(v)),
+            ("tread_clearance", "in [0, 0.1] m", lambda v: 0 <= v <= 0.1),
             (
                 "stair_checks_per_interval",
                 "an even integer >= 2",

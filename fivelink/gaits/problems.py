@@ -396,13 +396,16 @@ def step_plan_options(
 def plan_options(after: Gait, fast: bool = False, deadline_s: float | None = None) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
-    :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`), against the model's errors; with
+    :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`) and swing-toe clearance above the
+    tread it leaves (:data:`~fivelink.limits.TREAD_CLEARANCE_PLAN`), against the model's
+    errors and the plant's; with
     ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
     plan made against a deadline; with `deadline_s` [s], IPOPT stopped at it."""
     options = replace(
         transition_options(after),
         mu_design=limits.MU_PLAN,
         normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
+        tread_clearance=limits.TREAD_CLEARANCE_PLAN,
     )
     if fast:
         options = replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER, stair_curvature=False)

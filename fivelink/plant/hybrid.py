@@ -66,7 +66,6 @@ def _unpack_probe(values: np.ndarray) -> _Probe:
     return _Probe(values[0:2], values[2:4], values[4:6], values[6:8])
 
 
-# ============================================================================ plant
 class HybridPlant:
     """The true walker on a staircase, through impacts; a plant for nmpc.simulate.
 
@@ -283,9 +282,10 @@ class HybridPlant:
     def metrics(self) -> dict:
         """The run's figures under the keys of the JSON output: ``steps_completed``
         (touchdowns that were not themselves a failure), ``failure`` (cause or None),
-        ``failure_time_s``, ``touchdown_x_m`` / ``touchdown_z_m`` of the last touchdown,
-        ``touchdown_error_m`` (largest over the touchdowns), ``min_normal_force_N``,
-        ``max_friction_ratio``; None where the run has no such figure."""
+        ``failure_time_s``, ``failure_detail`` (its figures), ``touchdown_x_m`` /
+        ``touchdown_z_m`` of the last touchdown, ``touchdown_error_m`` (largest over the
+        touchdowns), ``min_normal_force_N``, ``max_friction_ratio``; None where the run
+        has no such figure."""
         failed_at_impact = self.failure is not None and any(
             event.time == self.failure.time for event in self.events
         )
@@ -294,6 +294,7 @@ class HybridPlant:
             "steps_completed": len(self.events) - int(failed_at_impact),
             "failure": None if self.failure is None else self.failure.cause,
             "failure_time_s": None if self.failure is None else self.failure.time,
+            "failure_detail": None if self.failure is None else self.failure.detail,
             "touchdown_x_m": None if last is None else float(last.toe[0]),
             "touchdown_z_m": None if last is None else float(last.toe[1]),
             "touchdown_error_m": (

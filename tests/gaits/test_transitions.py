@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from fivelink import GaitLibrary
+from fivelink import GaitLibrary, limits
 from fivelink.errors import ConfigError, GaitError, GaitLibraryError, StateError
 from fivelink.gaits.gait import GaitOptions
 from fivelink.gaits.problems import (
@@ -284,10 +284,10 @@ def test_transition_from_a_bad_state_is_refused():
 
 
 # ------------------------------------------------------------------ fast plans
-def _plan_problems(walker):
+def _plan_problems(walker, **changes):
     """A step plan's NLP as a deadline gets it (no stair-check curvature in the
-    Hessian) and the same NLP with the exact Hessian."""
-    fast = plan_options(LIBRARY.get(0.05, "up"), fast=True)
+    Hessian) and the same NLP with the exact Hessian (both with `changes`)."""
+    fast = dataclasses.replace(plan_options(LIBRARY.get(0.05, "up"), fast=True), **changes)
     exact = dataclasses.replace(fast, stair_curvature=True)
     args = (REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
     return transition_problem(walker, fast, *args), transition_problem(walker, exact, *args)
@@ -320,16 +320,17 @@ def test_fast_plan_hessian_leaves_out_only_the_stair_checks(walker):
 
 def test_fast_plan_converges_to_the_exact_hessian_plan(walker):
     """Leaving curvature out of the Hessian changes IPOPT's path, not the KKT point it
-    stops at: from the same guess both plans reach the same step (tolerance 1e-6 on
-    the KKT conditions: cost within 1e-6, states within 1e-4) with dynamics defects
-    below the tolerance."""
+    stops at: from the same guess both plans reach the same step, solved to 1e-8 on
+    the KKT conditions (at the plans' 1e-6 the swing toe's active tread clearance
+    leaves a shallow direction: states 2e-4 apart at costs 2e-8 apart): cost within
+    1e-8, states within 1e-5, dynamics defects below the tolerance."""
     before, after = LIBRARY.get(0.05, "up"), LIBRARY.get(0.10, "up")
     start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
     guess = LIBRARY.transition_guess(0.05, 0.10)
-    problems = _plan_problems(walker)
+    problems = _plan_problems(walker, tol=1e-8, max_iter=500)
     steps = [problem.solve(before, after, guess, start, 0.004) for problem in problems]
-    assert abs(steps[0].meta["cost"] - steps[1].meta["cost"]) < 1e-6
-    np.testing.assert_allclose(steps[0].x, steps[1].x, atol=1e-4)
+    assert abs(steps[0].meta["cost"] - steps[1].meta["cost"]) < 1e-8
+    np.testing.assert_allclose(steps[0].x, steps[1].x, atol=1e-5)
     assert np.abs(_defects(walker, steps[0])).max() < 1e-6
 
 
@@ -364,3 +365,29 @@ def test_plan_stops_at_its_deadline(tmp_path, monkeypatch, walker):
         LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True, deadline_s=1e-3)
     step = LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
     assert step.meta["status"] == "Solve_Succeeded"
+
+
+@pytest.mark.parametrize("before, after", [(-0.10, -0.10), (0.04, 0.0)])
+def test_step_plan_keeps_its_swing_toe_above_the_tread_it_leaves(
+    tmp_path, monkeypatch, walker, before, after
+):
+    """A step planned during a climb keeps its swing toe TREAD_CLEARANCE_PLAN above the
+    tread it lifted off from, from TREAD_LIFT_RUN past the lift-off point up to that
+    tread's edge (1 mm: the interpolant between checked points). The start is the
+    gait's with its rates 10 % low, a walker behind its gait as a heavier plant leaves
+    it: planned with the tread alone as the bound, these steps skim it (0 and 15 mm)."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    start = LIBRARY.get(before).x[:, 0].copy()
+    start[7:] *= 0.9
+    shift = 0.015
+    step = LIBRARY.transition_from(start, before, after, shift=shift, walker=walker, fast=True)
+    assert step.meta["options"]["tread_clearance"] == limits.TREAD_CLEARANCE_PLAN
+    t = np.linspace(0.0, step.duration, 1001)
+    toe = np.array(walker.p_swing.map(t.size)(step.state_at(t)[:7]))
+    x = toe[0] + shift  # in the stair bound's frame (the planned landing point's)
+    lift, run = limits.TREAD_LIFT_RUN
+    edge = -OPTIONS.nose_setback - OPTIONS.edge_margin - OPTIONS.edge_ramp
+    over = (x > x[0] + lift + run) & (x < edge) & (t < step.duration / 2)
+    assert over.sum() > 50  # the check sees the tread
+    height = toe[1][over] + before  # above the tread behind, its top at -before
+    assert height.min() >= limits.TREAD_CLEARANCE_PLAN - 1e-3, height.min()
