@@ -96,10 +96,10 @@ RISER_CLEARANCE = 0.03
 """[m] height the swing toe keeps above the higher tread over each riser"""
 TREAD_CLEARANCE_PLAN = 0.03
 """[m] height a step planned during a climb keeps its swing toe above the tread the
-toe lifted off from. Without it the plans' toe skims that tread: recorded real-time
-step plans dipped to 8-30 mm above it (median 30 mm) 0.2-0.3 s after lift-off, and a
-heavier plant's sagging swing leg then touched down there ("wrong tread": every such
-failure of seeds 0-19 at D x 1.1, noise 0.1)"""
+toe lifted off from. Without it the plans' toe skims that tread: of 123 real-time
+step plans the lowest 15 came within 8-20 mm of it (the median 30 mm) 0.20-0.34 s
+after lift-off, and a heavier plant's sagging swing leg then touched down there (4 of
+the 5 "wrong tread" failures of seeds 0-19 at D x 1.1, noise 0.1)"""
 TREAD_LIFT_RUN = (0.02, 0.08)
 """[m] where that clearance starts past the lift-off point, and the ramp it takes to
 reach its full height (the toe lifts about 30 mm in its first 0.05-0.10 m)"""
