@@ -36,6 +36,7 @@ def run_row(record: dict) -> dict:
         "key": record["key"],
         "success": succeeded(record),
         "failure": record.get("failure"),
+        "failure_detail": m.get("failure_detail"),
         "steps_completed": m.get("steps_completed", 0),
         "steps_planned": m.get("steps_planned", len(record["config"]["rises"])),
         "landing_offset_m_max": max(offsets, default=None),

@@ -398,10 +398,15 @@ def test_touchdown_on_the_wrong_tread(walker):
     plant = HybridPlant(walker, DT, Staircase.from_rises([0.05], first_x=0.8))
     _replay(plant, GAIT, GAIT.x[:, 0], duration=1.4)
     assert plant.failure.cause == "wrong tread"
-    assert plant.metrics()["steps_completed"] == 0  # the one touchdown was the failure
+    metrics = plant.metrics()
+    assert metrics["steps_completed"] == 0  # the one touchdown was the failure
     event = plant.events[0]
     assert event.surface_z == 0.0 and event.touchdown_error_m == pytest.approx(0.05, abs=1e-9)
     assert event.toe[0] < 0.8
+    # the figures of the failure come with it: where the toe landed, on what
+    assert metrics["failure_detail"] == plant.failure.detail
+    assert f"x = {event.toe[0]:.4f} m" in metrics["failure_detail"]
+    assert "z = 0.0000 m" in metrics["failure_detail"] and "0.0500 m" in metrics["failure_detail"]
 
 
 def test_frame_mix_up_raises(walker):
