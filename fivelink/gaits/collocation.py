@@ -113,16 +113,15 @@ def _ramp(xi, width: float):
     return r**3 * (10 - 15 * r + 6 * r**2)
 
 
-def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions, x_lift=None):
+def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions, x_lift):
     """C2 lower bound of the swing toe's height (symbolic in x and the two rises: behind
     the stance stair, its top at -behind, and ahead, the next stair's top): each stair's
     top reaches edge_margin past its edge, then a ramp of width edge_ramp joins the
     lower stair; the ramps sit before a rising riser (rise > 0), after a falling one.
     Over each riser (rise != 0) a bump of riser_clearance rises on a ramp that ends
     edge_margin before the riser and falls on one that starts edge_margin after it.
-    Over the stair behind, tread_clearance rises on a ramp past the toe's lift-off
-    point x_lift (:data:`~fivelink.limits.TREAD_LIFT_RUN`) and leaves with that
-    stair's top."""
+    Over the stair behind, tread_clearance rises past the toe's lift-off point x_lift
+    (:data:`~fivelink.limits.TREAD_LIFT_RUN`) and leaves with that stair's top."""
     ramp, margin, lift = options.edge_ramp, options.edge_margin, options.riser_clearance
 
     def shift(rise):
@@ -135,18 +134,15 @@ def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions, x_l
     riser_now = -options.nose_setback
     riser_next = step_length - options.nose_setback
     leaves_behind = _ramp(x - riser_now + shift(behind), ramp)  # 0 over the stair behind
-    bound = (
+    start, run = limits.TREAD_LIFT_RUN
+    return (  # a tread clearance of 0 leaves no term: SX folds 0 * e
         -behind
         + behind * leaves_behind
         + ahead * _ramp(x - riser_next + shift(ahead), ramp)
         + bump(behind, riser_now)
         + bump(ahead, riser_next)
+        + options.tread_clearance * _ramp(x - x_lift - start, run) * (1 - leaves_behind)
     )
-    if options.tread_clearance == 0 or x_lift is None:
-        return bound
-    start, run = limits.TREAD_LIFT_RUN
-    lifted = _ramp(x - x_lift - start, run)
-    return bound + options.tread_clearance * lifted * (1 - leaves_behind)
 
 
 def _partial_hessian(w, params, cost, g, curved: np.ndarray) -> ca.Function:
