@@ -427,7 +427,9 @@ class StepPlanner:
         config, lib = self.config, self.library
         changes = start is not None or abs(previous - rise) > _SAME_RISE
         if not (config.transition_gaits and changes):
-            return self._gait(rise, solve)
+            # no gait optimized inside a real-time loop: a rise off the library took
+            # 0.3-1.1 s there (a step whose prediction failed), holding the planner
+            return self._gait(rise, solve and not config.realtime)
         if not solve:
             return lib.transition(previous, rise, solve=False)
         if config.realtime and start is None:

@@ -194,3 +194,30 @@ def test_a_reveal_from_a_toe_past_the_nose_setback_falls_back():
     with pytest.warns(UserWarning, match="no late-reveal step"):
         assert planner.plan_candidate(ref, 0.10) is None
     assert planner.failures[-1]["kind"] == "reveal"
+
+
+def test_a_step_without_a_prediction_optimizes_no_gait_in_real_time(monkeypatch):
+    """A step planned in real time without a start state (its prediction failed) on a
+    rise off the library, the same as the previous one: its reference is the blend of
+    the library gaits around it, with no gait optimized inside the loop (that took
+    0.3-1.1 s); offline the rise's own gait is optimized."""
+    rises = (0.046, 0.046, 0.046)  # off the library's grid
+    optimized = []
+    original = type(LIB).gait_at
+
+    def gait_at(self, height, walker=None, solve=True):
+        gait = original(self, height, walker, solve=False)
+        if gait is None and solve:
+            optimized.append(height)
+            return self.seed(height)  # stands for the optimized gait
+        return gait
+
+    monkeypatch.setattr(type(LIB), "gait_at", gait_at)
+    realtime = StepPlanner(ClimbConfig(rises=rises, preview_s=0.3, planning="realtime"), LIB)
+    optimized.clear()  # the first step's gait, before the loop
+    plan = realtime.plan_step(1, None)
+    assert optimized == [] and plan.gait.meta.get("blend_of") is not None
+    offline = StepPlanner(ClimbConfig(rises=rises, preview_s=0.3), LIB)
+    optimized.clear()
+    offline.plan_step(1, None)
+    assert optimized == [0.046]
