@@ -235,7 +235,9 @@ class StepPlanner:
         """(14,) the walker's first state (stance frame): the first state of the first
         rise's gait, or of ``start_from``'s."""
         start_from = self.config.start_from
-        gait = self.first_gait if start_from is None else self._gait(start_from)
+        if start_from is None:
+            return self.first_gait.x[:, 0].copy()
+        gait = gait_for_rise(self.library, start_from, self.failures)  # before the loop
         return gait.x[:, 0].copy()
 
     def first_start(self) -> tuple[np.ndarray, float] | None:
@@ -265,9 +267,8 @@ class StepPlanner:
         if plan.gait is not None:
             x_ref, u_ref = self._sampled(plan.gait, toe)
         else:
-            solve = not self.config.realtime  # no optimization inside a real-time loop
-            x_prev, u_prev = self._sampled(self._gait(plan.previous, solve), toe)
-            x_new, u_new = self._sampled(self._gait(plan.target, solve), toe)
+            x_prev, u_prev = self._sampled(self._gait(plan.previous), toe)
+            x_new, u_new = self._sampled(self._gait(plan.target), toe)
             x_ref, u_ref = blend_references(x_prev, u_prev, x_new, u_new, self.config.dt, 0)
         ref = StepReference(
             x_ref, u_ref, toe, toe[1] + plan.target, plan.known, plan.gait, plan_start_s=plan_s
@@ -427,9 +428,7 @@ class StepPlanner:
         config, lib = self.config, self.library
         changes = start is not None or abs(previous - rise) > _SAME_RISE
         if not (config.transition_gaits and changes):
-            # no gait optimized inside a real-time loop: a rise off the library took
-            # 0.3-1.1 s there (a step whose prediction failed), holding the planner
-            return self._gait(rise, solve and not config.realtime)
+            return self._gait(rise, solve)
         if not solve:
             return lib.transition(previous, rise, solve=False)
         if config.realtime and start is None:
@@ -455,7 +454,7 @@ class StepPlanner:
 
     def _unplanned_reveal(self, ref: StepReference, rise: float, k: int) -> StepReference:
         """The blend onto, or the eq 17 switch to, the true rise's periodic gait."""
-        x_new, u_new = self._sampled(self._gait(rise, not self.config.realtime), ref.toe)
+        x_new, u_new = self._sampled(self._gait(rise), ref.toe)
         preview = None
         if self.config.transition == "blend":
             x_mix, u_mix = blend_references(ref.x_ref, ref.u_ref, x_new, u_new, self.config.dt, k)
@@ -479,7 +478,10 @@ class StepPlanner:
         return {"fast": True, "deadline_s": deadline}
 
     def _gait(self, rise: float, solve: bool = True) -> Gait:
-        return gait_for_rise(self.library, rise, self.failures, solve)
+        """The periodic gait of a rise during the climb: never optimized inside a
+        real-time loop (a rise off the library took 0.3-1.1 s there, holding the
+        planner), the blend of the library gaits around it instead."""
+        return gait_for_rise(self.library, rise, self.failures, solve and not self.config.realtime)
 
     def _failed(self, kind: str, before: float, after: float, exc: Exception) -> None:
         self.failures.append(

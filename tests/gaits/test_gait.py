@@ -345,6 +345,8 @@ def test_cold_start_guess_is_a_stance_pose(walker):
         ("pitch_max", {"pitch_max": 2.0}),
         ("stair_curvature", {"stair_curvature": "no"}),
         ("max_wall_s", {"max_wall_s": 0.0}),
+        ("tread_clearance", {"tread_clearance": -0.01}),
+        ("tread_clearance", {"tread_clearance": 0.5}),
     ],
 )
 def test_posture_and_friction_options_are_validated(field, options):
