@@ -211,8 +211,9 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         "--mass-estimate",
         action=argparse.BooleanOptionalAction,
         default=None,
-        help="real time: estimate the plant's mass-matrix scale online and predict the "
-        "plans' start states with it (default: on in real time; refused offline)",
+        help="real time: estimate the plant's mass-matrix scale online; the plans' start "
+        "states are predicted and the plans made on it where it is below the model's "
+        "(default: on in real time; refused offline)",
     )
     p.add_argument(
         "--candidate-spacing",

@@ -102,9 +102,9 @@ class ClimbConfig:
     plan the true rise itself once known; None: 0.1 in real time, 0 offline"""
     mass_estimate: bool | None = None
     """real time: estimate the plant's mass-matrix scale online and run the plans'
-    predictions on a model with it where it is below the model's
-    (:mod:`~fivelink.climb.mass_estimate`); None: on in real time; refused offline
-    (nothing is predicted there)"""
+    predictions and the plans themselves on a model with it where it is below the
+    model's (:mod:`~fivelink.climb.mass_estimate`); None: on in real time; refused
+    offline (nothing is predicted there)"""
 
     def check(self) -> None:
         """ConfigError naming the first setting out of its valid range."""

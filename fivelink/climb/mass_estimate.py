@@ -7,10 +7,10 @@ landings come down 40-140 mm short. Each period the walker's measured velocities
 compared with the one-period predictions of models of the walker whose mass matrix is
 scaled by each value of a grid (the commanded torque, not the noisy applied one: a
 controller does not know the noise); the squared errors are low-pass filtered, and the
-grid value with the smallest filtered error is the estimate. The predictions then run
-on that model where it is lighter than the nominal one (:meth:`MassScaleEstimate.model`
-says why not where it is heavier). Periods with an impact are left out (the jump is
-the impact's).
+grid value with the smallest filtered error is the estimate. The predictions and the
+plans then run on that model where it is lighter than the nominal one
+(:attr:`MassScaleEstimate.plan_scale` says why not where it is heavier). Periods with
+an impact are left out (the jump is the impact's).
 """
 
 from __future__ import annotations
@@ -62,13 +62,24 @@ class MassScaleEstimate:
         self.history.append(self.scale)
         return self.scale
 
+    @property
+    def plan_scale(self) -> float:
+        """The scale the predictions and the plans run on: the estimate where it is
+        below 1, else 1 (the model's).
+
+        Predictions: a plan starts from the state predicted at a node the walker has
+        yet to reach; a shadow of a heavier model than the plant lags the walker, so the
+        walker has passed that node when the plan takes effect (D x 0.9, tuning seeds
+        0-9, noise 0.1: 0 of 10 climbed on the nominal model, 4 on the estimate's),
+        while a lighter shadow is ahead of it and the plan waits for it (D x 1.1: 4 of
+        10 on the nominal model, 1 of 10 on the estimate's; on the true plant too, 1-2
+        of 10).
+
+        Plans (tuning seeds, real time, noise 0.1, plans on the plant's true scale):
+        D x 0.9, seeds 1000-1039, 33 of 40 climbed against 22 of 40 on the model's;
+        D x 1.1, seeds 0-19, 7 of 20 against 12 of 20."""
+        return min(self.scale, 1.0)
+
     def model(self) -> HybridPlant:
-        """The model the predictions run on: the estimate's when it is below 1, else
-        the nominal one. A plan starts from the state predicted at a node the walker
-        has yet to reach; a shadow of a heavier model than the plant lags the walker, so
-        the walker has passed that node when the plan takes effect (D x 0.9, tuning
-        seeds 0-9, noise 0.1: 0 of 10 climbed on the nominal model, 4 on the
-        estimate's), while a lighter shadow is ahead of it and the plan waits for it
-        (D x 1.1: 4 of 10 on the nominal model, 1 of 10 on the estimate's; on the
-        true plant too, 1-2 of 10)."""
-        return self.models[min(self.scale, 1.0)]
+        """The model the predictions run on (:attr:`plan_scale`)."""
+        return self.models[self.plan_scale]

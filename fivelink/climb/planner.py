@@ -196,6 +196,10 @@ class StepPlanner:
         self.config, self.library = config, library
         self.failures: list[dict] = []
         """one record per plan that could not be had (kind, rises, reason)"""
+        self.mass_estimate = None
+        """the online estimate of the plant's mass scale whose
+        :attr:`~fivelink.climb.mass_estimate.MassScaleEstimate.plan_scale` the plans
+        are made on (None: the walker's own model)"""
         self.first_gait = gait_for_rise(library, config.rises[0], self.failures)
         """the periodic gait of the first rise (the controller is built on it)"""
         self._known_at_start = config.known_at_start(self.first_gait.duration)
@@ -322,6 +326,7 @@ class StepPlanner:
                 start=start,
                 shift=ref.shift_m,
                 **self._fast("reveal"),
+                **self._model(),
             )
         except (GaitError, GaitLibraryError, ConfigError, StateError) as exc:
             warnings.warn(
@@ -440,7 +445,7 @@ class StepPlanner:
             if start is not None:
                 state, shift = start
                 return lib.transition_from(
-                    state, previous, rise, shift, self.walker, **self._fast("step")
+                    state, previous, rise, shift, self.walker, **self._fast("step"), **self._model()
                 )
             return lib.transition(previous, rise)
         except (GaitError, GaitLibraryError, StateError) as exc:
@@ -476,6 +481,11 @@ class StepPlanner:
             return {"fast": False}
         deadline = cfg.step_deadline_s if kind == "step" else cfg.reveal_deadline_s
         return {"fast": True, "deadline_s": deadline}
+
+    def _model(self) -> dict:
+        """The model a plan is made on: the walker's with the estimate's mass scale."""
+        estimate = self.mass_estimate
+        return {"mass_scale": 1.0 if estimate is None else estimate.plan_scale}
 
     def _gait(self, rise: float, solve: bool = True) -> Gait:
         """The periodic gait of a rise during the climb: never optimized inside a

@@ -84,6 +84,7 @@ class _Climb:
         self.mass_estimate = None
         if config.estimates_mass:
             self.mass_estimate = MassScaleEstimate(self.plant, PREDICTION_SUBSTEPS)
+            self.planner.mass_estimate = self.mass_estimate  # the plans' model too
         self.schedule = PlanSchedule(
             self.planner, self.clock, self.ctl, self.plant, self.mass_estimate
         )

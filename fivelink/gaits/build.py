@@ -33,8 +33,8 @@ import numpy as np
 from .. import limits
 from ..errors import ConfigError, GaitError
 from ..robot.model import default_walker
-from .collocation import casadi_openblas
 from .gait import Gait, GaitOptions
+from .ipopt_settings import casadi_openblas
 from .library import GaitLibrary
 from .problems import gait_problem, optimize_transition
 from .storage import (

@@ -14,13 +14,10 @@ parameters and the boundary conditions. The formulation's reasons: docs/gaits.md
 
 from __future__ import annotations
 
-import ctypes
-import functools
 import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import asdict
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -30,73 +27,16 @@ from ..errors import GaitError, StateError
 from ..robot.coordinates import ACTUATED, NQ, NU, NX, REDUCED, reset_map
 from .bezier import bezier, bezier_derivative, derivative_coefficients, fit_bezier, hermite_basis
 from .gait import Gait, GaitOptions
+from .ipopt_settings import FAST_MUMPS_OPTIONS, MUMPS_OPTIONS, WARM_START_OPTIONS
 from .metrics import gait_metrics
 
-__all__ = ["StepNLP", "Rows", "casadi_openblas"]
+__all__ = ["StepNLP", "Rows"]
 
-
-@functools.cache
-def casadi_openblas():
-    """casadi's own OpenBLAS (ctypes; IPOPT's MUMPS calls it), or None where the wheel
-    has none."""
-    for path in sorted(Path(ca.__file__).parent.glob("libcasadi-tp-openblas*")):
-        try:
-            lib = ctypes.CDLL(str(path))
-            lib.openblas_get_num_threads()
-            return lib
-        except (OSError, AttributeError):
-            continue
-    return None
-
-
-def _one_ipopt_blas_thread() -> None:
-    """IPOPT's linear algebra on one thread for the whole process, from before its first
-    solve. Its solutions move in their last digits (5e-9) with the thread count, and
-    also with whether any earlier solve in the process ran threaded (a library built
-    after one climb differed from a fresh build's by 2e-8); on these KKT systems
-    (about 2,600 rows) a second thread is no faster (a step plan 130-160 ms either way,
-    measured)."""
-    lib = casadi_openblas()
-    if lib is not None:
-        lib.openblas_set_num_threads(1)
-
-
-_one_ipopt_blas_thread()
 
 GRAVITY = 9.81  # [m/s^2], only to scale the force rows
 # Variable scaling (IPOPT works on w / scale): contact forces in body weights,
 # accelerations in units of 10 rad/s^2; without it IPOPT stalls on the cold start.
 ACC_SCALE = 10.0
-# Pivot ordering and scaling of MUMPS: its default scaling costs more than the whole
-# rest of an iteration on this KKT system; METIS ordering with no scaling is 3x faster.
-MUMPS_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0, "mumps_pivot_order": 5}
-# plans against a deadline: MUMPS's AMF ordering factors these KKT systems 10-15 %
-# faster than METIS (the same iterates to 1e-12; the library keeps METIS, so that its
-# rebuilds reproduce it bit for bit)
-FAST_MUMPS_OPTIONS = {"mumps_pivot_order": 2}
-# IPOPT from a good initial point (a plan warm-started from a stored step): a small
-# initial barrier and small bound pushes keep it near that point (half the iterations);
-# the adaptive barrier update (which fails on cold starts) takes a median of 12 instead
-# of 14 iterations on 12 recorded climb step plans, 18 instead of 24 on 18 reveals (the
-# same KKT points but one, another local optimum); real-time climbs of seeds 1000-1009
-# (D x 1.1, noise 0.1): step plans 132 instead of 148 ms (median), 5 instead of 2 climbed.
-# The pushes 1e-3 rather than 1e-6: a start far from the stored step (a lighter plant's)
-# leaves the point pushed 1e-6 from its bounds stuck there; on 24 step plans and 50
-# reveals recorded from D x 0.9 climbs (tuning seeds 0-2) the step plans took 342
-# instead of 473 iterations (median 11 instead of 13, the longest 64 instead of 149)
-# and the reveals 868 instead of 913 (longest 28 instead of 46), the same solutions to
-# 2.1e-4; 1e-4 and 1e-2 saved less
-WARM_START_PUSH = 1e-3
-WARM_START_OPTIONS = {
-    "warm_start_init_point": "yes",
-    "mu_strategy": "adaptive",
-    "mu_init": 1e-4,
-    "warm_start_bound_push": WARM_START_PUSH,
-    "warm_start_mult_bound_push": WARM_START_PUSH,
-    "warm_start_slack_bound_push": WARM_START_PUSH,
-    "warm_start_bound_frac": WARM_START_PUSH,
-    "warm_start_slack_bound_frac": WARM_START_PUSH,
-}
 
 
 def _hermite_positions(X, tau: float, dt: float):
@@ -274,9 +214,10 @@ class StepNLP(ABC):
     # -------------------------------------------------------------- build
     def _build(self) -> None:
         walker, opt = self.walker, self.options
-        xs, us = ca.SX.sym("x", NX), ca.SX.sym("u", NU)
+        xs = ca.SX.sym("x", NX)
         qs = xs[:NQ]
-        self._stance = ca.Function("stance", [xs, us], [walker.f(xs, us), walker.grf(xs, us)])
+        # the model's mass matrix scaled by the NLP's last parameter (1: the walker's)
+        self._stance, self._residual = walker.mass_scaled()
         self._toe_swing = ca.Function(
             "toe_swing", [xs], [walker.p_swing(qs), ca.mtimes(walker.J_swing(qs), xs[NQ:])]
         )
@@ -286,12 +227,14 @@ class StepNLP(ABC):
         w = ca.SX.sym("w", self.n_variables)
         v = self._unpack(w)
         params, behind, ahead, target, shift = self._parameters(v)
+        scale = ca.SX.sym("mass_scale")
+        params = ca.vertcat(params, scale)
         rows = Rows()
-        self._dynamics_rows(v, rows)
+        self._dynamics_rows(v, scale, rows)
         self._virtual_constraint_rows(v, rows)
         self._contact_rows(v, rows)
         self._swing_rows(v, behind, ahead, shift, rows)
-        self._impact_rows(v, target, rows)
+        self._impact_rows(v, target, scale, rows)
         cost = self._cost(v)
         g, self._lbg, self._ubg = rows.stacked()
         self.n_constraints = g.numel()
@@ -342,7 +285,7 @@ class StepNLP(ABC):
     def _start_rows(self, X, rows: Rows) -> None:
         """Rows of the initial node X[:, 0] (the stance toe pinned there)."""
 
-    def _dynamics_rows(self, v: dict, rows: Rows) -> None:
+    def _dynamics_rows(self, v: dict, scale, rows: Rows) -> None:
         """Implicit stance dynamics at nodes and midpoints, Hermite–Simpson defects."""
         opt = self.options
         K = opt.nodes - 1
@@ -351,8 +294,8 @@ class StepNLP(ABC):
         X, Xm = v["x"], v["x_mid"]
         nodes = [X[:, f:], v["u"][:, f:], v["ddq"][:, f:], v["lam"][:, f:]]
         mids = [Xm[:, f:], v["u_mid"][:, f:], v["ddq_mid"][:, f:], v["lam_mid"][:, f:]]
-        rows.equal(self.walker.residual.map(K + 1 - f)(*nodes))
-        rows.equal(self.walker.residual.map(K - f)(*mids))
+        rows.equal(self._residual.map(K + 1 - f)(*nodes, scale))
+        rows.equal(self._residual.map(K - f)(*mids, scale))
         F = ca.vertcat(X[NQ:, :], v["ddq"])
         Fm = ca.vertcat(Xm[NQ:, :], v["ddq_mid"])
         for k in range(f, K):
@@ -422,11 +365,14 @@ class StepNLP(ABC):
         clear = p[1, :] - _stair_bound(p[0, :] + shift, behind, ahead, L, opt, x_lift)
         rows.add(clear, 0.0, ca.inf, curved=opt.stair_curvature)
 
-    def _impact_rows(self, v: dict, target, rows: Rows) -> None:
+    def _impact_rows(self, v: dict, target, scale, rows: Rows) -> None:
         """Reset map sends x_T to the target (or, with a reset weight, near it: see
-        :meth:`_cost`); physical impulse; trailing toe lifts off."""
+        :meth:`_cost`); physical impulse; trailing toe lifts off. With the mass matrix
+        scaled by `scale` the velocities after the impact are the same and the impulse
+        is `scale` times the walker's."""
         opt = self.options
         x_reset, impulse, v_trailing = reset_map(self.walker, v["x"][:, -1])
+        impulse = scale * impulse
         # the stance coordinates (pitch, joints, rates); base x, z and their rates follow
         # from the new stance toe at the origin and at rest, as in the target (imposing
         # them too would repeat those rows)
@@ -444,7 +390,7 @@ class StepNLP(ABC):
             # keep that toe's force in the design cone too
             u_held = v["u"][[2, 3, 0, 1], -1]
             weight = self.walker.total_mass * GRAVITY
-            lam = self.walker.grf(x_reset, u_held) / weight
+            lam = self._stance(x_reset, u_held, scale)[1] / weight
             rows.add(lam[1], opt.normal_force_min / weight, ca.inf)
             rows.add(lam[0] - mu * lam[1], -ca.inf, 0.0)
             rows.add(-lam[0] - mu * lam[1], -ca.inf, 0.0)
@@ -496,10 +442,10 @@ class StepNLP(ABC):
         return self._pack(lo), self._pack(hi)
 
     # -------------------------------------------------------------- solve
-    def initial_vector(self, initial: Gait) -> np.ndarray:
+    def initial_vector(self, initial: Gait, mass_scale: float = 1.0) -> np.ndarray:
         """Decision vector from a gait, resampled with its own interpolants when its grid
         or Bezier degree differ from this problem's; accelerations and forces from
-        walker.f and walker.grf at its states and torques."""
+        the model with the mass matrix scaled by `mass_scale` at its states and torques."""
         opt = self.options
         K = opt.nodes - 1
         if initial.nodes == opt.nodes and np.isclose(initial.duration, opt.duration):
@@ -516,8 +462,8 @@ class StepNLP(ABC):
             s = np.linspace(0.0, 1.0, 2 * K + 1)
             t_fit = (t0 + s * (opt.duration - t0)) * initial.duration / opt.duration
             alpha = fit_bezier(initial.bezier_at(t_fit), s, opt.bezier_degree)
-        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(x, u))
-        dx_mid, lam_mid = (np.array(a) for a in self._stance.map(K)(xm, um))
+        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(x, u, mass_scale))
+        dx_mid, lam_mid = (np.array(a) for a in self._stance.map(K)(xm, um, mass_scale))
         blocks = {"x": x, "u": u, "x_mid": xm, "u_mid": um, "bezier": alpha}
         if self._tail_range is not None:
             blocks["tail"] = np.array([[opt.duration - t0]])
@@ -546,11 +492,15 @@ class StepNLP(ABC):
             lbw[fixed] = ubw[fixed] = w_past[fixed]
         return lbw, ubw
 
-    def _run(self, w0: np.ndarray, params, bounds: tuple, what: str) -> tuple[np.ndarray, dict]:
-        """Solve from w0 with parameters params and variable bounds (lbw, ubw); returns
-        the solution and its meta (status, iterations, solve_s, cost). Raises GaitError
-        when IPOPT fails, its message starting with `what`."""
+    def _run(
+        self, w0: np.ndarray, params, bounds: tuple, what: str, mass_scale: float = 1.0
+    ) -> tuple[np.ndarray, dict]:
+        """Solve from w0 with parameters params and variable bounds (lbw, ubw), on the
+        model with the mass matrix scaled by `mass_scale`; returns the solution and its
+        meta (status, iterations, solve_s, cost, mass_scale). Raises GaitError when
+        IPOPT fails, its message starting with `what`."""
         lbw, ubw = bounds
+        params = np.r_[params, float(mass_scale)]
         t0 = time.perf_counter()
         sol = self.solver(
             x0=np.clip(w0, lbw, ubw), p=params, lbx=lbw, ubx=ubw, lbg=self._lbg, ubg=self._ubg
@@ -567,6 +517,7 @@ class StepNLP(ABC):
             )
         w = np.array(sol["x"]).ravel()
         meta = {"status": status, "iterations": iterations, "solve_s": solve_s}
+        meta["mass_scale"] = float(mass_scale)
         meta["cost"] = float(self._cost_fun(w, params))
         return w, meta
 
@@ -574,9 +525,10 @@ class StepNLP(ABC):
         opt = self.options
         K = opt.nodes - 1
         v = self._unpack(w)
-        # slopes and forces from the explicit model (they equal the solved ddq, lam to
-        # the solver tolerance), so that the interpolant uses walker.f exactly
-        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(v["x"], v["u"]))
+        # slopes and forces from the explicit model the step was solved on (they equal
+        # the solved ddq, lam to the solver tolerance), so that the interpolant uses it
+        scale = meta["mass_scale"]
+        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(v["x"], v["u"], scale))
         if self._free:
             meta.update(bezier_start_s=self._bezier_start(), reveal_node=self._free)
         t0, f = self._bezier_start(), self._free
@@ -594,7 +546,7 @@ class StepNLP(ABC):
             bezier=v["bezier"],
             meta=meta,
         )
-        lam_mid = np.array(self._stance.map(K)(v["x_mid"], v["u_mid"])[1])
+        lam_mid = np.array(self._stance.map(K)(v["x_mid"], v["u_mid"], scale)[1])
         meta.update(gait_metrics(self.walker, gait, lam_mid=lam_mid, target=target))
         meta["options"] = asdict(opt)
         return gait

@@ -190,6 +190,7 @@ class GaitLibrary:
         walker=None,
         fast: bool = False,
         deadline_s: float | None = None,
+        mass_scale: float = 1.0,
     ) -> Gait:
         """The step from the state `start` (14,, stance frame) where a step on a
         stair of rise `before` [m] left the walker, with its stance toe `shift` [m] past
@@ -201,16 +202,19 @@ class GaitLibrary:
         by its key. ``fast``: a plan against a deadline (:func:`~fivelink.gaits.problems.
         plan_options`), warm-started from the stored transition step, with no gait
         optimized for a rise off the library (its seed instead, :meth:`seed`), and with
-        `deadline_s` [s] IPOPT stopped at it. Raises StateError for a non-finite start
-        or shift, GaitLibraryError for a rise outside the range, GaitError when the
-        optimization fails (or runs past the deadline)."""
+        `deadline_s` [s] IPOPT stopped at it. `mass_scale`: planned on the walker with
+        its mass matrix scaled by it (an estimate of the plant's). Raises StateError for
+        a non-finite start or shift, GaitLibraryError for a rise outside the range,
+        GaitError when the optimization fails (or runs past the deadline)."""
         a, b = self._periodic(before, walker, fast), self._periodic(after, walker, fast)
         start = _finite_state(start, "a transition")
         if not np.isfinite(shift):
             raise StateError(f"a transition needs a finite shift [m], got {shift}")
         initial = self.transition_guess(before, after) if fast else None
         options = step_plan_options(b, fast, deadline_s)
-        key = state_transition_key(a, b, start, shift, REVEAL_RESET_WEIGHT, options, initial)
+        key = state_transition_key(
+            a, b, start, shift, REVEAL_RESET_WEIGHT, options, initial, mass_scale
+        )
         path = user_cache(TRANSITION_DIR, f"state_{key[:16]}_to_{gait_file_name(b.height)}")
 
         def solve() -> Gait:
@@ -225,6 +229,7 @@ class GaitLibrary:
                 reset_weight=REVEAL_RESET_WEIGHT,
                 held_torque=PLAN_HELD_TORQUE,
                 warm_start=fast,
+                mass_scale=mass_scale,
             )
 
         return self._memoized(key, [path], solve)
@@ -240,6 +245,7 @@ class GaitLibrary:
         fast: bool = False,
         deadline_s: float | None = None,
         shift: float | None = None,
+        mass_scale: float = 1.0,
     ) -> Gait:
         """The late-reveal step: the gait of signed rise `before` (or the step
         `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
@@ -251,9 +257,9 @@ class GaitLibrary:
         step then lands on the planned point all the same. The walked step itself when
         it already lands on `after` from that shift. Computed (about 0.1 s) and cached by
         :func:`~fivelink.gaits.storage.reveal_key` (``fast``, `deadline_s`: as for
-        :meth:`transition_from`). Raises ConfigError for a preview that is not a late
-        reveal, GaitLibraryError for a rise outside the range, GaitError when the
-        optimization fails."""
+        :meth:`transition_from`; `mass_scale` too). Raises ConfigError for a preview
+        that is not a late reveal, GaitLibraryError for a rise outside the range,
+        GaitError when the optimization fails."""
         a = before if isinstance(before, Gait) else self._periodic(before, walker, fast)
         b = self._periodic(after, walker, fast)
         walked_shift = float(a.meta.get("shift_m", 0.0))
@@ -266,7 +272,7 @@ class GaitLibrary:
         node = reveal_node(preview_s, options)
         if start is not None:
             start = _finite_state(start, "a reveal")
-        key = reveal_key(a, b, node, reset_weight, options, start, shift)
+        key = reveal_key(a, b, node, reset_weight, options, start, shift, mass_scale)
         t_r = options.duration * node / (options.nodes - 1)
         name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
 
@@ -282,6 +288,7 @@ class GaitLibrary:
                 held_torque=PLAN_HELD_TORQUE,
                 warm_start=fast,
                 shift=shift,
+                mass_scale=mass_scale,
             )
 
         return self._memoized(key, [user_cache(REVEAL_DIR, name)], solve)

@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from .. import limits
-from ..checks import number
+from ..checks import number, positive
 from ..errors import ConfigError, StateError
 from ..robot.coordinates import NQ, NU, NX, reset_map
 from .bezier import fit_bezier
@@ -184,13 +184,16 @@ class TransitionProblem(StepNLP):
         initial: Gait | None = None,
         start: np.ndarray | None = None,
         shift: float | None = None,
+        mass_scale: float = 1.0,
     ) -> Gait:
         """The step from the gait `before` (rise a; this step starts at its start state,
         or at `start` (14,) when given, e.g. the walker's own state after an impact) to
         the periodic gait `after` (rise b; this step's impact leads to its start state),
         from the initial guess `initial` (None: :meth:`_guess`). `shift` [m]: how far
         the stance toe stands past its planned landing point (the step then lands at
-        L - shift, on the planned point; None: :meth:`_shift`). The result has height b,
+        L - shift, on the planned point; None: :meth:`_shift`). `mass_scale`: the step
+        is planned on the walker with its mass matrix scaled by it (an estimate of the
+        plant's; ``meta["mass_scale"]``). The result has height b,
         meta["from_height"] = a, meta["to_height"] = b, meta["shift_m"] = shift.
         Raises GaitError when IPOPT fails."""
         # on this problem's grid (a walked plan, or the library's gaits for a coarse plan)
@@ -218,11 +221,13 @@ class TransitionProblem(StepNLP):
                 raise StateError(f"start must be a finite state of shape ({NX},), got {start}")
             lbw[first : first + NX] = ubw[first : first + NX] = start
         x_start = lbw[first : first + NX].copy()
+        mass_scale = positive(mass_scale, "mass_scale", "1", ConfigError)
         w, meta = self._run(
-            self.initial_vector(initial),
+            self.initial_vector(initial, mass_scale),
             np.r_[a, b, shift, x_target],
             (lbw, ubw),
             f"{self._what} from stair height {a:+.3f} m to {b:+.3f} m",
+            mass_scale,
         )
         meta.update(from_height=a, to_height=b, shift_m=float(shift))
         gait = self._gait(b, w, meta, target=x_target)
@@ -433,6 +438,7 @@ def optimize_transition(
     reset_weight: float | None = None,
     held_torque: bool = False,
     warm_start: bool = False,
+    mass_scale: float = 1.0,
 ) -> Gait:
     """Optimal transition step T(a -> b) from the periodic gait `before` (rise a) to the
     periodic gait `after` (rise b): starts at before's start state (or at the state
@@ -442,11 +448,12 @@ def optimize_transition(
     angles of after's start fix: such a step needs a `reset_weight` (the reset error
     in the cost) to be feasible. `initial`: the initial guess, None for
     :func:`transition_guess`; `options`: None for :func:`transition_options` of
-    `after`. Raises :class:`~fivelink.errors.GaitError` with IPOPT's status when the
-    optimization fails."""
+    `after`; `mass_scale`: the walker's mass matrix scaled by it. Raises
+    :class:`~fivelink.errors.GaitError` with IPOPT's status when the optimization
+    fails."""
     options = options or transition_options(after)
     problem = transition_problem(walker, options, reset_weight, held_torque, warm_start)
-    return problem.solve(before, after, initial, start, shift)
+    return problem.solve(before, after, initial, start, shift, mass_scale)
 
 
 def transition_guess(before: Gait, after: Gait) -> Gait:
@@ -501,6 +508,7 @@ def optimize_reveal(
     held_torque: bool = False,
     warm_start: bool = False,
     shift: float | None = None,
+    mass_scale: float = 1.0,
 ) -> Gait:
     """Optimal late-reveal step (see :class:`RevealProblem`): the periodic gait
     `before` (rise a) walked until the rise b of `after` becomes known, `preview_s` [s]
@@ -508,9 +516,10 @@ def optimize_reveal(
     with the impact leading to the start of `after`. `options`: None for
     :func:`transition_options` of `after`. `start`: the state at the reveal when it is
     not before's (the walker's own). `shift` [m]: the stance toe's distance past its
-    planned landing point (None: before's ``meta["shift_m"]``). Raises GaitError when
-    IPOPT fails, ConfigError for a preview that is not a late reveal."""
+    planned landing point (None: before's ``meta["shift_m"]``); `mass_scale`: the
+    walker's mass matrix scaled by it. Raises GaitError when IPOPT fails, ConfigError
+    for a preview that is not a late reveal."""
     options = options or transition_options(after)
     node = reveal_node(preview_s, options)
     problem = reveal_problem(walker, options, node, reset_weight, held_torque, warm_start)
-    return problem.solve(before, after, initial, start, shift)
+    return problem.solve(before, after, initial, start, shift, mass_scale)

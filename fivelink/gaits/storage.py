@@ -22,8 +22,8 @@ from .. import limits
 from ..cache import touch
 from ..errors import FiveLinkError, StorageError
 from ..fileio import atomic_write, cache_dir, json_default, write_text
-from .collocation import WARM_START_OPTIONS
 from .gait import Gait
+from .ipopt_settings import WARM_START_OPTIONS
 from .problems import PLAN_HELD_TORQUE, REVEAL_TAIL_SCALE, transition_options
 
 __all__ = [
@@ -229,15 +229,18 @@ def state_transition_key(
     reset_weight: float,
     options,
     guess: Gait | None = None,
+    mass_scale: float = 1.0,
 ) -> str:
     """SHA-256 of a step planned from the state `start` (its bytes), with the stance toe
     `shift` [m] past its landing point, towards `after` with that reset weight (and
     the options it is solved with), from the initial guess
-    `guess` when one is given (a warm start can end in another local optimum)."""
+    `guess` when one is given (a warm start can end in another local optimum), on the
+    walker with its mass matrix scaled by `mass_scale`."""
     digest = hashlib.sha256(transition_key(before, after).encode())
     digest.update(np.ascontiguousarray(start, dtype=float).tobytes())
     digest.update(repr((float(shift), reset_weight)).encode())
     _plan_digest(digest, options)
+    _scale_digest(digest, mass_scale)
     if guess is not None:
         for array in (guess.x, guess.u, guess.x_mid, guess.u_mid, guess.bezier):
             digest.update(np.ascontiguousarray(array, dtype=float).tobytes())
@@ -252,13 +255,15 @@ def reveal_key(
     options,
     start: np.ndarray | None = None,
     shift: float | None = None,
+    mass_scale: float = 1.0,
 ) -> str:
     """SHA-256 of what a late-reveal step depends on: its transition key, its options
     (:func:`~fivelink.gaits.problems.plan_options`), the reveal node, the reset weight,
-    the stance toe's shift (None: the walked step's), and the walker's state at the
-    reveal when the step starts from it."""
+    the stance toe's shift (None: the walked step's), the mass scale of the model it is
+    planned on, and the walker's state at the reveal when the step starts from it."""
     digest = hashlib.sha256(transition_key(before, after).encode())
     _plan_digest(digest, options)
+    _scale_digest(digest, mass_scale)
     shift = before.meta.get("shift_m", 0.0) if shift is None else float(shift)
     digest.update(json.dumps([int(node), reset_weight, REVEAL_TAIL_SCALE, shift]).encode())
     key = digest.hexdigest()
@@ -266,6 +271,13 @@ def reveal_key(
         return key
     start = np.ascontiguousarray(start, dtype=float)
     return hashlib.sha256((key + start.tobytes().hex()).encode()).hexdigest()
+
+
+def _scale_digest(digest, mass_scale: float) -> None:
+    """The model's mass scale into a plan's key (nothing at 1: the keys of plans on the
+    walker's own model are those they had before the scale was a parameter)."""
+    if float(mass_scale) != 1.0:
+        digest.update(repr(("mass_scale", float(mass_scale))).encode())
 
 
 def gait_key(start: Gait, height: float) -> str:

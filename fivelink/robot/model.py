@@ -383,6 +383,38 @@ class Walker(_Robot):
         grf = _checked("grf" + tag, [x, u], [lam], ["x", "u"], ["lam"], [xn, un])
         return f, grf, _impact_function("impact" + tag, x, impact, xn)
 
+    def mass_scaled(self) -> tuple[ca.Function, ca.Function]:
+        """(stance (x, u, s) -> (dx/dt (14,), lam (2,) [N]), residual (x, u, ddq, lam, s)
+        -> r (9,)) of the walker whose mass matrix is s D(q), C and G nominal, as in
+        :meth:`scaled_dynamics` but with the scale s an input: the model of a plan made
+        on an estimate of the plant's mass scale. At s = 1 they are f, grf and residual."""
+        if "_mass_scaled" not in self.__dict__:
+            self._mass_scaled = self._mass_scaled_functions()
+        return self._mass_scaled
+
+    def _mass_scaled_functions(self) -> tuple[ca.Function, ca.Function]:
+        nv = self.nv
+        q, dq, u = ca.SX.sym("q", nv), ca.SX.sym("dq", nv), ca.SX.sym("u", self.nu)
+        ddq, lam, s = ca.SX.sym("ddq", nv), ca.SX.sym("lam", 2), ca.SX.sym("s")
+        x, D = ca.vertcat(q, dq), self.D(q)
+        tau = ca.mtimes(ca.DM(self.B), u) - self.h(q, dq)
+        parents = self._our_parents(self.symbolic)
+        ddq_s, lam_s, _ = _constrained_dynamics(s * D, parents, tau, self.J(q), self.dJdq(q, dq))
+        r = self.residual(x, u, ddq, lam)
+        # s D ddq + h - B u - J^T lam is the nominal residual plus (s - 1) D ddq
+        r = r + ca.vertcat((s - 1) * ca.mtimes(D, ddq), ca.DM.zeros(r.numel() - nv, 1))
+        stance = ca.Function(
+            "stance_scaled",
+            [x, u, s],
+            [ca.vertcat(dq, ddq_s), lam_s],
+            ["x", "u", "s"],
+            ["dx", "lam"],
+        )
+        residual = ca.Function(
+            "residual_scaled", [x, u, ddq, lam, s], [r], ["x", "u", "ddq", "lam", "s"], ["r"]
+        )
+        return stance, residual
+
     def relabel(self, x: np.ndarray) -> np.ndarray:
         """Eq 9 on a state (14,): swap the legs."""
         x = self.check_state(x)

@@ -7,6 +7,7 @@ import pytest
 
 from fivelink.climb import ClimbConfig, climb
 from fivelink.climb.mass_estimate import MASS_SCALE_GRID, MassScaleEstimate
+from fivelink.climb.planner import StepPlanner
 from fivelink.errors import ConfigError
 from fivelink.gaits.library import default_library
 from fivelink.plant.hybrid import HybridPlant
@@ -63,3 +64,19 @@ def test_the_mass_estimate_is_refused_offline_and_reported_in_real_time():
     assert m["mass_scale_estimate"]["last_second_median"] == pytest.approx(1.1)
     off = climb(ClimbConfig(rises=(0.05,), planning="realtime", mass_estimate=False)).metrics
     assert off["mass_scale_estimate"] is None
+
+
+def test_the_plans_are_made_on_the_estimate_where_it_is_below_the_model():
+    """The real-time plans run on the estimate's scale where it is lighter than the
+    model, on the model's where it is heavier (MassScaleEstimate.plan_scale says why),
+    and on the model's without an estimate."""
+    config = ClimbConfig(rises=(0.05, 0.10), preview_s=0.3, planning="realtime")
+    planner = StepPlanner(config, default_library())
+    start = planner.first_start()
+    assert planner.plan_step(0, start).gait.meta["mass_scale"] == 1.0
+    estimate = MassScaleEstimate(HybridPlant(default_walker(), DT), 4)
+    planner.mass_estimate = estimate
+    for scale, planned in ((0.85, 0.85), (1.1, 1.0)):
+        estimate.scale = scale
+        assert estimate.plan_scale == planned
+        assert planner.plan_step(0, start).gait.meta["mass_scale"] == planned

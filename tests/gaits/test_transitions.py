@@ -168,9 +168,11 @@ def reveal(request):
     return LIBRARY.get(a), LIBRARY.get(b), LIBRARY.reveal(a, b, PREVIEW_S)
 
 
-def _defects(walker, step):
-    f_nodes = np.array(walker.f.map(step.x.shape[1])(step.x, step.u))
-    f_mid = np.array(walker.f.map(step.x_mid.shape[1])(step.x_mid, step.u_mid))
+def _defects(walker, step, f=None):
+    """Hermite-Simpson defects of the step's arrays under f (None: walker.f)."""
+    f = walker.f if f is None else f
+    f_nodes = np.array(f.map(step.x.shape[1])(step.x, step.u))
+    f_mid = np.array(f.map(step.x_mid.shape[1])(step.x_mid, step.u_mid))
     dt = np.diff(step.t)
     return step.x[:, 1:] - step.x[:, :-1] - dt / 6 * (f_nodes[:, :-1] + 4 * f_mid + f_nodes[:, 1:])
 
@@ -304,7 +306,7 @@ def test_fast_plan_hessian_leaves_out_only_the_stair_checks(walker):
     np.testing.assert_array_equal(exact.curved_rows, np.arange(exact.n_constraints))
     rng = np.random.default_rng(0)
     w = rng.uniform(-0.5, 0.5, fast.n_variables)
-    p = np.r_[0.05, 0.10, 0.0, LIBRARY.get(0.10, "up").x[:, 0]]
+    p = np.r_[0.05, 0.10, 0.0, LIBRARY.get(0.10, "up").x[:, 0], 1.0]  # last: the mass scale
     lam = rng.normal(size=fast.n_constraints)
     lam[stair] = 0.0
 
@@ -352,6 +354,31 @@ def test_step_plan_against_a_deadline_on_the_coarse_grid(tmp_path, monkeypatch, 
     assert reveal.nodes == OPTIONS.nodes
     walked = reveal.t[reveal.t < reveal.meta["reveal_s"] - 1e-12]
     np.testing.assert_allclose(reveal.x[:, : walked.size], step.state_at(walked), atol=1e-12)
+
+
+def test_a_step_planned_on_a_lighter_model_obeys_that_models_dynamics(
+    tmp_path, monkeypatch, walker
+):
+    """A step plan on the walker with its mass matrix scaled by 0.9 (an estimate of a
+    lighter plant) meets its Hermite-Simpson defects under that model's dynamics
+    (1e-6, the plans' tolerance), not under the walker's own (the lighter model's
+    accelerations differ by about 10 %); it is keyed apart from the plan on the
+    walker's model from the same start, and says what it was planned on."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    start = LIBRARY.get(0.10, "up").x[:, 0]
+    light = LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True, mass_scale=0.9)
+    own = LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
+    assert light.meta["mass_scale"] == 0.9 and own.meta["mass_scale"] == 1.0
+    f_light = walker.scaled_dynamics(0.9)[0]
+    assert np.abs(_defects(walker, light, f_light)).max() < 1e-6
+    assert np.abs(_defects(walker, light)).max() > 1e-3
+    assert np.abs(_defects(walker, own)).max() < 1e-6
+    np.testing.assert_array_equal(light.x[:, 0], start)
+    end = np.array(walker.p_swing(light.x[:7, -1])).ravel()
+    np.testing.assert_allclose(end, [L, 0.05], atol=1e-6)  # lands on the planned point
+    assert len(list((tmp_path / TRANSITION_DIR).glob("state_*"))) == 2
+    with pytest.raises(ConfigError, match="mass_scale"):
+        LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True, mass_scale=0.0)
 
 
 def test_plan_stops_at_its_deadline(tmp_path, monkeypatch, walker):

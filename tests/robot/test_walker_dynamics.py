@@ -246,6 +246,28 @@ def test_gravity_is_potential_gradient(walker):
         assert rel_err(dV(qq), walker.G(qq)) < TOL
 
 
+@pytest.mark.parametrize("s", [0.9, 1.0, 1.1])
+def test_mass_scaled_functions_are_the_scaled_dynamics_with_the_scale_an_input(walker, s):
+    """A plan on an estimate of the plant's mass scale takes s as an input: its
+    dynamics (x, u, s) are those of scaled_dynamics(s) and its residual vanishes
+    there; at s = 1 they are the walker's own (1e-9 of the accelerations' size:
+    the same graph up to rounding)."""
+    stance, residual = walker.mass_scaled()
+    f, grf, _ = walker.scaled_dynamics(s)
+    rng = np.random.default_rng(13)
+    for q, dq in random_walker_states(10, seed=13):
+        x, u = np.concatenate([q, dq]), rng.uniform(-20, 20, 4)
+        dx, lam = (np.array(a).ravel() for a in stance(x, u, s))
+        scale = max(1.0, np.abs(dx).max(), np.abs(lam).max())
+        assert np.abs(dx - np.array(f(x, u)).ravel()).max() < 1e-9 * scale
+        assert np.abs(lam - np.array(grf(x, u)).ravel()).max() < 1e-9 * scale
+        r = np.array(residual(x, u, dx[7:], lam, s)).ravel()
+        assert np.abs(r).max() < 1e-9 * scale
+        if s != 1.0:  # the nominal solution does not solve the scaled equations
+            dx1, lam1 = (np.array(a).ravel() for a in (walker.f(x, u), walker.grf(x, u)))
+            assert np.abs(np.array(residual(x, u, dx1[7:], lam1, s))).max() > 1e-3 * scale
+
+
 def test_scaled_dynamics_solve_the_scaled_equations(walker):
     """Plant mismatch: s D(q) ddq + h = b B u + J^T lam and J ddq + dJ dq = 0 hold."""
     s, b = 1.1, 0.9
