@@ -15,6 +15,8 @@ takes effect corrects it.
 from __future__ import annotations
 
 import copy
+import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,19 +59,33 @@ class ClosedLoopPredictor:
         on the nominal model)"""
 
     def to_sample(
-        self, ctl, plant, x, ref: StepReference, k: int, k_ref: int, k_target: int, limit: int
+        self,
+        ctl,
+        plant,
+        x,
+        ref: StepReference,
+        k: int,
+        k_ref: int,
+        k_target: int,
+        limit: int,
+        budget_s: float = math.inf,
     ):
         """From state x at sample k of the step (reference sample k_ref tracked at the
         sample before): the state when the walker reaches reference sample k_target, at
-        most `limit` periods ahead; None if it touches down or fails first."""
-        return self._run(ctl, plant, x, ref, k, k_ref, limit, k_target)
+        most `limit` periods ahead; None if it touches down or fails first, or when it
+        runs past `budget_s` [s] of wall time (the deadline of the plan it is for: the
+        plan would be late anyway, and it would hold the planner)."""
+        return self._run(ctl, plant, x, ref, k, k_ref, limit, k_target, budget_s)
 
-    def to_touchdown(self, ctl, plant, x, ref: StepReference, k: int, k_ref: int, limit: int):
+    def to_touchdown(
+        self, ctl, plant, x, ref: StepReference, k: int, k_ref: int, limit: int, budget_s=math.inf
+    ):
         """As :meth:`to_sample`, the state after the next impact; None when the model
-        fails first or has no touchdown within `limit` periods."""
-        return self._run(ctl, plant, x, ref, k, k_ref, limit, None)
+        fails first, has no touchdown within `limit` periods or runs past `budget_s`."""
+        return self._run(ctl, plant, x, ref, k, k_ref, limit, None, budget_s)
 
-    def _run(self, ctl, plant, x, ref, k, k_ref, limit, k_target) -> Prediction | None:
+    def _run(self, ctl, plant, x, ref, k, k_ref, limit, k_target, budget_s) -> Prediction | None:
+        t_end = time.perf_counter() + budget_s
         # a shallow copy: every attribute a solve changes is rebound, not mutated, so
         # the shadow's warm start and counters are its own and the real controller's stay
         shadow = copy.copy(ctl)
@@ -77,6 +93,8 @@ class ClosedLoopPredictor:
         model.follow(plant)
         x = np.asarray(x, float).copy()
         for n in range(1, limit + 1):
+            if time.perf_counter() > t_end:
+                return None
             if self.phase_indexing:  # as the climb's loop tracks the reference
                 k_ref = ref.phase_index(x, k_ref, model.stance_toe)
             else:

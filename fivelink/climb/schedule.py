@@ -128,7 +128,9 @@ class PlanSchedule:
 
         def plans():
             t0 = time.perf_counter()
-            predicted = self.predictor.to_sample(self.ctl, plant, x, ref, k, k_ref, k_node, limit)
+            predicted = self.predictor.to_sample(
+                self.ctl, plant, x, ref, k, k_ref, k_node, limit, deadline
+            )
             start = None if predicted is None else predicted.x
             if start is None and cfg.replans:
                 return None  # no prediction: the reveal falls back to its own plan
@@ -191,7 +193,7 @@ class PlanSchedule:
             if cfg.replans:
                 limit = to_node + PREDICTION_SLACK
                 work["predict"] = lambda: self.predictor.to_sample(
-                    self.ctl, plant, x, ref, k, k_ref, k_node, limit
+                    self.ctl, plant, x, ref, k, k_ref, k_node, limit, cfg.reveal_deadline_s
                 )
         pending = self._request("reveal", step, plant.time, cfg.reveal_deadline_s, **(work or {}))
         pending.record.failed = pending.record.failed or work is None
@@ -229,7 +231,7 @@ class PlanSchedule:
         if cfg.replans:
             limit = ref.samples - k_ref + PREDICTION_SLACK
             work["predict"] = lambda: self.predictor.to_touchdown(
-                self.ctl, plant, x, ref, k_, k_ref, limit
+                self.ctl, plant, x, ref, k_, k_ref, limit, cfg.step_deadline_s
             )
         self.step_plan = self._request("step", nxt, plant.time, cfg.step_deadline_s, **work)
 

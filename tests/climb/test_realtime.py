@@ -221,3 +221,18 @@ def test_a_step_without_a_prediction_optimizes_no_gait_in_real_time(monkeypatch)
     optimized.clear()
     offline.plan_step(1, None)
     assert optimized == [0.046]
+
+
+def test_a_prediction_stops_at_the_wall_time_of_its_plan():
+    """The closed loop run ahead for a plan stops once it has used the plan's deadline
+    (the plan would be late, and it would hold the planner: a reveal's prediction ran
+    1.1 s): no prediction with no time, the touchdown with time."""
+    import fivelink.climb.run as run
+    from fivelink.robot.model import default_walker
+
+    loop = run._Climb(ClimbConfig(rises=RISES, planning="realtime"), default_walker(), LIB)
+    ref = loop.planner.begin(0, loop.plant.stance_toe, None)
+    args = (loop.ctl, loop.plant, loop.xs[0], ref, 0, 0, ref.samples + 40)
+    assert loop.schedule.predictor.to_touchdown(*args, budget_s=0.0) is None
+    predicted = loop.schedule.predictor.to_touchdown(*args)
+    assert predicted is not None and predicted.touchdown
