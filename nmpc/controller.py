@@ -338,9 +338,6 @@ class _RecedingHorizon(abc.ABC):
             if self._has_previews():
                 for i, k in enumerate(ks):
                     W[i] = self._preview_window(k)
-        gap = self._gap_windows(ks)
-        if gap is not None:  # on top of the previews
-            W = W + gap
         P = np.broadcast_to(ocp.Q_term, (K, *ocp.Q_term.shape))
         if self._terminal_cost is not None:
             P = np.stack(
@@ -474,10 +471,6 @@ class _RecedingHorizon(abc.ABC):
             return w0, None, None, True
         return w0, lam_g[ocp.shift_g], lam_x[ocp.shift_w], True
 
-    def _gap_windows(self, ks):
-        """(K, nx, N) model gaps on the dynamics rows of the windows ks, or None."""
-        return None
-
     def _has_previews(self) -> bool:
         """Whether some sample's dynamics rows get a preview (_preview_window)."""
         return False
@@ -495,11 +488,6 @@ class TrackingNMPC(_RecedingHorizon):
     reference end, by a Riccati recursion along the reference; or a matrix),
     ``terminal_constraint``.
     """
-
-    _gap = None
-    """(x, u) -> the plant's one-period prediction minus the model's (set_model_gap)"""
-    _gap_rows = None
-    """(T + N, nx) the gap at the reference's samples, held past its end like them"""
 
     def __init__(self, f, nx, nu, dt, N, Q, R, x_ref, u_ref, shrinking: bool = True, **kwargs):
         self.shrinking = bool(shrinking)
@@ -527,37 +515,7 @@ class TrackingNMPC(_RecedingHorizon):
         self._u_rows = np.hstack([u_ref, np.repeat(u_ref[:, -1:], hold, axis=1)]).T.copy()
         self._preview: dict[int, np.ndarray] = {}
         self._P_cache = {}
-        self._gap_rows = None
         self._forget_samples()
-
-    def set_model_gap(self, gap) -> None:
-        """A model error known as a function: ``gap`` (casadi.Function (x (nx,), u (nu,))
-        -> (nx,)), the plant's one-period prediction minus the model's, is evaluated at
-        the reference's samples (once per reference) and added to the right-hand side of
-        each stage's dynamics row at the sample that stage tracks (on top of any
-        preview): the prediction then follows the plant's model to first order about the
-        reference. None clears it."""
-        if gap is not None and not (
-            isinstance(gap, ca.Function)
-            and gap.n_in() == 2
-            and gap.n_out() == 1
-            and (gap.numel_in(0), gap.numel_in(1), gap.numel_out(0)) == (self.nx, self.nu, self.nx)
-        ):
-            raise ConfigurationError(
-                f"model gap must be a casadi.Function (x ({self.nx},), u ({self.nu},)) -> "
-                f"({self.nx},), got {gap!r}"
-            )
-        self._gap, self._gap_rows = gap, None
-        self._forget_samples()
-
-    def _gap_windows(self, ks):
-        if self._gap is None:
-            return None
-        if self._gap_rows is None:
-            n = self._u_rows.shape[0]
-            self._gap_rows = np.array(self._gap.map(n)(self._x_rows[:n].T, self._u_rows.T)).T
-        first = np.minimum(_sample_indices(ks), self.T)[:, None]
-        return self._gap_rows[first + np.arange(self.N)].transpose(0, 2, 1)
 
     def _riccati(self) -> np.ndarray:
         """P_k along the reference (terminal_cost="tvlqr"), computed once per reference."""

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import limits
-from ..control.offset_free import MassScaleGap, ModelErrorEstimate
+from ..control.offset_free import ModelErrorEstimate
 from ..control.stance_nmpc import StanceTrackingNMPC, controller_for
 from ..gaits.library import GaitLibrary, default_library
 from ..plant.hybrid import HybridPlant
@@ -81,11 +81,10 @@ class _Climb:
         self.stairs = Staircase.from_rises(list(config.rises), tread=config.tread)
         self.plant = HybridPlant.perturbed(walker, self.stairs, config, limits.U_MAX)
         self.ctl = _controller(config, walker, self.planner)
-        self.mass_estimate = self.mass_gap = None
+        self.mass_estimate = None
         if config.estimates_mass:
             self.mass_estimate = MassScaleEstimate(self.plant, PREDICTION_SUBSTEPS)
             self.planner.mass_estimate = self.mass_estimate  # the plans' model too
-            self.mass_gap = MassScaleGap(self.ctl, walker)  # and the controller's
         self.schedule = PlanSchedule(
             self.planner, self.clock, self.ctl, self.plant, self.mass_estimate
         )
@@ -153,7 +152,6 @@ class _Climb:
             if self.mass_estimate is not None:  # the torque commanded: the noise is unknown
                 commanded = np.clip(u0, self.plant.u_min, self.plant.u_max)
                 self.mass_estimate.update(x, commanded, x_next)
-                self.mass_gap.apply(self.mass_estimate.plan_scale)
         else:
             self.model_error.clear()
         self.us.append(applied)

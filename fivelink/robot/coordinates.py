@@ -30,7 +30,6 @@ __all__ = [
     "stance_frame",
     "full_state",
     "stance_functions",
-    "mass_scaled_stance_dynamics",
     "reset_map",
 ]
 
@@ -146,14 +145,6 @@ def stance_functions(walker):
     grf = ca.Function("grf_stance", [xr, u], [walker.grf(x, u)])
     swing = ca.Function("swing_toe_stance", [xr], [walker.p_swing(x[:NQ])])
     return f_r, to_full, grf, swing
-
-
-def mass_scaled_stance_dynamics(walker) -> ca.Function:
-    """(x_r (10,), u (4,), s) -> dx_r/dt of the walker with its mass matrix scaled by s
-    (Walker.mass_scaled), in the stance coordinates of stance_functions."""
-    xr, u, s = ca.SX.sym("xr", REDUCED.size), ca.SX.sym("u", NU), ca.SX.sym("s")
-    dx = walker.mass_scaled()[0](full_state(walker, xr), u, s)[0]
-    return ca.Function("f_stance_scaled", [xr, u, s], [dx[REDUCED]], ["x", "u", "s"], ["dx"])
 
 
 def reset_map(walker, x_minus):

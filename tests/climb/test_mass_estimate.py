@@ -80,32 +80,3 @@ def test_the_plans_are_made_on_the_estimate_where_it_is_below_the_model():
         estimate.scale = scale
         assert estimate.plan_scale == planned
         assert planner.plan_step(0, start).gait.meta["mass_scale"] == planned
-
-
-def test_the_controller_predicts_on_the_estimated_mass_scale():
-    """With the estimate at s, the controller's one-period prediction at a reference
-    sample, plus its gap there, is the Euler step of the walker with its mass matrix
-    scaled by s (the controller's own discretization), to rounding; at s = 1 there is
-    no gap. The climb wires it to its controller when it estimates the mass scale."""
-    import numpy as np
-
-    import fivelink.climb.run as run
-    from fivelink.robot.coordinates import REDUCED, stance_functions
-
-    walker = default_walker()
-    config = ClimbConfig(rises=(0.05, 0.05), planning="realtime", mass_scale=0.9)
-    loop = run._Climb(config, walker, default_library())
-    ctl, gap = loop.ctl, loop.mass_gap
-    assert gap.ctl is ctl
-    to_full = stance_functions(walker)[1]
-    for s in (0.85, 1.0):
-        gap.apply(s)
-        f_s = walker.scaled_dynamics(s)[0]
-        for k in (0, 40, 150):
-            data = ctl.problem_data(loop.xs[0], k)
-            w = data.p[ctl.ocp.preview_slice][: ctl.nx]  # stage 0 tracks sample k
-            x_r, u = ctl.x_ref[:, k], ctl.u_ref[:, k]
-            dx = np.array(f_s(np.array(to_full(x_r)).ravel(), u)).ravel()[REDUCED]
-            step = x_r + config.dt * dx
-            np.testing.assert_allclose(ctl.predict(x_r, u) + w, step, rtol=0, atol=1e-12)
-            assert (np.abs(w).max() > 1e-4) == (s != 1.0)

@@ -349,34 +349,6 @@ def test_each_sample_gets_its_own_window_preview_and_terminal_matrix():
         assert data.live == live
 
 
-def test_a_model_gap_moves_each_stage_by_its_value_at_the_sample_it_tracks():
-    """A model gap G(x, u): the dynamics row of stage j at sample k gets G(x_ref, u_ref)
-    of reference sample k + j (the last one held past the reference's end), solved to
-    1e-8; a malformed gap is refused; None clears it."""
-    N, T = 6, 30
-    t = np.linspace(0.0, 1.0, T + 1)
-    x_ref = np.vstack([0.3 * np.sin(3 * t), 0.9 * np.cos(3 * t)])
-    u_ref = 0.5 * np.cos(2 * t[:-1])[None, :]
-    ctl = nmpc.TrackingNMPC(
-        pendulum(), 2, 1, 0.05, N, 1.0, 0.1, x_ref, u_ref, backend="ipopt", u_min=-5, u_max=5
-    )
-    x, u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
-    gap = ca.Function("gap", [x, u], [ca.vertcat(0.01 * x[1], -0.02 * x[0] + 0.03 * u)])
-    ctl.set_model_gap(gap)
-    for k in (4, T - 2):
-        res = ctl.step([0.2, 0.0], k)
-        residual = ctl.ocp.dynamics_residual(ctl.ocp.pack(res.X, res.U), None)
-        rows = np.minimum(k + np.arange(N), T)
-        expected = np.array(gap.map(N)(x_ref[:, rows], u_ref[:, np.minimum(rows, T - 1)]))
-        np.testing.assert_allclose(residual, expected, atol=1e-8)
-    with pytest.raises(ConfigurationError, match="model gap"):
-        ctl.set_model_gap(ca.Function("bad", [x], [x]))
-    ctl.set_model_gap(None)
-    res = ctl.step([0.2, 0.0], 4)
-    residual = ctl.ocp.dynamics_residual(ctl.ocp.pack(res.X, res.U), None)
-    np.testing.assert_allclose(residual, 0.0, atol=1e-8)
-
-
 def test_a_disturbance_estimate_moves_every_dynamics_row():
     """Offset-free prediction: x_{k+1} = F(x_k, u_k) + d on every stage, also after the
     estimate changes between solves (the kept samples do not hold it)."""
