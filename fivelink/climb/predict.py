@@ -78,7 +78,15 @@ class ClosedLoopPredictor:
         return self._run(ctl, plant, x, ref, k, k_ref, limit, k_target, budget_s)
 
     def to_touchdown(
-        self, ctl, plant, x, ref: StepReference, k: int, k_ref: int, limit: int, budget_s=math.inf
+        self,
+        ctl,
+        plant,
+        x,
+        ref: StepReference,
+        k: int,
+        k_ref: int,
+        limit: int,
+        budget_s: float = math.inf,
     ):
         """As :meth:`to_sample`, the state after the next impact; None when the model
         fails first, has no touchdown within `limit` periods or runs past `budget_s`."""

@@ -381,6 +381,24 @@ def test_a_step_planned_on_a_lighter_model_obeys_that_models_dynamics(
         LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True, mass_scale=0.0)
 
 
+def test_a_reveal_planned_on_a_lighter_model_obeys_that_models_dynamics(
+    tmp_path, monkeypatch, walker
+):
+    """A late reveal on the walker with its mass matrix scaled by 0.9, on top of a step
+    planned on it, meets its defects after the reveal under that model (1e-6), not
+    under the walker's own, and says what it was planned on."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    start = LIBRARY.get(0.10, "up").x[:, 0]
+    kw = {"walker": walker, "fast": True, "mass_scale": 0.9}
+    step = LIBRARY.transition_from(start, 0.10, 0.05, **kw)
+    reveal = LIBRARY.reveal(step, 0.075, 0.3, **kw)
+    assert reveal.meta["mass_scale"] == 0.9
+    free = reveal_node(0.3, plan_options(LIBRARY.get(0.075, "up"), fast=True))
+    defects = _defects(walker, reveal, walker.scaled_dynamics(0.9)[0])[:, free:]
+    assert np.abs(defects).max() < 1e-6
+    assert np.abs(_defects(walker, reveal)[:, free:]).max() > 1e-3
+
+
 def test_plan_stops_at_its_deadline(tmp_path, monkeypatch, walker):
     """A plan against a deadline is stopped there by IPOPT (it would be discarded as
     late): a deadline of 1 ms ends it with IPOPT's wall-time status, as a GaitError;
