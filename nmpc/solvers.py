@@ -8,8 +8,11 @@
 - ``fatrop``: stage-structured interior point (Riccati-based), exact Hessian, given
   the OCP's stage sizes. It takes a primal start only: warm starts give it the
   shifted solution and a small initial barrier parameter.
-- ``sqp``: CasADi ``sqpmethod`` with the ``qrqp`` QP solver, exact Hessian; with
-  ``rti=True`` one SQP iteration per sample (real-time iteration).
+- ``sqp``: CasADi ``sqpmethod``: exact Hessian with the ``qrqp`` QP solver, or the
+  Gauss-Newton Hessian (``hessian="gauss-newton"``: the least-squares cost's, the
+  gradient exact, so it converges to the same KKT points) with HPIPM's Riccati-based
+  QP solver over the stages; with ``rti=True`` one SQP iteration per sample
+  (real-time iteration).
 
 These three solve the per-stage NLP of :mod:`nmpc.stage_nlp` (its derivatives are
 stage functions mapped over the horizon, so generated C does not grow with N), in
@@ -226,11 +229,10 @@ class _FatropBackend(_NlpsolBackend):
 
 
 class _SqpBackend(_NlpsolBackend):
-    def __init__(self, ocp, options, codegen, codegen_options, rti: bool):
+    def __init__(self, ocp, options, codegen, codegen_options, rti: bool, gauss_newton: bool):
         self.rti = rti
-        super().__init__(
-            ocp, "sqpmethod", options, codegen, codegen_options, "sqp-rti" if rti else "sqp"
-        )
+        name = "sqp-rti" if rti else "sqp"
+        super().__init__(ocp, "sqpmethod", options, codegen, codegen_options, name, gauss_newton)
 
     def solve(self, data: ProblemData) -> RawSolution:
         out = super().solve(data)
@@ -261,7 +263,8 @@ def make_backend(
       "gauss-newton": the least-squares cost's Hessian, no curvature of the rows;
       refused for a Lie-group state or a tracked output), ``fatrop`` (raw options);
     - sqp: ``rti`` (False), ``tol`` (primal and dual, 1e-8), ``max_iter`` (50; refused
-      with ``rti``, which is one iteration);
+      with ``rti``, which is one iteration), ``hessian`` ("exact": qrqp QPs |
+      "gauss-newton": HPIPM QPs; refused as for fatrop);
     - rti: ``iterations``, ``qp_solver`` ("hpipm" | "qrqp" | ...), ``qp_options``,
       ``regularization``.
 
@@ -348,11 +351,13 @@ def _sqp(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
         raise ConfigurationError("sqp with rti=True runs one iteration: max_iter is refused")
     tol = float(opts.pop("tol", 1e-8))
     max_iter = 1 if rti else int(opts.pop("max_iter", 50))
+    hessian = opts.pop("hessian", "exact")
+    if hessian not in ("exact", "gauss-newton"):
+        raise ConfigurationError(f"sqp hessian must be 'exact' or 'gauss-newton', got {hessian!r}")
     _no_left(opts, "sqp")
     sqp = {
         **_BASE,
-        "qpsol": "qrqp",
-        "qpsol_options": {"print_iter": False, "print_header": False, "error_on_fail": False},
+        **_sqp_qp(ocp, hessian),
         "print_header": False,
         "print_iteration": False,
         "print_status": False,
@@ -361,7 +366,30 @@ def _sqp(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
         "tol_du": tol,
         "error_on_fail": False,
     }
-    return _SqpBackend(ocp, sqp, codegen, codegen_options, rti)
+    return _SqpBackend(ocp, sqp, codegen, codegen_options, rti, hessian == "gauss-newton")
+
+
+def _sqp_qp(ocp: OCP, hessian: str) -> dict:
+    """sqpmethod's QP solver: with the exact Hessian qrqp (sparse, active set: the QPs
+    need not be convex; HPIPM fails on 16 of 201 of the five-link's at N = 100), with
+    the Gauss-Newton Hessian HPIPM given the stage sizes (the QPs are convex: a
+    Riccati-based interior point over the stages)."""
+    if hessian == "exact":
+        qp = {"print_iter": False, "print_header": False, "error_on_fail": False}
+        return {"qpsol": "qrqp", "qpsol_options": qp}
+    d = ocp.dims
+    qp = {
+        "N": ocp.N,
+        "nx": list(d.nx),
+        "nu": list(d.nu),
+        "ng": list(d.ng),
+        "print_problem": False,
+        "error_on_fail": False,
+        # robust: the mode that solved every QP of the bench (speed failed 4 of the
+        # cart-pole's 2,000 solves, speed_abs all)
+        "hpipm": {"mode": "robust", "iter_max": 100},
+    }
+    return {"qpsol": "hpipm", "qpsol_options": qp}
 
 
 def _rti(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:

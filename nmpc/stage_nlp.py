@@ -40,6 +40,16 @@ __all__ = ["StageNLP", "PLUGINS"]
 PLUGINS = ("ipopt", "fatrop", "sqpmethod")
 
 
+_HESSIANS = (
+    "nlp_hess_l",
+    "nlp_hess_l_triu",
+    "nlp_hess_l_full",
+    "nlp_hess_l_gn",
+    "nlp_hess_l_full_gn",
+)
+"""the Hessian functions :meth:`StageNLP.function` builds"""
+
+
 def _constant(expr: ca.SX) -> ca.DM:
     """The value of an SX expression that depends on no symbol (raises otherwise)."""
     return ca.sparsify(ca.evalf(expr))
@@ -259,8 +269,9 @@ class StageNLP:
         - ``nlp_grad``: (w, p, sigma, lam_g) -> (f, g, grad_w L, grad_p L)
         - ``nlp_hess_l``: (w, p, sigma, lam_g) -> (grad L, hess L (n_w, n_w))
         - ``nlp_hess_l_triu`` / ``nlp_hess_l_full``: -> hess L (upper triangle / full)
-        - ``nlp_hess_l_gn``: as ``nlp_hess_l`` with the Gauss-Newton Hessian (the
-          cost's; see :meth:`solver_options`)
+        - ``nlp_hess_l_gn``, ``nlp_hess_l_full_gn``: as ``nlp_hess_l`` and
+          ``nlp_hess_l_full`` with the Gauss-Newton Hessian (the cost's; see
+          :meth:`solver_options`)
         """
         if name in self._cache:
             return self._cache[name]
@@ -283,8 +294,8 @@ class StageNLP:
             g = self._rows(w, p, self._values(w))
             grad_x = self._lagrangian_gradient(w, p, sigma, lam)
             fun = ca.Function(name, [w, p, sigma, lam], [f, g, grad_x, grad_p])
-        elif name in ("nlp_hess_l", "nlp_hess_l_triu", "nlp_hess_l_full", "nlp_hess_l_gn"):
-            gn = name == "nlp_hess_l_gn"
+        elif name in _HESSIANS:
+            gn = name.endswith("_gn")
             grad, H = self._lagrangian(w, p, sigma, lam, name.endswith("triu"), gn)
             out = [grad, H] if name in ("nlp_hess_l", "nlp_hess_l_gn") else [H]
             fun = ca.Function("nlp_hess_l", [w, p, sigma, lam], out)
@@ -300,13 +311,15 @@ class StageNLP:
         these functions instead of letting it differentiate the NLP: IPOPT and
         sqpmethod take them as options, FATROP from the solver's function cache (under
         the names it looks up). ``exact_hessian`` False leaves the Hessian out (for a
-        quasi-Newton solver). ``gauss_newton`` (FATROP only) hands it the cost's
+        quasi-Newton solver). ``gauss_newton`` (FATROP, sqpmethod) hands it the cost's
         Hessian instead of the Lagrangian's: the Gauss-Newton Hessian of the least
         squares, refused unless its residuals are linear (a vector space, no output).
         The graph is not expanded to SX (that would flatten it) and lam_p is not
         computed."""
-        if gauss_newton and plugin != "fatrop":
-            raise ConfigurationError(f"the Gauss-Newton Hessian is FATROP's only, not {plugin}'s")
+        if gauss_newton and plugin not in ("fatrop", "sqpmethod"):
+            raise ConfigurationError(
+                f"the Gauss-Newton Hessian is FATROP's and sqpmethod's, not {plugin}'s"
+            )
         if gauss_newton and not (self.ocp.space.euclidean and self.ocp.output is None):
             raise ConfigurationError(
                 "the Gauss-Newton Hessian needs residuals linear in (x, u): a vector-space "
@@ -322,7 +335,9 @@ class StageNLP:
         elif plugin == "sqpmethod":
             opts = {"jac_fg": self.function("nlp_jac_fg")}
             if exact_hessian:
-                opts["hess_lag"] = self.function("nlp_hess_l_full")
+                opts["hess_lag"] = self.function(
+                    "nlp_hess_l_full_gn" if gauss_newton else "nlp_hess_l_full"
+                )
         elif plugin == "fatrop":
             cache["nlp_grad_f"] = self.function("nlp_grad_f_only")
             cache["nlp_jac_g"] = self.function("nlp_jac_g")

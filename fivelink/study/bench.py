@@ -3,14 +3,15 @@
 - Solve rows: the five-link TT-NMPC tracking the 0.05 m up gait (ΔT = 5 ms, the study's
   formulation: Q = Q_term = I, R = I, eq 14 bounds, no contact constraints) over one
   whole step against the true walker, for every back end in process and generated as
-  C, N = 10, 30, 50, 100 (``--quick``: N = 10, generated: rti, ipopt, fatrop); the
+  C, N = 10, 30, 50, 100 (``--quick``: N = 10, generated: rti, ipopt, fatrop, sqp-gn); the
   default controller of the commands (Gauss-Newton RTI, generated, with the
   friction-cone constraints); the cart-pole R-NMPC of Table I (N = 200; every back end
   in process and generated; ``--quick``: generated rti only). The converged solvers
-  (ipopt, fatrop, sqp) stop at KKT tolerance ``CONVERGED_TOL``. Per-step solve time
-  (median, p95, max, from Python), iterations, the closed loop's tracking error (a
-  faster but worse controller shows as such), C size and compile time, the time of
-  one call of the generated solver measured by the C harness (no Python overhead),
+  (ipopt, fatrop, sqp, sqp-gn: Gauss-Newton SQP with HPIPM) stop at KKT tolerance
+  ``CONVERGED_TOL``. Per-step solve time (median, p95, max, from Python), iterations,
+  the closed loop's tracking error (a faster but worse controller shows as such), C
+  size and compile time, the time of one call of the generated solver measured by the
+  C harness (no Python overhead),
   and where a converged solver's time goes (medians per step: function evaluations,
   the solver's own work, its linear algebra where it times it).
 - Eval rows: one evaluation of f(x, u) (stance-constrained dynamics) and of its
@@ -41,7 +42,7 @@ from .track import TrackConfig, track
 __all__ = ["run", "BACKEND_CASES"]
 
 CONVERGED_TOL = 1e-6  # KKT tolerance of the converged rows (the definition of the targets)
-GENERATED_QUICK = ("rti", "ipopt", "fatrop")  # back ends ``--quick`` also generates
+GENERATED_QUICK = ("rti", "ipopt", "fatrop", "sqp-gn")  # back ends ``--quick`` also generates
 
 # name in the rows -> (back end, solver options)
 BACKEND_CASES = {
@@ -53,6 +54,9 @@ BACKEND_CASES = {
     # part shrinks, the per-stage tables stay; docs/benchmark.md)
     "fatrop": ("fatrop", {"tol": CONVERGED_TOL}),
     "ipopt": ("ipopt", {"tol": CONVERGED_TOL}),
+    # the same KKT points (exact gradient) by Gauss-Newton SQP, its convex QPs solved
+    # by HPIPM over the stages
+    "sqp-gn": ("sqp", {"tol": CONVERGED_TOL, "hessian": "gauss-newton"}),
 }
 SOLVE_KEYS = [
     "kind",
@@ -413,7 +417,7 @@ def _targets(rows: list[dict]) -> dict:
     }
     out = {}
     for system, N in (("fivelink", 10), ("fivelink", 100), ("cartpole", 200)):
-        for name in ("fatrop", "ipopt", "sqp"):
+        for name in ("fatrop", "ipopt", "sqp", "sqp-gn"):
             gen, inp = solve.get((system, N, name, True)), solve.get((system, N, name, False))
             if gen is None:
                 continue

@@ -34,7 +34,10 @@ def private_cache(tmp_path, monkeypatch):
     return path
 
 
-@pytest.mark.parametrize("backend", ["rti", "sqp", "ipopt", "fatrop"])
+_GN = {"solver_options": {"hessian": "gauss-newton"}}
+
+
+@pytest.mark.parametrize("backend", ["rti", "sqp", "sqp-gn", "ipopt", "fatrop"])
 def test_generated_solver_equals_in_process(backend, private_cache):
     """Same inputs, same solution: the generated code runs the same algorithm on the
     same functions; only the arithmetic's order may differ (compiled C against
@@ -42,9 +45,12 @@ def test_generated_solver_equals_in_process(backend, private_cache):
     converged solver stops where its KKT error is below tol = 1e-8; a rounding
     difference can move that stop by an iteration, and two points that both meet the
     tolerance on this problem lie within 1e-6 of each other, the bound used. The
-    generated solvers report their own iterations and status, as in process."""
-    inproc = _controller(backend, False)
-    gen = _controller(backend, True)
+    generated solvers report their own iterations and status, as in process. sqp-gn:
+    sqp with the Gauss-Newton Hessian (HPIPM's QPs)."""
+    kw = _GN if backend == "sqp-gn" else {}
+    backend = backend.removesuffix("-gn")
+    inproc = _controller(backend, False, **kw)
+    gen = _controller(backend, True, **kw)
     assert gen.generated and not inproc.generated
     atol = 1e-8 if backend == "rti" else 1e-6
     x = np.array([1.0, 0.0])
@@ -78,6 +84,36 @@ def _qp_factor_tables(source: str) -> int:
     return total
 
 
+def _integer_tables(source: str) -> int:
+    """Bytes of the generated source's static integer tables (sparsity patterns and
+    index maps), which grow with N by their nature."""
+    pattern = r"static const casadi_int casadi_s\d+\[\d+\] =\s*\{.*?\};"
+    return sum(m.end() - m.start() for m in re.finditer(pattern, source, re.S))
+
+
+def _cart_pole_source(backend: str, N: int, **options) -> tuple[str, str]:
+    ctl = nmpc.RegulatorNMPC(
+        _cart_pole(),
+        4,
+        1,
+        0.02,
+        N,
+        Q=[10, 10, 1, 1],
+        R=0.1,
+        x_set=[0] * 4,
+        u_set=[0],
+        u_min=-20,
+        u_max=20,
+        x_min=[-2, -np.inf, -np.inf, -np.inf],
+        x_max=[2, np.inf, np.inf, np.inf],
+        integrator="rk4",
+        backend=backend,
+        codegen=False,
+        **options,
+    )
+    return codegen.generate_source(ctl.backend.solver)
+
+
 @pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp"])
 def test_generated_code_size_does_not_grow_with_the_horizon(backend):
     """The NLP is made of stage functions mapped over the stages: C at N = 100 is less
@@ -86,28 +122,25 @@ def test_generated_code_size_does_not_grow_with_the_horizon(backend):
     KKT matrix, which grows with N by itself; for sqp that pattern is left out."""
     sizes = []
     for N in (10, 100):
-        ctl = nmpc.RegulatorNMPC(
-            _cart_pole(),
-            4,
-            1,
-            0.02,
-            N,
-            Q=[10, 10, 1, 1],
-            R=0.1,
-            x_set=[0] * 4,
-            u_set=[0],
-            u_min=-20,
-            u_max=20,
-            x_min=[-2, -np.inf, -np.inf, -np.inf],
-            x_max=[2, np.inf, np.inf, np.inf],
-            integrator="rk4",
-            backend=backend,
-            codegen=False,
-        )
-        source, solver = codegen.generate_source(ctl.backend.solver)
+        source, solver = _cart_pole_source(backend, N)
         assert solver == {"sqp": "sqpmethod"}.get(backend, backend)
         sizes.append(len(source) - (_qp_factor_tables(source) if backend == "sqp" else 0))
     assert sizes[1] < 2 * sizes[0], sizes
+
+
+@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp", "sqp-gn"])
+def test_generated_code_apart_from_its_tables_is_the_same_at_every_horizon(backend):
+    """Every line of generated code but the integer tables is written once, whatever N:
+    the source without its tables at N = 100 is within 5 % of N = 10's (measured:
+    0.2-1.3 %; what differs is the sizes printed in comments and declarations). sqp-gn
+    (Gauss-Newton Hessian, HPIPM's QPs) has a smaller fixed part than the exact
+    Hessian's, so its tables weigh more in the whole: 2.17x here with them."""
+    kw = {"solver_options": {"hessian": "gauss-newton"}} if backend == "sqp-gn" else {}
+    code = []
+    for N in (10, 100):
+        source, _ = _cart_pole_source(backend.removesuffix("-gn"), N, **kw)
+        code.append(len(source) - _integer_tables(source))
+    assert code[1] < 1.05 * code[0], code
 
 
 def _small_function(scale: float = 2.0) -> ca.Function:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from pendulum import pendulum, pendulum_regulator
 
+import codegen
 import nmpc
 from nmpc.errors import ConfigurationError
 
@@ -133,8 +134,10 @@ def test_options_that_cannot_be_honoured_are_refused():
         _regulator("fatrop", hessian="limited-memory")
     with pytest.raises(ConfigurationError, match="linear in"):  # a nonlinear output cost
         _rich_ocp().stage_nlp.solver_options("fatrop", gauss_newton=True)
-    with pytest.raises(ConfigurationError, match="FATROP's only"):
+    with pytest.raises(ConfigurationError, match="FATROP's and sqpmethod's, not ipopt's"):
         _rich_ocp().stage_nlp.solver_options("ipopt", gauss_newton=True)
+    with pytest.raises(ConfigurationError, match="hessian must be"):
+        _regulator("sqp", hessian="limited-memory")
 
 
 def test_gauss_newton_hessian_is_the_costs_with_the_exact_gradient():
@@ -153,9 +156,32 @@ def test_gauss_newton_hessian_is_the_costs_with_the_exact_gradient():
     gL_gn, H_gn = (
         np.array(ca.densify(v)) for v in ocp.stage_nlp.function("nlp_hess_l_gn")(w, p, sigma, lam)
     )
+    H_full_gn = ocp.stage_nlp.function("nlp_hess_l_full_gn")(w, p, sigma, lam)
     np.testing.assert_allclose(H_gn, np.array(ca.densify(ref(w, p, sigma))), atol=1e-10)
+    np.testing.assert_allclose(np.array(ca.densify(H_full_gn)), H_gn, atol=1e-10)
     np.testing.assert_allclose(gL_gn, gL, atol=1e-10)
     assert np.max(np.abs(H - H_gn)) > 1e-3  # the rows' curvature is left out
+
+
+def test_gauss_newton_sqp_reaches_the_exact_sqps_solution_by_hpipm():
+    """sqp with the Gauss-Newton Hessian solves its QPs by HPIPM over the OCP's stages
+    and stops at the same KKT point as the exact-Hessian sqp (qrqp): both at tol 1e-8,
+    on a problem with active input bounds; the points agree to 1e-6 (two points that
+    meet the tolerance lie that close here, see tests/codegen)."""
+    exact, gn = _regulator("sqp"), _regulator("sqp", hessian="gauss-newton")
+    # the QP solver each runs, named by its generated code (not compiled)
+    gn_source, _ = codegen.generate_source(gn.backend.solver)
+    exact_source, _ = codegen.generate_source(exact.backend.solver)
+    assert "d_ocp_qp_ipm_solve" in gn_source and "casadi_qrqp_" not in gn_source
+    assert "casadi_qrqp_" in exact_source and "d_ocp_qp_ipm_solve" not in exact_source
+    x = np.array([1.0, 0.0])
+    for k in range(5):
+        a, b = exact.step(x, k), gn.step(x, k)
+        assert a.success and b.success, (a.status, b.status)
+        np.testing.assert_allclose(b.X, a.X, atol=1e-6)
+        np.testing.assert_allclose(b.U, a.U, atol=1e-6)
+        x = a.X[:, 1]
+    assert np.max(np.abs(a.U)) > 1.0  # the bounds |u| <= 4 shape the plan
 
 
 def test_sqp_rti_stops_at_its_one_iteration_by_design():
