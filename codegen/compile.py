@@ -45,6 +45,7 @@ from pathlib import Path
 import casadi as ca
 
 from .errors import CacheWarning, CodegenError, CompilerNotFound
+from .ipopt_keep import keep_ipopt_problem
 from .solver_stats import StatsReader, instrument
 
 __all__ = [
@@ -465,7 +466,8 @@ def compile_solver(
 def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) -> tuple:
     """(C source, nlpsol plugin or None): what :func:`compile_solver` compiles for
     ``fun`` and ``companions`` (HPIPM options completed, a generated nlpsol's last
-    solve recorded), without compiling it. Its length is the ``source_bytes``."""
+    solve recorded, a generated IPOPT's problem kept between calls), without compiling
+    it. Its length is the ``source_bytes``."""
     with tempfile.TemporaryDirectory(prefix="casadi-codegen-") as tmp:
         name = f"{fun.name()}.c"
         cwd = os.getcwd()
@@ -479,7 +481,8 @@ def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) ->
         finally:
             os.chdir(cwd)
         source = reapply_fatrop_options(complete_hpipm_options((Path(tmp) / name).read_text()))
-    return instrument(source, fun.name())
+    source, solver = instrument(source, fun.name())
+    return keep_ipopt_problem(source), solver
 
 
 def _build_entry(

@@ -63,6 +63,39 @@ def test_generated_solver_equals_in_process(backend, private_cache):
         x = a.X[:, 1]
 
 
+def test_generated_ipopt_keeps_its_problem_while_the_bounds_stay(private_cache):
+    """The generated IPOPT keeps its problem from one call to the next and creates it
+    again when the bounds change (codegen.ipopt_keep): calls alternating between two
+    input bounds (|u| <= 4, active on this start, and |u| <= 1) each return what IPOPT
+    in process returns for the same inputs (1e-6, as above), the bounds of the call
+    honoured."""
+    inproc, gen = _controller("ipopt", False), _controller("ipopt", True)
+    data = inproc.problem_data(np.array([1.0, 0.0]), 0)
+    u_entries = np.concatenate(inproc.ocp.u_index)
+    lam_x, lam_g = np.zeros(inproc.ocp.n_w), np.zeros(inproc.ocp.n_g)
+    for u_max in (4.0, 4.0, 1.0, 1.0, 4.0):
+        lbx, ubx = data.lbx.copy(), data.ubx.copy()
+        lbx[u_entries], ubx[u_entries] = -u_max, u_max
+        args = [data.w0, data.p, lbx, ubx, data.lbg, data.ubg, lam_x, lam_g]
+        a = [np.array(v, float).ravel() for v in inproc.backend.solver.call(args)]
+        b = gen.backend._call(*args)
+        np.testing.assert_allclose(b[0], a[0], atol=1e-6)
+        assert np.max(np.abs(b[0][u_entries])) == pytest.approx(u_max, abs=1e-6)
+
+
+def test_ipopt_keep_patch_touches_generated_ipopt_only():
+    """The patch keeps the problem in the presolve, frees it only when not kept, and
+    sets the options on a new problem only; other generated solvers are unchanged."""
+    from codegen.ipopt_keep import keep_ipopt_problem
+
+    ipopt, _ = codegen.generate_source(_controller("ipopt", False).backend.solver)
+    assert ipopt.count("if (fl_ipopt_owned) FreeIpoptProblem(d->ipopt);") == 1
+    assert ipopt.count("FreeIpoptProblem(") == 2  # the conditional free and the forget
+    assert "  if (!fl_ipopt_reused) {\n  SetIntermediateCallback" in ipopt
+    fatrop, _ = codegen.generate_source(_controller("fatrop", False).backend.solver)
+    assert keep_ipopt_problem(fatrop) == fatrop and "fl_ipopt_kept" not in fatrop
+
+
 def _cart_pole() -> ca.Function:
     """A cart-pole (x = [cart, angle, rates], u = force): a stage with some work."""
     x, u = ca.SX.sym("x", 4), ca.SX.sym("u", 1)
