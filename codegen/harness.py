@@ -257,7 +257,10 @@ def time_in_c(compiled: CompiledFunction, inputs, warmup: int = 20, repeats: int
         exe = harness_path(compiled.library.parent.parent)
         cmd = [str(exe), str(compiled.library), fun.name(), path, str(warmup), str(repeats)]
         try:
-            out = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+            # one BLAS thread, as fivelink runs IPOPT (fivelink.gaits.ipopt_settings):
+            # its MUMPS calls casadi's OpenBLAS, whose idle threads spin beside it
+            env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+            out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
         except (OSError, subprocess.TimeoutExpired) as err:
             raise CodegenError(f"the C harness {exe} does not run: {err}") from None
     finally:

@@ -251,6 +251,7 @@ def _config(values: Mapping[str, Any]) -> ClimbConfig:
             )
         seed = values.get("seed", ClimbConfig.seed)
         settings["rises"] = random_rises(values["random"], values["rise_max"], seed)
+        settings.setdefault("rise_bound", values["rise_max"])  # the stairs' known bound
     try:
         config = ClimbConfig(**settings)
         config.check()

@@ -76,6 +76,8 @@ def _config(args: argparse.Namespace):
         reveal_deadline_s=args.reveal_deadline,
         step_deadline_s=args.step_deadline,
         candidate_spacing=args.candidate_spacing,
+        # random stairs come with their bound, which the planner is told
+        rise_bound=args.rise_max if args.random is not None else None,
         mass_estimate=args.mass_estimate,
         **run_settings(args),
     )
@@ -146,7 +148,8 @@ def _add_staircase(p: argparse.ArgumentParser) -> None:
         "--rise-max",
         type=finite_float,
         default=None,
-        help=f"[m] largest |rise| of --random (default {DEFAULT_RISE_MAX:g})",
+        help=f"[m] largest |rise| of --random (default {DEFAULT_RISE_MAX:g}); the planner "
+        "is told it (the last candidate rises of a late reveal)",
     )
     p.add_argument(
         "--preview",

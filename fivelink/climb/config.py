@@ -100,6 +100,12 @@ class ClimbConfig:
     spacing around the walked one (in real time before the rise is known, so the plan
     is ready at the reveal) and interpolate between the two around the true rise; 0:
     plan the true rise itself once known; None: 0.1 in real time, 0 offline"""
+    rise_bound: float | None = None
+    """[m] the largest |rise| a stair not yet seen may have, as the operator knows the
+    staircases (a random staircase's ``rise_max``): the candidate rises end there
+    (None: the gait library's range, 0.20 m). The candidates nearest the true rise are
+    the ones interpolated, and the ends of the range are the hardest plans (most of the
+    candidate plans that fail or run late)"""
     mass_estimate: bool | None = None
     """real time: estimate the plant's mass-matrix scale online and run the plans'
     predictions and the plans themselves on a model with it where it is below the
@@ -123,6 +129,7 @@ class ClimbConfig:
         positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
         if self.candidate_spacing is not None:
             nonnegative(self.candidate_spacing, "candidate_spacing", "m", ConfigError)
+        self._check_rise_bound()
         if self.mass_estimate and not self.realtime:
             raise ConfigError(
                 "mass_estimate is for planning='realtime' (its predictions); offline plans "
@@ -147,6 +154,18 @@ class ClimbConfig:
                 f"[{-limits.RISE_MAX:+.2f}, {limits.RISE_MAX:+.2f}] m"
             )
         positive(self.tread, "tread", "m", ConfigError)
+
+    def _check_rise_bound(self) -> None:
+        if self.rise_bound is None:
+            return
+        bound = number(self.rise_bound)
+        if not 0 < bound <= limits.RISE_MAX:
+            raise ConfigError(
+                f"rise_bound is {self.rise_bound!r}; valid: (0, {limits.RISE_MAX:g}] m"
+            )
+        beyond = [r for r in self.rises if abs(r) > bound + limits.HEIGHT_TOL]
+        if beyond:
+            raise ConfigError(f"rises {beyond} exceed rise_bound {bound:g} m")
 
     def _check_controller(self) -> None:
         integer(self.N, "horizon N", 1, limits.MAX_HORIZON, ConfigError)

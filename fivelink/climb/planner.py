@@ -338,11 +338,13 @@ class StepPlanner:
             return None
 
     def candidate_rises(self, rise: float | None = None) -> tuple[float, ...]:
-        """The grid of candidate rises (the multiples of ``config.spacing`` within the
-        library's range, and its ends), or the one or two around `rise`."""
-        spacing, top = self.config.spacing, max(self.library.heights)
+        """The grid of candidate rises (the multiples of ``config.spacing`` within
+        ``config.rise_bound``, else the library's range, and its ends), or the one or
+        two around `rise`."""
+        top = self.config.rise_bound or max(self.library.heights)
+        spacing = self.config.spacing
         n = int(np.floor(top / spacing + 1e-9))
-        # the range's ends too, so that every rise the library takes is bracketed
+        # the range's ends too, so that every rise that may come is bracketed
         grid = sorted({round(k * spacing, 12) for k in range(-n, n + 1)} | {-top, top})
         if rise is None:
             return tuple(grid)

@@ -10,6 +10,7 @@ from fivelink.climb import ClimbConfig, climb
 from fivelink.climb import clock as clock_module
 from fivelink.climb.clock import InlineExecutor, PlanClock
 from fivelink.climb.planner import StepPlanner
+from fivelink.errors import ConfigError
 from fivelink.gaits.library import default_library
 
 RISES = (0.05, 0.05, -0.05)  # library rises: every plan is a lookup or a short solve
@@ -236,3 +237,45 @@ def test_a_prediction_stops_at_the_wall_time_of_its_plan():
     assert loop.schedule.predictor.to_touchdown(*args, budget_s=0.0) is None
     predicted = loop.schedule.predictor.to_touchdown(*args)
     assert predicted is not None and predicted.touchdown
+
+
+def test_candidate_rises_end_at_the_known_bound_of_the_stairs():
+    """With the stairs' bound known (a random staircase's rise_max), the candidates
+    end there instead of at the library's range: the rise nearest the true one is
+    interpolated from, and no plan is made for rises that cannot come."""
+    rises = (0.12, -0.15, 0.0)
+    bounded = ClimbConfig(rises=rises, preview_s=0.3, planning="realtime", rise_bound=0.15)
+    planner = StepPlanner(bounded, LIB)
+    assert planner.candidate_rises() == (-0.15, -0.1, 0.0, 0.1, 0.15)
+    assert planner.candidate_rises(0.12) == (0.1, 0.15)
+    assert planner.candidate_rises(-0.15) == (-0.15,)
+    library_range = StepPlanner(ClimbConfig(rises=rises, preview_s=0.3, planning="realtime"), LIB)
+    assert library_range.candidate_rises() == (-0.2, -0.1, 0.0, 0.1, 0.2)
+    assert library_range.candidate_rises(0.12) == (0.1, 0.2)
+
+
+@pytest.mark.parametrize(
+    ("bound", "rises", "match"),
+    [
+        (0.0, (0.1,), "rise_bound is 0.0; valid"),
+        (0.3, (0.1,), "rise_bound is 0.3; valid"),
+        (0.1, (0.05, 0.12), r"rises \[0.12\] exceed rise_bound 0.1 m"),
+    ],
+)
+def test_a_rise_bound_the_stairs_break_is_refused(bound, rises, match):
+    with pytest.raises(ConfigError, match=match):
+        ClimbConfig(rises=rises, rise_bound=bound).check()
+
+
+def test_random_stairs_tell_the_planner_their_bound():
+    """fivelink climb --random and a campaign's random staircase set rise_bound to
+    their rise_max; given stairs leave it to the library's range."""
+    from fivelink.campaign.sweep import _config
+    from fivelink.cli import build_parser
+    from fivelink.cli.climb import _config as cli_config
+
+    parser = build_parser()
+    args = parser.parse_args(["climb", "--random", "4", "--rise-max", "0.12"])
+    assert cli_config(args).rise_bound == 0.12
+    assert cli_config(parser.parse_args(["climb", "--staircase", "0.1,0.05"])).rise_bound is None
+    assert _config({"random": 4, "rise_max": 0.15, "seed": 3}).rise_bound == 0.15
