@@ -321,11 +321,7 @@ def _fatrop(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
     }
     if opts.pop("warm_start", True):
         fatrop["mu_init"] = 1e-5
-    hessian = opts.pop("hessian", "exact")
-    if hessian not in ("exact", "gauss-newton"):
-        raise ConfigurationError(
-            f"fatrop hessian must be 'exact' or 'gauss-newton', got {hessian!r}"
-        )
+    hessian = _hessian(opts, "fatrop")
     fatrop.update(opts.pop("fatrop", {}))
     _no_left(opts, "fatrop")
     d = ocp.dims
@@ -351,9 +347,7 @@ def _sqp(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
         raise ConfigurationError("sqp with rti=True runs one iteration: max_iter is refused")
     tol = float(opts.pop("tol", 1e-8))
     max_iter = 1 if rti else int(opts.pop("max_iter", 50))
-    hessian = opts.pop("hessian", "exact")
-    if hessian not in ("exact", "gauss-newton"):
-        raise ConfigurationError(f"sqp hessian must be 'exact' or 'gauss-newton', got {hessian!r}")
+    hessian = _hessian(opts, "sqp")
     _no_left(opts, "sqp")
     sqp = {
         **_BASE,
@@ -403,6 +397,16 @@ def _rti(ocp: OCP, opts: dict, codegen: bool, codegen_options) -> _Backend:
     return _GaussNewtonRTI(
         ocp, iterations, qp_solver, qp_options, codegen, codegen_options, reg, eliminate, lq_first
     )
+
+
+def _hessian(opts: dict, backend: str) -> str:
+    """The ``hessian`` option of fatrop and sqp, taken from opts and checked."""
+    hessian = opts.pop("hessian", "exact")
+    if hessian not in ("exact", "gauss-newton"):
+        raise ConfigurationError(
+            f"{backend} hessian must be 'exact' or 'gauss-newton', got {hessian!r}"
+        )
+    return hessian
 
 
 def _no_left(opts: dict, backend: str) -> None:
