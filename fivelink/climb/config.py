@@ -103,8 +103,9 @@ class ClimbConfig:
     rise_bound: float | None = None
     """[m] the largest |rise| a stair not yet seen may have, as the operator knows the
     staircases (a random staircase's ``rise_max``): the candidate rises end there
-    (None: the gait library's range, 0.20 m). The candidates nearest the true rise are
-    the ones interpolated, and the ends of the range are the hardest plans (most of the
+    (None: the gait library's range, 0.20 m); without candidates (a spacing of 0) it
+    only checks the rises. The candidates nearest the true rise are the ones
+    interpolated, and the ends of the range are the hardest plans (most of the
     candidate plans that fail or run late)"""
     mass_estimate: bool | None = None
     """real time: estimate the plant's mass-matrix scale online and run the plans'
