@@ -448,7 +448,8 @@ class StepNLP(ABC):
         the model with the mass matrix scaled by `mass_scale` at its states and torques."""
         opt = self.options
         K = opt.nodes - 1
-        if initial.nodes == opt.nodes and np.isclose(initial.duration, opt.duration):
+        same_grid = self._same_grid(initial)
+        if same_grid or (initial.nodes == opt.nodes and np.isclose(initial.duration, opt.duration)):
             x, u, xm, um = initial.x, initial.u, initial.x_mid, initial.u_mid
         else:
             t = np.linspace(0.0, initial.duration, opt.nodes)
@@ -466,9 +467,20 @@ class StepNLP(ABC):
         dx_mid, lam_mid = (np.array(a) for a in self._stance.map(K)(xm, um, mass_scale))
         blocks = {"x": x, "u": u, "x_mid": xm, "u_mid": um, "bezier": alpha}
         if self._tail_range is not None:
-            blocks["tail"] = np.array([[opt.duration - t0]])
+            tail = initial.duration - t0 if same_grid else opt.duration - t0
+            blocks["tail"] = np.array([[np.clip(tail, *self._tail_range)]])
         blocks.update(ddq=dx[NQ:], ddq_mid=dx_mid[NQ:], lam=lam, lam_mid=lam_mid)
         return self._pack(blocks)
+
+    def _same_grid(self, gait: Gait) -> bool:
+        """Whether `gait` was solved on this problem's grid: a step whose free part
+        starts at this problem's node, its own duration there (a late-reveal step's
+        solution, the warm start of the next plan onto the same stair)."""
+        if self._tail_range is None or gait.nodes != self.options.nodes:
+            return False
+        return gait.meta.get("reveal_node") == self._free and np.isclose(
+            gait.bezier_start, self._bezier_start()
+        )
 
     def _bezier_start(self) -> float:
         """Time [s] of the first free node, where the virtual constraints start."""

@@ -69,8 +69,11 @@ def test_the_mass_estimate_is_refused_offline_and_reported_in_real_time():
 def test_the_plans_are_made_on_the_estimate_where_it_is_below_the_model():
     """The real-time plans run on the estimate's scale where it is lighter than the
     model, on the model's where it is heavier (MassScaleEstimate.plan_scale says why),
-    and on the model's without an estimate."""
-    config = ClimbConfig(rises=(0.05, 0.10), preview_s=0.3, planning="realtime")
+    and on the model's without an estimate. (A deadline of 10 s: the plans are solved
+    whatever the machine's speed, this checks what they are solved on.)"""
+    config = ClimbConfig(
+        rises=(0.05, 0.10), preview_s=0.3, planning="realtime", step_deadline_s=10.0
+    )
     planner = StepPlanner(config, default_library())
     start = planner.first_start()
     assert planner.plan_step(0, start).gait.meta["mass_scale"] == 1.0

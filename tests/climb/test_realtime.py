@@ -119,7 +119,19 @@ PREVIEW_RISES = (0.041, -0.069, -0.138)  # off the candidate grid: every reveal 
 
 @pytest.fixture
 def instant_plans(monkeypatch):
+    """The plans' timing out of the picture, whatever the machine's speed: the clock
+    charges nothing, the plans and predictions see a clock that stands still, and IPOPT
+    has no wall-time cap (on a machine 2.6x slower than the one these tests were
+    written on, the candidates onto -0.20 m hit their 0.1 s cap)."""
+    from types import SimpleNamespace
+
+    from fivelink.climb import predict, schedule
+
+    still = SimpleNamespace(perf_counter=lambda: 0.0)
     monkeypatch.setattr(clock_module, "InlineExecutor", _InstantExecutor)
+    monkeypatch.setattr(schedule, "time", still)
+    monkeypatch.setattr(predict, "time", still)
+    monkeypatch.setattr(StepPlanner, "_fast", lambda self, kind: {"fast": True})
 
 
 def test_prediction_on_the_exact_model_is_the_walk(instant_plans, monkeypatch):
@@ -195,6 +207,30 @@ def test_a_reveal_from_a_toe_past_the_nose_setback_falls_back():
     with pytest.warns(UserWarning, match="no late-reveal step"):
         assert planner.plan_candidate(ref, 0.10) is None
     assert planner.failures[-1]["kind"] == "reveal"
+
+
+def test_a_real_time_reveal_starts_from_the_last_one_onto_its_stair(monkeypatch, tmp_path):
+    """In real time the planner hands each late reveal the last one it solved onto the
+    same stair from the same node as IPOPT's initial guess (none for the first, nor for
+    another stair); offline every reveal starts from its own guess."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    seen = []
+    original = type(LIB).reveal
+
+    def reveal(self, *args, initial=None, **kwargs):
+        seen.append(initial)
+        return original(self, *args, initial=initial, **kwargs)
+
+    monkeypatch.setattr(type(LIB), "reveal", reveal)
+    for planning in ("realtime", "offline"):
+        planner = StepPlanner(ClimbConfig(rises=RISES, preview_s=0.3, planning=planning), LIB)
+        ref = planner.step_reference(planner.plan_step(1, None, solve=False), np.zeros(2))
+        seen.clear()
+        first = planner.plan_candidate(ref, 0.10)
+        planner.plan_candidate(ref, -0.10)
+        planner.plan_candidate(ref, 0.10)
+        assert first is not None and seen[:2] == [None, None]
+        assert seen[2] is (first if planning == "realtime" else None)
 
 
 def test_a_step_without_a_prediction_optimizes_no_gait_in_real_time(monkeypatch):

@@ -412,6 +412,26 @@ def test_plan_stops_at_its_deadline(tmp_path, monkeypatch, walker):
     assert step.meta["status"] == "Solve_Succeeded"
 
 
+def test_a_reveal_started_from_the_last_one_onto_its_stair(walker):
+    """A late reveal onto a stair from another walked state, started from the last
+    reveal's solution onto the same stair from the same node, is the same step as from
+    the blend guess (cost to 1e-6, states to 1e-4: both are IPOPT's 1e-6 KKT points of
+    one problem) in fewer iterations. The solution is read on its own grid, the free
+    part's duration included (resampled on a uniform grid it was no better a start)."""
+    before, after = LIBRARY.get(0.10, "up"), LIBRARY.get(-0.15, "down")
+    options = plan_options(after, fast=True)
+    node = reveal_node(0.3, options)
+    kw = {"options": options, "held_torque": PLAN_HELD_TORQUE, "warm_start": True}
+    last = optimize_reveal(walker, before, after, 0.3, **kw)
+    start = LIBRARY.get(0.05, "up").x[:, node]  # another walked state at the node
+    cold = optimize_reveal(walker, before, after, 0.3, start=start, **kw)
+    warm = optimize_reveal(walker, before, after, 0.3, start=start, initial=last, **kw)
+    assert warm.meta["iterations"] < cold.meta["iterations"]
+    assert warm.meta["cost"] == pytest.approx(cold.meta["cost"], rel=1e-6)
+    np.testing.assert_allclose(warm.x, cold.x, atol=1e-4)
+    assert warm.duration == pytest.approx(cold.duration, abs=1e-6)
+
+
 @pytest.mark.parametrize("before, after", [(-0.10, -0.10), (0.04, 0.0)])
 def test_step_plan_keeps_its_swing_toe_above_the_tread_it_leaves(
     tmp_path, monkeypatch, walker, before, after
