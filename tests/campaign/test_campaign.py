@@ -84,6 +84,7 @@ def test_rerun_skips_and_report_reads_the_store(finished, capsys, tmp_path):
     _one_line_error(capsys, [*report, "--seeds", "0:2"], "--report reads a store", "--seeds")
 
 
+@pytest.mark.slow  # 10-25 s
 def test_killed_campaign_resumes_without_losing_or_redoing(tmp_path):
     store = tmp_path / "store"
     argv = [sys.executable, "-m", "fivelink.cli", "campaign", "--seeds", "0:4", *SHORT]
@@ -107,6 +108,7 @@ def test_killed_campaign_resumes_without_losing_or_redoing(tmp_path):
     assert stamps == {n: (store / "runs" / n).stat().st_mtime_ns for n in before}
 
 
+@pytest.mark.slow  # 10-25 s
 def test_killing_a_worker_loses_no_run(tmp_path):
     sweep = Sweep.from_mapping({"seeds": "0:4", "rises": [0.05, 0.05]})
     tasks = tasks_of(sweep)
@@ -151,6 +153,7 @@ def test_bad_inputs_are_one_line_errors(finished, capsys, tmp_path):
     _one_line_error(capsys, [*sweep, "--set", "replan"], "--set 'replan': expected KEY=VALUES")
 
 
+@pytest.mark.slow  # 10-25 s
 def test_extend_grows_a_finished_campaign(finished, capsys, tmp_path):
     store = tmp_path / "grown"
     base = ["campaign", *SHORT, "--workers", "1", "--store", str(store), "--png", "", "--quiet"]
@@ -172,6 +175,7 @@ def test_without_dask_the_commands_name_the_extra(monkeypatch, capsys, tmp_path)
     _one_line_error(capsys, argv, "install the 'campaign' extra")
 
 
+@pytest.mark.slow  # 10-25 s
 def test_an_existing_cluster_by_address(capsys, tmp_path):
     """--scheduler: the campaign and the library build run on a cluster started
     elsewhere (here a LocalCluster of one worker), which they leave running."""

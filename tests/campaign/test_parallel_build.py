@@ -25,6 +25,7 @@ def _same(a, b) -> None:
     assert a.meta.get("key") == b.meta.get("key")
 
 
+@pytest.mark.slow  # 10-25 s
 def test_transitions_on_workers_are_the_serial_ones(tmp_path, monkeypatch):
     """Bit for bit, also after another IPOPT solve in this process (a gait solved on
     demand, as a climb does): its solutions once moved in their last digits (2e-8) with

@@ -77,7 +77,8 @@ PLANT_FRICTION = FailureLimits().friction  # the ground's mu, 0.6
 
 
 @pytest.mark.parametrize(
-    "seed", [0, *(pytest.param(s, marks=pytest.mark.slow) for s in range(1, 5))]
+    "seed",
+    [pytest.param(s, marks=pytest.mark.slow) for s in range(5)],  # 20-40 s each
 )
 def test_random_staircase_with_the_rise_known_300_ms_ahead(tmp_path, monkeypatch, seed):
     """Eight seeded random rises in [-0.15, 0.15] m (--random 8 --seed S --preview 0.3):

@@ -245,6 +245,7 @@ def test_reveal_lands_on_the_planned_point_from_the_toe_it_stands_on(walker):
         LIBRARY.reveal(0.10, -0.05, PREVIEW_S, walker, shift=-0.3)
 
 
+@pytest.mark.slow  # 10-25 s
 def test_exact_reset_after_a_late_reveal_is_infeasible(walker):
     """Why the reveal's reset is weighted: from flat ground with 0.15 m up revealed
     0.3 s before touchdown, no step lands with the impact exactly onto x_0(+0.15)

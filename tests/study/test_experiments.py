@@ -54,6 +54,7 @@ def test_table4_pair_lands_on_the_correct_stair(old, new):
     _check_step(m, 5e-3)
 
 
+@pytest.mark.slow  # 10-25 s
 def test_regulator_reaches_and_holds_a_pose():
     res = regulate()
     m = res.metrics

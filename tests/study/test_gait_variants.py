@@ -69,6 +69,7 @@ def test_swing_bound_holds_and_costs_torque():
     assert np.isfinite(bounded.meta["max_abs_u"])
 
 
+@pytest.mark.slow  # 10-25 s
 def test_natural_swing_library_has_its_own_transitions(tmp_path, monkeypatch):
     """A two-gait natural-swing library (flat, 0.05 m up): its gaits and the
     transitions between them keep the swing toe at most 0.20 m over the higher tread

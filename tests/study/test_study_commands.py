@@ -59,6 +59,7 @@ def test_swing_foot_weight_reaches_the_controller(weight, has_cost):
     assert (ctl.ocp.output is not None) == has_cost
 
 
+@pytest.mark.slow  # 10-25 s
 def test_regulate_without_terminal_cost_builds_none(tmp_path, monkeypatch):
     """regulate --terminal-cost none: the R-NMPC is built with no terminal cost and the
     JSON params say so (with the study's no-slip ground and no friction rows)."""
