@@ -14,6 +14,8 @@
   C harness (no Python overhead),
   and where a converged solver's time goes (medians per step: function evaluations,
   the solver's own work, its linear algebra where it times it).
+- Plan rows (:mod:`.plan_bench`): the step plans and late reveals of a real-time climb
+  on fixed cases, their wall time against the climb's deadlines.
 - Eval rows: one evaluation of f(x, u) (stance-constrained dynamics) and of its
   Jacobian: generated C (C harness), CasADi's virtual machine (mapped, so without the
   per-call Python overhead), and Pinocchio's numerical algorithms from Python
@@ -37,6 +39,7 @@ from codegen.harness import time_in_c
 from ..gaits.library import default_library
 from ..robot.model import default_walker
 from . import cartpole as cps
+from .plan_bench import PLAN_KEYS, plan_rows
 from .track import TrackConfig, track
 
 __all__ = ["run", "BACKEND_CASES"]
@@ -378,6 +381,8 @@ def run(quick: bool = False, on_row=None) -> tuple[list[dict], dict]:
             )
     _log("evaluations of f and its Jacobian")
     _attempt(rows, {"kind": "eval", "function": "all"}, lambda: eval_rows(walker), on_row)
+    _log("the plans of a real-time climb")
+    _attempt(rows, {"kind": "plan", "plan": "all"}, plan_rows, on_row)
     done = [r for r in rows if "failure" not in r]
     metrics = _metrics(done)
     if on_row is not None:
@@ -478,8 +483,11 @@ def print_tables(rows: list[dict], metrics: dict) -> None:
     print()
     print(format_rows([r for r in rows if r["kind"] == "eval"], EVAL_KEYS))
     print()
+    print(format_rows([r for r in rows if r["kind"] == "plan"], PLAN_KEYS))
+    print()
     for k, v in metrics.items():
         print(f"{k}: {v:.4g}" if isinstance(v, float) else f"{k}: {v}")
     for r in failed:
-        what = ", ".join(f"{k} {r[k]}" for k in ("system", "N", "backend", "generated") if k in r)
+        keys = ("system", "N", "backend", "generated", "plan")
+        what = ", ".join(f"{k} {r[k]}" for k in keys if k in r)
         print(f"failed row ({what}): {r['failure']}")
