@@ -27,9 +27,12 @@ from .planner import StepReference
 
 __all__ = ["Prediction", "ClosedLoopPredictor", "PREDICTION_SUBSTEPS"]
 
-PREDICTION_SUBSTEPS = 4
-"""RK4 substeps per control period of the prediction's model (the plant takes 10; 4
-change the predicted state by < 1e-6 over a step, for under half the cost)"""
+PREDICTION_SUBSTEPS = 2
+"""RK4 substeps per control period of the prediction's model (the plant takes 10). On
+the three-step preview climb of the tests (nominal plant), the predicted post-impact
+states missed the walker's by at most 2.6e-11 with 4 substeps, 4.3e-10 with 2 and
+6.8e-9 with 1; a predicted period cost 1.18, 0.67 and 0.76 ms (median; the touchdown's
+root finding takes more substeps' work where each substep is longer)"""
 
 
 @dataclass

@@ -137,7 +137,7 @@ def instant_plans(monkeypatch):
 def test_prediction_on_the_exact_model_is_the_walk(instant_plans, monkeypatch):
     """On the nominal plant the closed loop run ahead on the model is the walk itself:
     the state each plan is made from equals the walker's state when the plan takes
-    effect, to the integration's difference (4 RK4 substeps per period against the
+    effect, to the integration's difference (2 RK4 substeps per period against the
     plant's 10: below 1e-5 in every coordinate over a step)."""
     from fivelink.climb import schedule
     from fivelink.robot.coordinates import stance_frame
