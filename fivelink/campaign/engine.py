@@ -63,13 +63,18 @@ def dask_client(
     n = default_workers() if workers is None else workers
     if n < 1:
         raise ConfigError(f"workers must be >= 1, got {n}")
-    cluster = distributed.LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=None,
-        silence_logs=logging.ERROR,
-    )
+    import dask
+
+    # the workers' statistical profiler samples their threads every 10 ms: the plans a
+    # real-time climb times against its deadlines ran 1.2-1.5x slower under it
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = distributed.LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            silence_logs=logging.ERROR,
+        )
     client = distributed.Client(cluster)
     try:
         yield client
