@@ -249,21 +249,21 @@ class GaitLibrary:
         initial: Gait | None = None,
     ) -> Gait:
         """The late-reveal step: the gait of signed rise `before` (or the step
-                `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
-                before the planned touchdown, then onto the stair of `after`, its impact leading
-                near the start of its gait (to ``meta["reset_state"]``); from `start` (14,, the
-                walker's own state at the reveal, stance frame) when given. `shift` [m]: how far
-                the stance toe stands past its planned landing point, when it is not what the
-                walked step was planned with (None: the walked step's ``meta["shift_m"]``); the
-                step then lands on the planned point all the same. The walked step itself when
-                it already lands on `after` from that shift. Computed (about 0.1 s) and cached by
-                :func:`~fivelink.gaits.storage.reveal_key` (``fast``, `deadline_s`: as for
-                :meth:`transition_from`; `mass_scale` too). `initial`: IPOPT's initial guess (None:
-        the walked step blended onto the gait of `after`), e.g. the last late-reveal step onto
-        the same stair from the same node; it moves the iterates, not the problem, so it is
-        not part of the key. Raises ConfigError for a preview
-                that is not a late reveal, GaitLibraryError for a rise outside the range,
-                GaitError when the optimization fails."""
+        `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
+        before the planned touchdown, then onto the stair of `after`, its impact leading
+        near the start of its gait (to ``meta["reset_state"]``); from `start` (14,, the
+        walker's own state at the reveal, stance frame) when given. `shift` [m]: how far
+        the stance toe stands past its planned landing point, when it is not what the
+        walked step was planned with (None: the walked step's ``meta["shift_m"]``); the
+        step then lands on the planned point all the same. The walked step itself when
+        it already lands on `after` from that shift. Computed (about 0.1 s) and cached by
+        :func:`~fivelink.gaits.storage.reveal_key` (``fast``, `deadline_s`: as for
+        :meth:`transition_from`; `mass_scale` too). `initial`: IPOPT's initial guess
+        (None: the walked step blended onto the gait of `after`), e.g. the last
+        late-reveal step onto the same stair from the same node; it moves the iterates,
+        not the problem (the solution to the tolerance), so it is not part of the key.
+        Raises ConfigError for a preview that is not a late reveal, GaitLibraryError for
+        a rise outside the range, GaitError when the optimization fails."""
         a = before if isinstance(before, Gait) else self._periodic(before, walker, fast)
         b = self._periodic(after, walker, fast)
         walked_shift = float(a.meta.get("shift_m", 0.0))
