@@ -29,6 +29,7 @@ from ..gaits.library import GaitLibrary
 from ..gaits.problems import (
     PLAN_HELD_TORQUE,
     REVEAL_RESET_WEIGHT,
+    optimize_transition,
     plan_options,
     reveal_node,
     reveal_problem,
@@ -47,6 +48,16 @@ __all__ = ["StepReference", "StepPlan", "StepPlanner", "gait_for_rise", "blend_r
 
 _SAME_RISE = 1e-12  # [m] two rises closer than this need no transition step
 _RESET_SETTLED = 1e-6  # a planned impact this close to its gait's start leads onto that gait
+PREDICTION_ERROR = np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
+"""(14,) what a step plan's start state is moved by in the plan-speed check and the
+bench's plan rows (joint rates off by 0.05 rad/s, as a prediction's error is)"""
+SLOW_PLAN_SHARE = 0.3
+"""a real-time climb warns when the plan-speed check takes more than this share of the
+step deadline. The check is a mild plan (about 9 IPOPT iterations, the climb's took
+11-14) and a step plan's wall time also holds the prediction to the touchdown: on a
+machine where the check took 0.092 s the step plans took 0.228 s (median) and seeds
+0-19 climbed 0 of 20 in real time; the deadlines were chosen on one about 2.6x faster
+(the check would take about 0.035 s there, by that ratio)"""
 PREBUILT_LAG_S = 0.4
 """[s] the reveal NLPs of a real-time climb are built before it starts for a walker up
 to this late on its reference (a plant with D x 1.1 lagged 0.2-0.4 s at the reveal; a
@@ -209,8 +220,13 @@ class StepPlanner:
         self._last_reveals: dict[tuple[float, int], Gait] = {}
         """the last late-reveal step solved onto each (rise, reveal node) in real time:
         the next one's initial guess"""
+        self.speed_check_s: float | None = None
+        """[s] the plan-speed check's wall time (None: no step is planned from a
+        predicted state in this climb)"""
         if config.realtime and config.transition_gaits:
             self._build_plans()
+            if config.replans:
+                self.speed_check_s = self._check_plan_speed()
         if config.preview_s is not None and not self._known_at_start:
             # a preview that no late-reveal step can take is refused before the climb
             reveal_node(config.preview_s, self._options)
@@ -237,6 +253,42 @@ class StepPlanner:
         for n in sorted(nodes):
             if 1 <= n <= options.nodes - 3:
                 reveal_problem(self.walker, options, n, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
+
+    def _check_plan_speed(self) -> float:
+        """[s] the wall time of one step plan on this machine, before the climb: from
+        the first gait's start state moved by :data:`PREDICTION_ERROR`, onto its own
+        rise, on the NLP the climb's step plans use (stopped at the step deadline as
+        they are); solved twice, the second timed (the first pays the solver's set-up,
+        and leaves the climb's first plan without it). A warning when it takes more
+        than :data:`SLOW_PLAN_SHARE` of the step deadline: the plans will then come in
+        late (docs/robustness.md, "Real time on a slower machine")."""
+        cfg, gait = self.config, self.first_gait
+        kw = {
+            "initial": gait,
+            "options": step_plan_options(gait, **self._fast("step")),
+            "start": gait.x[:, 0] + PREDICTION_ERROR,
+            "shift": 0.005,
+            "reset_weight": REVEAL_RESET_WEIGHT,
+            "held_torque": PLAN_HELD_TORQUE,
+            "warm_start": True,
+        }
+        for _ in range(2):
+            t0 = time.perf_counter()
+            try:
+                optimize_transition(self.walker, gait, gait, **kw)
+            except GaitError:
+                pass  # stopped at the deadline: its wall time says so
+            wall = time.perf_counter() - t0
+        if wall > SLOW_PLAN_SHARE * cfg.step_deadline_s:
+            warnings.warn(
+                f"a step plan took {wall:.3f} s on this machine before the climb, more "
+                f"than {SLOW_PLAN_SHARE:g} of the step deadline ({cfg.step_deadline_s:g} "
+                f"s), which also holds the prediction and the climb's harder plans: expect "
+                f"late plans and the fallback steps (`fivelink bench --quick` has the plan "
+                f"rows; --step-deadline and --reveal-deadline, or --planning offline)",
+                stacklevel=3,
+            )
+        return wall
 
     def start_state(self) -> np.ndarray:
         """(14,) the walker's first state (stance frame): the first state of the first

@@ -198,6 +198,7 @@ class _Climb:
         result.metrics["failed_solves"] = self.total_failed_solves()
         result.metrics["failed_plans"] = len(self.planner.failures)
         result.metrics["plan_failures"] = list(self.planner.failures)
+        result.metrics["plan_speed_check_s"] = self.planner.speed_check_s
         result.metrics.update(plan_metrics(self.clock))
         result.metrics["mass_scale_estimate"] = self._mass_scale_estimate()
         return result

@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 from ..climb.config import ClimbConfig
+from ..climb.planner import PREDICTION_ERROR
 from ..gaits.library import default_library
 from ..gaits.problems import (
     PLAN_HELD_TORQUE,
@@ -49,8 +50,6 @@ STEP_PAIRS = (
     (0.15, -0.15),
 )
 """(rise before, rise after) [m] of the step plans"""
-PREDICTION_ERROR = np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
-"""(14,) added to a step plan's start state (rad, rad/s)"""
 REVEAL_RISES = (-0.15, -0.10, 0.0, 0.10, 0.15)
 """[m] the candidate rises of a staircase within 0.15 m (spacing 0.1 m)"""
 PLAN_KEYS = [

@@ -172,6 +172,7 @@ def test_reveals_interpolate_plans_made_before_the_rise_is_known(instant_plans):
     assert all(p["applied"] for p in batches + reveals)
     assert all(p["deadline_s"] == 0.0 for p in reveals)
     assert result.metrics["failure"] is None
+    assert result.metrics["plan_speed_check_s"] > 0.0
 
 
 def test_step_row_of_a_step_a_late_reveal_shortened():
@@ -231,6 +232,26 @@ def test_a_real_time_reveal_starts_from_the_last_one_onto_its_stair(monkeypatch,
         planner.plan_candidate(ref, 0.10)
         assert first is not None and seen[:2] == [None, None]
         assert seen[2] is (first if planning == "realtime" else None)
+
+
+def test_a_real_time_climb_times_a_step_plan_before_it_starts(monkeypatch):
+    """Before a real-time climb that plans steps from predicted states, one step plan is
+    timed on this machine, with a warning when it takes more than SLOW_PLAN_SHARE of
+    the step deadline (its plans would come in late); none when it fits, and nothing
+    is timed offline."""
+    import warnings
+
+    from fivelink.climb import planner as planner_module
+
+    config = ClimbConfig(rises=RISES, preview_s=0.3, planning="realtime")
+    monkeypatch.setattr(planner_module, "SLOW_PLAN_SHARE", 0.0)
+    with pytest.warns(UserWarning, match="step plan took"):
+        assert StepPlanner(config, LIB).speed_check_s > 0.0
+    monkeypatch.setattr(planner_module, "SLOW_PLAN_SHARE", 1e9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        StepPlanner(config, LIB)
+    assert StepPlanner(ClimbConfig(rises=RISES, preview_s=0.3), LIB).speed_check_s is None
 
 
 def test_a_step_without_a_prediction_optimizes_no_gait_in_real_time(monkeypatch):
