@@ -11,6 +11,7 @@ import nmpc
 from .. import limits
 from ..checks import integer, nonnegative, number, one_of, positive
 from ..errors import ConfigError
+from ..gaits.problems import REVEAL_DEADLINE_S, STEP_DEADLINE_S
 from ..world.staircase import STEP_LENGTH
 
 __all__ = ["ClimbConfig", "DEFAULT_RISES", "TRANSITIONS", "PLANNING", "config_params"]
@@ -91,9 +92,9 @@ class ClimbConfig:
     planning: str = "offline"
     """"realtime": plans take effect after their deadline and the plant never waits;
     "offline": the plant is held while a plan runs (the plan is in effect at once)"""
-    reveal_deadline_s: float = 0.10
+    reveal_deadline_s: float = REVEAL_DEADLINE_S
     """[s] deadline of a late-reveal plan (real time)"""
-    step_deadline_s: float = 0.20
+    step_deadline_s: float = STEP_DEADLINE_S
     """[s] deadline of a step's plan (real time)"""
     candidate_spacing: float | None = None
     """[m] with a preview: plan the late-reveal step for the rises on a grid of this

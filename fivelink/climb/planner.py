@@ -28,6 +28,7 @@ from ..gaits.gait import Gait, interpolate_plans
 from ..gaits.library import GaitLibrary
 from ..gaits.problems import (
     PLAN_HELD_TORQUE,
+    PREDICTION_ERROR,
     REVEAL_RESET_WEIGHT,
     optimize_transition,
     plan_options,
@@ -48,9 +49,6 @@ __all__ = ["StepReference", "StepPlan", "StepPlanner", "gait_for_rise", "blend_r
 
 _SAME_RISE = 1e-12  # [m] two rises closer than this need no transition step
 _RESET_SETTLED = 1e-6  # a planned impact this close to its gait's start leads onto that gait
-PREDICTION_ERROR = np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
-"""(14,) what a step plan's start state is moved by in the plan-speed check and the
-bench's plan rows (joint rates off by 0.05 rad/s, as a prediction's error is)"""
 SLOW_PLAN_SHARE = 0.3
 """a real-time climb warns when the plan-speed check takes more than this share of the
 step deadline. The check is a mild plan (about 9 IPOPT iterations, the climb's took

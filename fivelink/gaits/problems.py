@@ -382,6 +382,14 @@ reproducible builds; a controller tracks the plan, so 1e-6 on the dynamics defec
 far below what it can see)"""
 PLAN_MAX_ITER = 150
 """iteration cap of a plan made against a deadline (warm-started plans take 15-60)"""
+STEP_DEADLINE_S = 0.20
+"""[s] default deadline of a whole step's plan in a real-time climb"""
+REVEAL_DEADLINE_S = 0.10
+"""[s] default deadline of a late reveal's plan in a real-time climb"""
+PREDICTION_ERROR = np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
+"""(14,) what a step plan's start state is moved by in a real-time climb's plan-speed
+check and the bench's plan rows (joint rates off by 0.05 rad/s, as a prediction's
+error is)"""
 
 
 PLAN_STEP_NODES = 11

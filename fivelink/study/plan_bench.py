@@ -23,12 +23,13 @@ import time
 
 import numpy as np
 
-from ..climb.config import ClimbConfig
-from ..climb.planner import PREDICTION_ERROR
 from ..gaits.library import default_library
 from ..gaits.problems import (
     PLAN_HELD_TORQUE,
+    PREDICTION_ERROR,
+    REVEAL_DEADLINE_S,
     REVEAL_RESET_WEIGHT,
+    STEP_DEADLINE_S,
     optimize_reveal,
     optimize_transition,
     plan_options,
@@ -39,8 +40,6 @@ from ..robot.model import default_walker
 
 __all__ = ["plan_rows", "PLAN_KEYS"]
 
-_DEFAULTS = ClimbConfig()
-STEP_DEADLINE_S, REVEAL_DEADLINE_S = _DEFAULTS.step_deadline_s, _DEFAULTS.reveal_deadline_s
 STEP_PAIRS = (
     (0.10, 0.10),
     (0.05, 0.05),
