@@ -28,9 +28,8 @@ from ..gaits.gait import Gait, interpolate_plans
 from ..gaits.library import GaitLibrary
 from ..gaits.problems import (
     PLAN_HELD_TORQUE,
-    PREDICTION_ERROR,
     REVEAL_RESET_WEIGHT,
-    optimize_transition,
+    perturbed_step_plan,
     plan_options,
     reveal_node,
     reveal_problem,
@@ -254,26 +253,19 @@ class StepPlanner:
 
     def _check_plan_speed(self) -> float:
         """[s] the wall time of one step plan on this machine, before the climb: from
-        the first gait's start state moved by :data:`PREDICTION_ERROR`, onto its own
-        rise, on the NLP the climb's step plans use (stopped at the step deadline as
+        the first gait's start state onto its own rise
+        (:func:`~fivelink.gaits.problems.perturbed_step_plan`), on the NLP the climb's
+        step plans use (stopped at the step deadline as
         they are); solved twice, the second timed (the first pays the solver's set-up,
         and leaves the climb's first plan without it). A warning when it takes more
         than :data:`SLOW_PLAN_SHARE` of the step deadline: the plans will then come in
         late (docs/robustness.md, "Real time on a slower machine")."""
         cfg, gait = self.config, self.first_gait
-        kw = {
-            "initial": gait,
-            "options": step_plan_options(gait, **self._fast("step")),
-            "start": gait.x[:, 0] + PREDICTION_ERROR,
-            "shift": 0.005,
-            "reset_weight": REVEAL_RESET_WEIGHT,
-            "held_torque": PLAN_HELD_TORQUE,
-            "warm_start": True,
-        }
+        options = step_plan_options(gait, **self._fast("step"))
         for _ in range(2):
             t0 = time.perf_counter()
             try:
-                optimize_transition(self.walker, gait, gait, **kw)
+                perturbed_step_plan(self.walker, gait, gait, options, gait)
             except GaitError:
                 pass  # stopped at the deadline: its wall time says so
             wall = time.perf_counter() - t0

@@ -390,6 +390,8 @@ PREDICTION_ERROR = np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
 """(14,) what a step plan's start state is moved by in a real-time climb's plan-speed
 check and the bench's plan rows (joint rates off by 0.05 rad/s, as a prediction's
 error is)"""
+PREDICTION_SHIFT_M = 0.005
+"""[m] how far past its planned point the stance toe stands in those plans"""
 
 
 PLAN_STEP_NODES = 11
@@ -462,6 +464,27 @@ def optimize_transition(
     options = options or transition_options(after)
     problem = transition_problem(walker, options, reset_weight, held_torque, warm_start)
     return problem.solve(before, after, initial, start, shift, mass_scale)
+
+
+def perturbed_step_plan(walker, before: Gait, after: Gait, options: GaitOptions, initial: Gait):
+    """A whole step planned as a real-time climb plans one, on fixed terms: from
+    before's start state moved by :data:`PREDICTION_ERROR`, the toe
+    :data:`PREDICTION_SHIFT_M` past its planned point, onto `after`, from `initial`, on
+    the plans' NLP (`options`; the held-torque rows and IPOPT's warm start). The
+    plan-speed check of a climb and the bench's plan rows time it. Raises GaitError as
+    :func:`optimize_transition`."""
+    return optimize_transition(
+        walker,
+        before,
+        after,
+        initial=initial,
+        options=options,
+        start=before.x[:, 0] + PREDICTION_ERROR,
+        shift=PREDICTION_SHIFT_M,
+        reset_weight=REVEAL_RESET_WEIGHT,
+        held_torque=PLAN_HELD_TORQUE,
+        warm_start=True,
+    )
 
 
 def transition_guess(before: Gait, after: Gait) -> Gait:

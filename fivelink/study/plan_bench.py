@@ -1,12 +1,14 @@
 """The plans of a real-time climb against their deadlines: ``fivelink bench``'s plan rows.
 
 A real-time climb holds only on a machine that solves its plans inside their deadlines
-(:class:`~fivelink.climb.config.ClimbConfig`: 0.20 s for a step, 0.10 s for a late
-reveal), so the bench measures them as a climb makes them, on fixed cases:
+(their defaults, :data:`~fivelink.gaits.problems.STEP_DEADLINE_S` 0.20 s for a step and
+:data:`~fivelink.gaits.problems.REVEAL_DEADLINE_S` 0.10 s for a late reveal), so the
+bench measures them as a climb makes them, on fixed cases:
 
-- step plans: from the start state of the library gait of the rise before, perturbed as
-  a prediction's error is (joint rates off by 0.05 rad/s), the toe 5 mm past its
-  planned point, onto the rise after; started from the stored transition, on the plans'
+- step plans (:func:`~fivelink.gaits.problems.perturbed_step_plan`): from the start
+  state of the library gait of the rise before, perturbed as a prediction's error is
+  (joint rates off by 0.05 rad/s), the toe 5 mm past its planned point, onto the rise
+  after; started from the stored transition, on the plans'
   coarse grid (:data:`~fivelink.gaits.problems.PLAN_STEP_NODES` nodes);
 - late reveals onto each candidate rise of a random staircase within 0.15 m, 0.3 s
   before the touchdown, the walked step the 0.10 m gait and its state at the reveal the
@@ -26,12 +28,11 @@ import numpy as np
 from ..gaits.library import default_library
 from ..gaits.problems import (
     PLAN_HELD_TORQUE,
-    PREDICTION_ERROR,
     REVEAL_DEADLINE_S,
     REVEAL_RESET_WEIGHT,
     STEP_DEADLINE_S,
     optimize_reveal,
-    optimize_transition,
+    perturbed_step_plan,
     plan_options,
     reveal_node,
     step_plan_options,
@@ -88,16 +89,14 @@ def plan_rows() -> list[dict]:
     """One row per kind of plan: median and largest wall time [ms], IPOPT iterations,
     and how many of the cases ran over the climb's default deadline."""
     lib, walker = default_library(), default_walker()
-    common = {"reset_weight": REVEAL_RESET_WEIGHT, "held_torque": PLAN_HELD_TORQUE}
-    common["warm_start"] = True
     steps = []
     for before, after in STEP_PAIRS:
         a, b = lib.seed(before), lib.seed(after)
-        start = a.x[:, 0] + PREDICTION_ERROR
-        kw = {"options": step_plan_options(b, fast=True), "start": start, "shift": 0.005}
-        kw["initial"] = lib.transition_guess(before, after)
-        optimize_transition(walker, a, b, **kw, **common)  # its NLP built before timing
-        steps.append(_timed(optimize_transition, walker, a, b, **kw, **common))
+        args = (walker, a, b, step_plan_options(b, fast=True), lib.transition_guess(before, after))
+        perturbed_step_plan(*args)  # its NLP built before timing
+        steps.append(_timed(perturbed_step_plan, *args))
+    common = {"reset_weight": REVEAL_RESET_WEIGHT, "held_torque": PLAN_HELD_TORQUE}
+    common["warm_start"] = True
     walked = lib.seed(0.10)
     first, again = [], []
     for rise in REVEAL_RISES:
