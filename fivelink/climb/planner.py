@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, GaitError, GaitLibraryError, StateError
+from ..gaits.collocation import solve_deadline
 from ..gaits.gait import Gait, interpolate_plans
 from ..gaits.library import GaitLibrary
 from ..gaits.problems import (
@@ -232,8 +233,8 @@ class StepPlanner:
         """Build the NLPs of the plans before the climb starts (the step's about 1 s,
         each reveal's 0.15-0.4 s), so that a plan's wall time inside the loop is its
         solve."""
-        options = plan_options(self.first_gait, **self._fast("reveal"))
-        step = step_plan_options(self.first_gait, **self._fast("step"))
+        options = plan_options(self.first_gait, fast=True)
+        step = step_plan_options(self.first_gait, fast=True)
         transition_problem(self.walker, step, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
         cfg = self.config
         if cfg.preview_s is None or self._known_at_start:
@@ -261,13 +262,14 @@ class StepPlanner:
         than :data:`SLOW_PLAN_SHARE` of the step deadline: the plans will then come in
         late (docs/robustness.md, "Real time on a slower machine")."""
         cfg, gait = self.config, self.first_gait
-        options = step_plan_options(gait, **self._fast("step"))
+        options = step_plan_options(gait, fast=True)
         for _ in range(2):
             t0 = time.perf_counter()
-            try:
-                perturbed_step_plan(self.walker, gait, gait, options, gait)
-            except GaitError:
-                pass  # stopped at the deadline: its wall time says so
+            with solve_deadline(t0 + cfg.step_deadline_s):
+                try:
+                    perturbed_step_plan(self.walker, gait, gait, options, gait)
+                except GaitError:
+                    pass  # stopped at the deadline: its wall time says so
             wall = time.perf_counter() - t0
         if wall > SLOW_PLAN_SHARE * cfg.step_deadline_s:
             warnings.warn(
@@ -372,7 +374,7 @@ class StepPlanner:
                 start=start,
                 shift=ref.shift_m,
                 initial=self._last_reveals.get(warm),
-                **self._fast("reveal"),
+                fast=self.config.realtime,
                 **self._model(),
             )
             if warm is not None and gait.meta.get("reveal_node") == warm[1]:
@@ -497,7 +499,13 @@ class StepPlanner:
             if start is not None:
                 state, shift = start
                 return lib.transition_from(
-                    state, previous, rise, shift, self.walker, **self._fast("step"), **self._model()
+                    state,
+                    previous,
+                    rise,
+                    shift,
+                    self.walker,
+                    fast=self.config.realtime,
+                    **self._model(),
                 )
             return lib.transition(previous, rise)
         except (GaitError, GaitLibraryError, StateError) as exc:
@@ -525,15 +533,6 @@ class StepPlanner:
         )
 
     # ------------------------------------------------------------ helpers
-    def _fast(self, kind: str) -> dict:
-        """How a plan of `kind` ("step", "reveal") is solved: in real time against its
-        deadline (IPOPT stopped there: a later plan is discarded anyway), else exactly."""
-        cfg = self.config
-        if not cfg.realtime:
-            return {"fast": False}
-        deadline = cfg.step_deadline_s if kind == "step" else cfg.reveal_deadline_s
-        return {"fast": True, "deadline_s": deadline}
-
     def _warm_key(self, rise: float, preview_s: float) -> tuple[float, int] | None:
         """Where a real-time reveal onto `rise` keeps its solution as the next one's
         initial guess (None: offline, where plans are solved from their own guess). The

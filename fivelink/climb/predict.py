@@ -77,7 +77,12 @@ class ClosedLoopPredictor:
         sample before): the state when the walker reaches reference sample k_target, at
         most `limit` periods ahead; None if it touches down or fails first, or when it
         runs past `budget_s` [s] of wall time (the deadline of the plan it is for: the
-        plan would be late anyway, and it would hold the planner)."""
+        plan would be late anyway, and it would hold the planner).
+
+        The model runs its stance flow alone (:meth:`~fivelink.plant.hybrid.HybridPlant.
+        stance_flow`: no touchdown search, contact or riser checks), 0.09 ms a period
+        against 0.39 ms with them: a reveal's node comes before the touchdown, and a
+        walker that touches down or fails before it has no use for the plan."""
         return self._run(ctl, plant, x, ref, k, k_ref, limit, k_target, budget_s)
 
     def to_touchdown(
@@ -111,7 +116,12 @@ class ClosedLoopPredictor:
             else:
                 k_ref = k + n - 1
             u = model.applied_input(shadow.step(x, k_ref).u0)
-            x = model.step(x, u)
+            if k_target is not None:
+                x = model.stance_flow(x, u)
+                if not np.all(np.isfinite(x)):
+                    return None
+            else:
+                x = model.step(x, u)
             if model.failure is not None:
                 return None
             if model.last_event is not None:

@@ -11,6 +11,10 @@ walker's state then, and the plant waits for both. In real time nothing waits:
   the touchdown when it is in by then, else the step starts on the fallback (the
   library's transition step or the periodic gaits, which need no optimization) and the
   plan is swapped in when it arrives;
+- a plan's work runs inside its deadline (:func:`~fivelink.gaits.collocation.
+  solve_deadline`, less :data:`POST_SOLVE_S`): a solve still running then stops, and
+  its iterate is the plan when it is nearly feasible
+  (:data:`~fivelink.gaits.problems.PLAN_ACCEPT_VIOLATION`);
 - a plan whose wall time exceeds its deadline is discarded: the fallback stays.
 """
 
@@ -20,6 +24,7 @@ import time
 
 import numpy as np
 
+from ..gaits.collocation import solve_deadline
 from .clock import Pending, PlanClock
 from .planner import StepPlanner, StepReference, interpolated
 from .predict import ClosedLoopPredictor
@@ -31,6 +36,9 @@ PREDICTION_SLACK = 40
 REQUEST_MARGIN_S = 0.05
 """[s] a step's plan is requested this much before its deadline would end at the
 predicted touchdown (a walker may come down a few samples early)"""
+POST_SOLVE_S = 0.01
+"""[s] a plan's solve is stopped this long before its deadline: the time it takes to
+make the plan from the solver's iterate (its gait, interpolants and figures: 3-5 ms)"""
 
 
 class PlanSchedule:
@@ -139,9 +147,13 @@ class PlanSchedule:
             # ends by the deadline, and a staircase's rises are likelier there than at
             # the range's ends (the hardest plans, the likeliest to run over)
             for r in sorted(rises, key=abs):
-                if time.perf_counter() - t0 > deadline:
+                now = time.perf_counter()
+                if now - t0 > deadline:
                     break  # the rest could not be in by the deadline
-                plan = planner.plan_candidate(ref, r, start)
+                # each within the reveal deadline, and all within the batch's
+                end = min(t0 + deadline, now + cfg.reveal_deadline_s) - POST_SOLVE_S
+                with solve_deadline(end):
+                    plan = planner.plan_candidate(ref, r, start)
                 done[r] = (plan, time.perf_counter() - t0)
             return done
 
@@ -253,9 +265,10 @@ class PlanSchedule:
         and gives the state the plan starts from."""
         failures = len(self.planner.failures)
         payload: dict = {"step": step}
-        pending = self.clock.request(
-            kind, step, now, deadline, self._work(kind, step, work, payload)
-        )
+        plan = self._work(kind, step, work, payload)
+        if self.config.realtime:
+            plan = _within(plan, deadline)
+        pending = self.clock.request(kind, step, now, deadline, plan)
         pending.record.failed = len(self.planner.failures) > failures
         pending.payload.update(payload)
         return pending
@@ -282,6 +295,17 @@ class PlanSchedule:
         # in real time the reveal planned once the rise is known is for that rise alone
         plan = planner.plan_candidate if self.config.realtime else planner.plan_reveal
         return lambda: plan(work["ref"], work["rise"], start(), work.get("at_s"))
+
+
+def _within(work, deadline_s: float):
+    """`work` with every solve in it stopped :data:`POST_SOLVE_S` before `deadline_s`
+    [s] from its start."""
+
+    def run():
+        with solve_deadline(time.perf_counter() + deadline_s - POST_SOLVE_S):
+            return work()
+
+    return run
 
 
 def _stance(x: np.ndarray, plant) -> np.ndarray:

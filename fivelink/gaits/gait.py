@@ -290,7 +290,12 @@ class GaitOptions:
     max_iter: int = 3000
     """IPOPT iteration limit"""
     max_wall_s: float = math.inf
-    """[s] IPOPT wall-time limit (a plan against a deadline stops at it: late anyway)"""
+    """[s] IPOPT wall-time limit"""
+    accept_violation: float = 0.0
+    """largest row violation of an iterate stopped at its deadline
+    (:func:`~fivelink.gaits.collocation.solve_deadline`) or wall-time limit that is
+    still returned as the solution, in the rows' units (rad, rad/s, m, N m, body
+    weights); 0: a stopped solve fails"""
     print_level: int = 0
     """IPOPT print level (0 silent, 5 one line per iteration)"""
 
@@ -342,6 +347,7 @@ class GaitOptions:
             ("tol", "> 0", lambda v: v > 0),
             ("max_iter", "an integer >= 1", lambda v: whole(v) and v >= 1),
             ("max_wall_s", "> 0 s (inf: no limit)", lambda v: v > 0),
+            ("accept_violation", ">= 0", lambda v: v >= 0),
             ("print_level", "an integer in [0, 12]", lambda v: whole(v) and 0 <= v <= 12),
         ]
 

@@ -189,7 +189,6 @@ class GaitLibrary:
         shift: float = 0.0,
         walker=None,
         fast: bool = False,
-        deadline_s: float | None = None,
         mass_scale: float = 1.0,
     ) -> Gait:
         """The step from the state `start` (14,, stance frame) where a step on a
@@ -201,17 +200,19 @@ class GaitLibrary:
         (:func:`~fivelink.gaits.problems.plan_options`). Computed (about 1 s) and cached
         by its key. ``fast``: a plan against a deadline (:func:`~fivelink.gaits.problems.
         plan_options`), warm-started from the stored transition step, with no gait
-        optimized for a rise off the library (its seed instead, :meth:`seed`), and with
-        `deadline_s` [s] IPOPT stopped at it. `mass_scale`: planned on the walker with
-        its mass matrix scaled by it (an estimate of the plant's). Raises StateError for
-        a non-finite start or shift, GaitLibraryError for a rise outside the range,
-        GaitError when the optimization fails (or runs past the deadline)."""
+        optimized for a rise off the library (its seed instead, :meth:`seed`), stopped
+        at the deadline of :func:`~fivelink.gaits.collocation.solve_deadline` (its
+        iterate kept when nearly feasible, and then not cached). `mass_scale`: planned
+        on the walker with its mass matrix scaled by it (an estimate of the plant's).
+        Raises StateError for a non-finite start or shift, GaitLibraryError for a rise
+        outside the range, GaitError when the optimization fails (or stops at the
+        deadline too far from feasible)."""
         a, b = self._periodic(before, walker, fast), self._periodic(after, walker, fast)
         start = _finite_state(start, "a transition")
         if not np.isfinite(shift):
             raise StateError(f"a transition needs a finite shift [m], got {shift}")
         initial = self.transition_guess(before, after) if fast else None
-        options = step_plan_options(b, fast, deadline_s)
+        options = step_plan_options(b, fast)
         key = state_transition_key(
             a, b, start, shift, REVEAL_RESET_WEIGHT, options, initial, mass_scale
         )
@@ -243,7 +244,6 @@ class GaitLibrary:
         reset_weight: float | None = REVEAL_RESET_WEIGHT,
         start: np.ndarray | None = None,
         fast: bool = False,
-        deadline_s: float | None = None,
         shift: float | None = None,
         mass_scale: float = 1.0,
         initial: Gait | None = None,
@@ -257,7 +257,7 @@ class GaitLibrary:
         walked step was planned with (None: the walked step's ``meta["shift_m"]``); the
         step then lands on the planned point all the same. The walked step itself when
         it already lands on `after` from that shift. Computed (about 0.1 s) and cached by
-        :func:`~fivelink.gaits.storage.reveal_key` (``fast``, `deadline_s`: as for
+        :func:`~fivelink.gaits.storage.reveal_key` (``fast``: as for
         :meth:`transition_from`; `mass_scale` too). `initial`: IPOPT's initial guess
         (None: the walked step blended onto the gait of `after`), e.g. the last
         late-reveal step onto the same stair from the same node; it moves the iterates,
@@ -272,7 +272,7 @@ class GaitLibrary:
             raise StateError(f"a reveal needs a finite shift [m], got {shift}")
         if abs(a.height - b.height) <= MATCH_TOL and abs(shift - walked_shift) <= SHIFT_TOL:
             return a
-        options = plan_options(b, fast, deadline_s)
+        options = plan_options(b, fast)
         node = reveal_node(preview_s, options)
         if start is not None:
             start = _finite_state(start, "a reveal")
@@ -357,7 +357,9 @@ class GaitLibrary:
     ) -> Gait | None:
         """The gait of this key: computed earlier in this process, else stored under
         its key at one of `paths`, else solve(), keyed and stored at the last of `paths`
-        (solve's errors propagate); None without a ``solve``."""
+        (solve's errors propagate; a plan stopped at its deadline is returned, neither
+        kept nor stored: it is not the solution the key names); None without a
+        ``solve``."""
         if key in self._computed:
             return self._computed[key]
         for path in paths:
@@ -368,6 +370,8 @@ class GaitLibrary:
             if solve is None:
                 return None
             gait = solve()
+            if gait.meta.get("stopped"):
+                return gait
             gait.meta["key"] = key
             store(gait, paths[-1])
         self._computed[key] = gait

@@ -52,6 +52,7 @@ __all__ = [
     "PLAN_HELD_TORQUE",
     "PLAN_TOL",
     "PLAN_MAX_ITER",
+    "PLAN_ACCEPT_VIOLATION",
 ]
 
 # ------------------------------------------------------------------ cold start
@@ -382,6 +383,13 @@ reproducible builds; a controller tracks the plan, so 1e-6 on the dynamics defec
 far below what it can see)"""
 PLAN_MAX_ITER = 150
 """iteration cap of a plan made against a deadline (warm-started plans take 15-60)"""
+PLAN_ACCEPT_VIOLATION = 1e-3
+"""largest row violation of a plan stopped at its deadline that is still applied: 1 mm
+of stair clearance or touchdown position, 1 mrad (1 mrad/s) of collocation defect,
+1e-3 N m of dynamics residual, 1e-3 body weights (0.3 N) of contact rows, all below
+what the tracking controller's feedback corrects within a sample; IPOPT's iterates
+come below it a few iterations before they converge (a step plan of 12 iterations had
+a primal infeasibility of 7e-4 after 7)"""
 STEP_DEADLINE_S = 0.20
 """[s] default deadline of a whole step's plan in a real-time climb"""
 REVEAL_DEADLINE_S = 0.10
@@ -399,32 +407,38 @@ PLAN_STEP_NODES = 11
 its time per IPOPT iteration; a late reveal keeps the walked step's grid)"""
 
 
-def step_plan_options(
-    after: Gait, fast: bool = False, deadline_s: float | None = None
-) -> GaitOptions:
+def step_plan_options(after: Gait, fast: bool = False) -> GaitOptions:
     """:func:`plan_options` of a whole step planned during a climb; with ``fast`` on
     :data:`PLAN_STEP_NODES` nodes."""
-    options = plan_options(after, fast, deadline_s)
+    options = plan_options(after, fast)
     return replace(options, nodes=PLAN_STEP_NODES) if fast else options
 
 
-def plan_options(after: Gait, fast: bool = False, deadline_s: float | None = None) -> GaitOptions:
+def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
     :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`) and swing-toe clearance above the
     tread it leaves (:data:`~fivelink.limits.TREAD_CLEARANCE_PLAN`), against the model's
     errors and the plant's; with
     ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
-    plan made against a deadline; with `deadline_s` [s], IPOPT stopped at it."""
+    plan made against a deadline, and its iterate accepted when the deadline
+    (:func:`~fivelink.gaits.collocation.solve_deadline`) stops it within
+    :data:`PLAN_ACCEPT_VIOLATION`."""
     options = replace(
         transition_options(after),
         mu_design=limits.MU_PLAN,
         normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
         tread_clearance=limits.TREAD_CLEARANCE_PLAN,
     )
-    if fast:
-        options = replace(options, tol=PLAN_TOL, max_iter=PLAN_MAX_ITER, stair_curvature=False)
-    return options if deadline_s is None else replace(options, max_wall_s=float(deadline_s))
+    if not fast:
+        return options
+    return replace(
+        options,
+        tol=PLAN_TOL,
+        max_iter=PLAN_MAX_ITER,
+        stair_curvature=False,
+        accept_violation=PLAN_ACCEPT_VIOLATION,
+    )
 
 
 def transition_options(gait: Gait) -> GaitOptions:

@@ -200,7 +200,12 @@ def transition_key(before: Gait, after: Gait) -> str:
 # options fields added after the shipped library's keys were computed, with the value
 # every one of those keys was computed with: left out of a key at that value, so that
 # the stored keys stay valid, and in it otherwise
-_LATER_FIELDS = {"stair_curvature": True, "max_wall_s": math.inf, "tread_clearance": 0.0}
+_LATER_FIELDS = {
+    "stair_curvature": True,
+    "max_wall_s": math.inf,
+    "tread_clearance": 0.0,
+    "accept_violation": 0.0,
+}
 
 
 def _options_json(options) -> bytes:

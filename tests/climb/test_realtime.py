@@ -3,6 +3,8 @@ deadline, and a plan whose wall time exceeds its deadline is not applied."""
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pytest
 
@@ -120,8 +122,8 @@ PREVIEW_RISES = (0.041, -0.069, -0.138)  # off the candidate grid: every reveal 
 @pytest.fixture
 def instant_plans(monkeypatch):
     """The plans' timing out of the picture, whatever the machine's speed: the clock
-    charges nothing, the plans and predictions see a clock that stands still, and IPOPT
-    has no wall-time cap (on a machine 2.6x slower than the one these tests were
+    charges nothing, the plans and predictions see a clock that stands still, and the
+    solves have no deadline (on a machine 2.6x slower than the one these tests were
     written on, the candidates onto -0.20 m hit their 0.1 s cap)."""
     from types import SimpleNamespace
 
@@ -131,7 +133,7 @@ def instant_plans(monkeypatch):
     monkeypatch.setattr(clock_module, "InlineExecutor", _InstantExecutor)
     monkeypatch.setattr(schedule, "time", still)
     monkeypatch.setattr(predict, "time", still)
-    monkeypatch.setattr(StepPlanner, "_fast", lambda self, kind: {"fast": True})
+    monkeypatch.setattr(schedule, "solve_deadline", lambda end: contextlib.nullcontext())
 
 
 def test_prediction_on_the_exact_model_is_the_walk(instant_plans, monkeypatch):

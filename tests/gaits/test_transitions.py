@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import time
 
 import casadi as ca
 import numpy as np
@@ -20,6 +21,7 @@ import pytest
 
 from fivelink import GaitLibrary, limits
 from fivelink.errors import ConfigError, GaitError, GaitLibraryError, StateError
+from fivelink.gaits.collocation import solve_deadline
 from fivelink.gaits.gait import GaitOptions
 from fivelink.gaits.problems import (
     PLAN_HELD_TORQUE,
@@ -401,16 +403,56 @@ def test_a_reveal_planned_on_a_lighter_model_obeys_that_models_dynamics(
 
 
 def test_plan_stops_at_its_deadline(tmp_path, monkeypatch, walker):
-    """A plan against a deadline is stopped there by IPOPT (it would be discarded as
-    late): a deadline of 1 ms ends it with IPOPT's wall-time status, as a GaitError;
-    without a deadline the same plan converges."""
+    """A plan against a deadline is stopped there (it would be discarded as late): a
+    deadline of 1 ms ends it before its iterate is near feasible, as a GaitError that
+    names the stop and the violation; without a deadline the same plan converges."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     before = LIBRARY.get(0.10, "up")
     start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
-    with pytest.raises(GaitError, match="Maximum_WallTime_Exceeded"):
-        LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True, deadline_s=1e-3)
+    with solve_deadline(time.perf_counter() + 1e-3):
+        with pytest.raises(GaitError, match="Deadline_Reached.*row violated by"):
+            LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
     step = LIBRARY.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
     assert step.meta["status"] == "Solve_Succeeded"
+
+
+def test_a_plan_stopped_nearly_feasible_is_kept_but_not_cached(tmp_path, monkeypatch, walker):
+    """Stopped at its deadline a few iterations before it converges, a plan's iterate
+    is the plan when no row is violated by more than PLAN_ACCEPT_VIOLATION: it is
+    returned (``meta["stopped"]``), close to the converged plan, and neither kept nor
+    stored under the key of the converged one. Stopped after its first iteration it
+    is refused. The deadline is counted in the solver's iterations here (the clock's
+    is the machine's)."""
+    from fivelink.gaits import collocation
+    from fivelink.gaits.problems import PLAN_ACCEPT_VIOLATION
+
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    library = GaitLibrary(list(LIBRARY), LIBRARY.path)
+    before = LIBRARY.get(0.10, "up")
+    start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
+    converged = library.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
+    library._computed.clear()
+    n_iter = converged.meta["iterations"]
+    again = tmp_path / "again"
+    monkeypatch.setenv("FIVELINK_CACHE", str(again))  # no stored plan to find
+
+    def stop_after(calls):
+        count = iter(range(10**6))
+        monkeypatch.setattr(collocation, "_past_deadline", lambda: next(count) >= calls)
+
+    stop_after(n_iter - 1)  # one iteration short of convergence
+    with solve_deadline(0.0):
+        stopped = library.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
+    assert stopped.meta["stopped"] and stopped.meta["status"] == "Deadline_Reached"
+    assert stopped.meta["iterations"] < n_iter
+    assert stopped.meta["violation"] <= PLAN_ACCEPT_VIOLATION
+    # the iterate, one Newton step from the KKT point: its states within 1e-2
+    assert np.abs(stopped.x - converged.x).max() < 1e-2
+    assert "key" not in stopped.meta and converged.meta["key"] not in library._computed
+    assert not list(again.rglob("state_*.npz"))
+    stop_after(1)
+    with solve_deadline(0.0), pytest.raises(GaitError, match="row violated by"):
+        library.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
 
 
 def test_a_reveal_started_from_the_last_one_onto_its_stair(walker):
