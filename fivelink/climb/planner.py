@@ -482,14 +482,19 @@ class StepPlanner:
     def _planned(self, previous: float, rise: float, start, solve: bool) -> Gait | None:
         """The planned step of rise `rise` after a step of rise `previous`: from `start`
         the step planned from that state; else, with transition gaits and a change of
-        rise, the transition step; else the periodic gait. None, with a warning, when
-        a transition cannot be had (IPOPT failed; without ``solve``, not stored)."""
+        rise, the transition step; else the periodic gait. Without ``solve`` (the
+        fallback of a late plan) the stored transition, else the blend of the stored
+        ones around the two rises (:meth:`~fivelink.gaits.library.GaitLibrary.
+        transition_guess`): a step that late reveals can be planned from, where the
+        blend of the two periodic gaits (no planned step) left the reveal on its own
+        fallback too. None, with a warning, when a transition cannot be had (IPOPT
+        failed; without ``solve``, none stored around the rises)."""
         config, lib = self.config, self.library
         changes = start is not None or abs(previous - rise) > _SAME_RISE
         if not (config.transition_gaits and changes):
             return self._gait(rise, solve)
         if not solve:
-            return lib.transition(previous, rise, solve=False)
+            return lib.transition_guess(previous, rise)
         if config.realtime and start is None:
             stored = lib.transition(previous, rise, solve=False)
             if stored is not None:

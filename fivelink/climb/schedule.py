@@ -9,8 +9,8 @@ walker's state then, and the plant waits for both. In real time nothing waits:
 - the next step's plan is requested ``step_deadline_s`` (plus a margin) before the
   predicted touchdown, from the predicted state after the impact; it takes effect at
   the touchdown when it is in by then, else the step starts on the fallback (the
-  library's transition step or the periodic gaits, which need no optimization) and the
-  plan is swapped in when it arrives;
+  library's transition step, or the blend of the stored ones around the two rises,
+  which need no optimization) and the plan is swapped in when it arrives;
 - a plan's work runs inside its deadline (:func:`~fivelink.gaits.collocation.
   solve_deadline`, less :data:`POST_SOLVE_S`): a solve still running then stops, and
   its iterate is the plan when it is nearly feasible
