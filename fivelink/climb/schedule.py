@@ -36,9 +36,10 @@ PREDICTION_SLACK = 40
 REQUEST_MARGIN_S = 0.05
 """[s] a step's plan is requested this much before its deadline would end at the
 predicted touchdown (a walker may come down a few samples early)"""
-POST_SOLVE_S = 0.01
+POST_SOLVE_S = 0.015
 """[s] a plan's solve is stopped this long before its deadline: the time it takes to
-make the plan from the solver's iterate (its gait, interpolants and figures: 3-5 ms)"""
+make the plan from the solver's iterate (its gait, interpolants and figures: 4-6 ms
+here; the step plans stopped 10 ms before their deadline ended up to 7 ms past it)"""
 
 
 class PlanSchedule:
