@@ -338,3 +338,18 @@ def test_random_stairs_tell_the_planner_their_bound():
     assert cli_config(args).rise_bound == 0.12
     assert cli_config(parser.parse_args(["climb", "--staircase", "0.1,0.05"])).rise_bound is None
     assert _config({"random": 4, "rise_max": 0.15, "seed": 3}).rise_bound == 0.15
+
+
+def test_a_late_step_plan_falls_back_on_a_planned_step():
+    """A step whose plan is late starts on the blend of the stored transition steps
+    around its two rises (off the library's rises none is stored itself): a planned
+    step, so that the late reveal can still be planned from it, which a blend of the
+    two periodic gaits (no planned step) could not."""
+    rises = (0.083, -0.121)  # neither a library rise
+    planner = StepPlanner(ClimbConfig(rises=rises, preview_s=1.5, planning="realtime"), LIB)
+    fallback = planner.plan_step(1, None, solve=False)
+    assert fallback.known and fallback.gait is not None
+    assert fallback.gait.meta["blend_of"] == sorted(fallback.gait.meta["blend_of"])
+    assert fallback.gait.height == pytest.approx(-0.121)
+    ref = planner.step_reference(fallback, np.zeros(2))
+    assert ref.gait is fallback.gait and ref.x_ref.shape[0] == 14

@@ -499,3 +499,23 @@ def test_step_plan_keeps_its_swing_toe_above_the_tread_it_leaves(
     assert over.sum() > 50  # the check sees the tread
     height = toe[1][over] + before  # above the tread behind, its top at -before
     assert height.min() >= limits.TREAD_CLEARANCE_PLAN - 1e-3, height.min()
+
+
+def test_solve_deadlines_nest_to_the_earlier():
+    """Inside a plan's deadline a shorter one holds for the solves within it, a longer
+    one does not extend it, and leaving a deadline restores the one around it."""
+    from fivelink.gaits import collocation
+
+    def end():
+        return getattr(collocation._deadline, "end", None)
+
+    assert end() is None
+    with solve_deadline(10.0):
+        with solve_deadline(5.0):
+            assert end() == 5.0
+        with solve_deadline(20.0):
+            assert end() == 10.0
+        with solve_deadline(None):
+            assert end() == 10.0
+        assert end() == 10.0
+    assert end() is None
