@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, GaitError, GaitLibraryError, StateError
-from ..gaits.collocation import solve_deadline
+from ..gaits.deadline import solve_deadline
 from ..gaits.gait import Gait, interpolate_plans
 from ..gaits.library import GaitLibrary
 from ..gaits.problems import (

@@ -11,7 +11,7 @@ walker's state then, and the plant waits for both. In real time nothing waits:
   the touchdown when it is in by then, else the step starts on the fallback (the
   library's transition step, or the blend of the stored ones around the two rises,
   which need no optimization) and the plan is swapped in when it arrives;
-- a plan's work runs inside its deadline (:func:`~fivelink.gaits.collocation.
+- a plan's work runs inside its deadline (:func:`~fivelink.gaits.deadline.
   solve_deadline`, less :data:`POST_SOLVE_S`): a solve still running then stops, and
   its iterate is the plan when it is nearly feasible
   (:data:`~fivelink.gaits.problems.PLAN_ACCEPT_VIOLATION`);
@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from ..gaits.collocation import solve_deadline
+from ..gaits.deadline import solve_deadline
 from .clock import Pending, PlanClock
 from .planner import StepPlanner, StepReference, interpolated
 from .predict import ClosedLoopPredictor

@@ -14,9 +14,7 @@ parameters and the boundary conditions. The formulation's reasons: docs/gaits.md
 
 from __future__ import annotations
 
-import contextlib
 import math
-import threading
 import time
 from abc import ABC, abstractmethod
 from dataclasses import asdict
@@ -27,12 +25,13 @@ import numpy as np
 from .. import limits
 from ..errors import GaitError, StateError
 from ..robot.coordinates import ACTUATED, NQ, NU, NX, REDUCED, reset_map
+from . import deadline
 from .bezier import bezier, bezier_derivative, derivative_coefficients, fit_bezier, hermite_basis
 from .gait import Gait, GaitOptions
 from .ipopt_settings import FAST_MUMPS_OPTIONS, MUMPS_OPTIONS, WARM_START_OPTIONS
 from .metrics import gait_metrics
 
-__all__ = ["StepNLP", "Rows", "solve_deadline"]
+__all__ = ["StepNLP", "Rows"]
 
 
 GRAVITY = 9.81  # [m/s^2], only to scale the force rows
@@ -102,62 +101,6 @@ def _partial_hessian(w, params, cost, g, curved: np.ndarray) -> ca.Function:
         ["x", "p", "lam_f", "lam_g"],
         ["triu_hess_gamma_x_x"],
     )
-
-
-# ------------------------------------------------------------------ deadlines
-_deadline = threading.local()
-STOPPED = "Deadline_Reached"
-"""the status of a solve stopped by :func:`solve_deadline`"""
-
-
-@contextlib.contextmanager
-def solve_deadline(end: float | None):
-    """Every NLP solve inside stops at ``time.perf_counter()`` = `end` (None: no
-    deadline; inside another deadline, the earlier of the two). A plan's work runs in
-    one: its prediction and its solve share the plan's deadline, whatever the solve's
-    own options."""
-    outer = getattr(_deadline, "end", None)
-    if end is not None and outer is not None:
-        end = min(end, outer)
-    _deadline.end = outer if end is None else end
-    try:
-        yield
-    finally:
-        _deadline.end = outer
-
-
-def _past_deadline() -> bool:
-    end = getattr(_deadline, "end", None)
-    return end is not None and time.perf_counter() > end
-
-
-class _DeadlineCallback(ca.Callback):
-    """IPOPT's iteration callback: nonzero (stop) once the deadline of
-    :func:`solve_deadline` has passed."""
-
-    def __init__(self, n_x: int, n_g: int):
-        ca.Callback.__init__(self)
-        self._sizes = {"x": n_x, "lam_x": n_x, "g": n_g, "lam_g": n_g, "f": 1}
-        self.construct("deadline", {})
-
-    def get_n_in(self):
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self):
-        return 1
-
-    def get_name_in(self, i):
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i):
-        return "stop"
-
-    def get_sparsity_in(self, i):
-        n = self._sizes.get(ca.nlpsol_out(i), 0)
-        return ca.Sparsity.dense(n, 1) if n else ca.Sparsity(0, 0)
-
-    def eval(self, arg):
-        return [float(_past_deadline())]
 
 
 # ------------------------------------------------------------------ the NLP
@@ -316,7 +259,7 @@ class StepNLP(ABC):
         curved = self.curved_rows = rows.curved_rows()
         if curved.size < g.numel():
             options["hess_lag"] = _partial_hessian(w, params, cost, g, curved)
-        self._stop = _DeadlineCallback(self.n_variables, self.n_constraints)
+        self._stop = deadline.StopAtDeadline(self.n_variables, self.n_constraints)
         options["iteration_callback"] = self._stop
         self.solver = ca.nlpsol(self._name, "ipopt", nlp, options)
         self._cost_fun = ca.Function("cost", [w, params], [cost])
@@ -597,9 +540,9 @@ class StepNLP(ABC):
         True, ``meta["violation"]``); raises GaitError otherwise, and for every other
         failure."""
         status, iterations = meta["status"], meta["iterations"]
-        if status == "User_Requested_Stop" and _past_deadline():
-            status = meta["status"] = STOPPED
-        stopped = status in (STOPPED, "Maximum_WallTime_Exceeded")
+        if status == "User_Requested_Stop" and deadline.past():
+            status = meta["status"] = deadline.STOPPED
+        stopped = status in (deadline.STOPPED, "Maximum_WallTime_Exceeded")
         detail = ""
         if stopped and self.options.accept_violation > 0:
             g = np.array(self._rows_fun(w, params)).ravel()

@@ -293,7 +293,7 @@ class GaitOptions:
     """[s] IPOPT wall-time limit"""
     accept_violation: float = 0.0
     """largest row violation of an iterate stopped at its deadline
-    (:func:`~fivelink.gaits.collocation.solve_deadline`) or wall-time limit that is
+    (:func:`~fivelink.gaits.deadline.solve_deadline`) or wall-time limit that is
     still returned as the solution, in the rows' units (rad, rad/s, m, N m, body
     weights); 0: a stopped solve fails"""
     print_level: int = 0

@@ -201,7 +201,7 @@ class GaitLibrary:
         by its key. ``fast``: a plan against a deadline (:func:`~fivelink.gaits.problems.
         plan_options`), warm-started from the stored transition step, with no gait
         optimized for a rise off the library (its seed instead, :meth:`seed`), stopped
-        at the deadline of :func:`~fivelink.gaits.collocation.solve_deadline` (its
+        at the deadline of :func:`~fivelink.gaits.deadline.solve_deadline` (its
         iterate kept when nearly feasible, and then not cached). `mass_scale`: planned
         on the walker with its mass matrix scaled by it (an estimate of the plant's).
         Raises StateError for a non-finite start or shift, GaitLibraryError for a rise

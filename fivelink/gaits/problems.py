@@ -422,7 +422,7 @@ def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
     errors and the plant's; with
     ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
     plan made against a deadline, and its iterate accepted when the deadline
-    (:func:`~fivelink.gaits.collocation.solve_deadline`) stops it within
+    (:func:`~fivelink.gaits.deadline.solve_deadline`) stops it within
     :data:`PLAN_ACCEPT_VIOLATION`."""
     options = replace(
         transition_options(after),

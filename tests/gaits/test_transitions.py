@@ -21,7 +21,7 @@ import pytest
 
 from fivelink import GaitLibrary, limits
 from fivelink.errors import ConfigError, GaitError, GaitLibraryError, StateError
-from fivelink.gaits.collocation import solve_deadline
+from fivelink.gaits.deadline import solve_deadline
 from fivelink.gaits.gait import GaitOptions
 from fivelink.gaits.problems import (
     PLAN_HELD_TORQUE,
@@ -423,7 +423,7 @@ def test_a_plan_stopped_nearly_feasible_is_kept_but_not_cached(tmp_path, monkeyp
     stored under the key of the converged one. Stopped after its first iteration it
     is refused. The deadline is counted in the solver's iterations here (the clock's
     is the machine's)."""
-    from fivelink.gaits import collocation
+    from fivelink.gaits import deadline
     from fivelink.gaits.problems import PLAN_ACCEPT_VIOLATION
 
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
@@ -438,7 +438,7 @@ def test_a_plan_stopped_nearly_feasible_is_kept_but_not_cached(tmp_path, monkeyp
 
     def stop_after(calls):
         count = iter(range(10**6))
-        monkeypatch.setattr(collocation, "_past_deadline", lambda: next(count) >= calls)
+        monkeypatch.setattr(deadline, "past", lambda: next(count) >= calls)
 
     stop_after(n_iter - 1)  # one iteration short of convergence
     with solve_deadline(0.0):
@@ -504,10 +504,7 @@ def test_step_plan_keeps_its_swing_toe_above_the_tread_it_leaves(
 def test_solve_deadlines_nest_to_the_earlier():
     """Inside a plan's deadline a shorter one holds for the solves within it, a longer
     one does not extend it, and leaving a deadline restores the one around it."""
-    from fivelink.gaits import collocation
-
-    def end():
-        return getattr(collocation._deadline, "end", None)
+    from fivelink.gaits.deadline import current as end
 
     assert end() is None
     with solve_deadline(10.0):
