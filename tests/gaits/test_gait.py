@@ -345,6 +345,7 @@ def test_cold_start_guess_is_a_stance_pose(walker):
         ("pitch_max", {"pitch_max": 2.0}),
         ("stair_curvature", {"stair_curvature": "no"}),
         ("max_wall_s", {"max_wall_s": 0.0}),
+        ("accept_violation", {"accept_violation": -1e-3}),
         ("tread_clearance", {"tread_clearance": -0.01}),
         ("tread_clearance", {"tread_clearance": 0.5}),
     ],

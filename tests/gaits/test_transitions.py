@@ -501,6 +501,24 @@ def test_step_plan_keeps_its_swing_toe_above_the_tread_it_leaves(
     assert height.min() >= limits.TREAD_CLEARANCE_PLAN - 1e-3, height.min()
 
 
+def test_accept_violation_also_keeps_an_iterate_stopped_at_the_wall_time_limit(walker):
+    """GaitOptions.accept_violation holds for IPOPT's own wall-time limit too: a
+    transition stopped after 1 ms is returned with its violation when the option
+    admits it, and fails with the default 0."""
+    from dataclasses import replace
+
+    from fivelink.gaits.problems import optimize_transition, transition_options
+
+    before, after = LIBRARY.get(0.10, "up"), LIBRARY.get(0.05, "up")
+    capped = replace(transition_options(after), max_wall_s=1e-3)
+    with pytest.raises(GaitError, match="Maximum_WallTime_Exceeded"):
+        optimize_transition(walker, before, after, options=capped)
+    lenient = replace(capped, accept_violation=1e9)
+    step = optimize_transition(walker, before, after, options=lenient)
+    assert step.meta["stopped"] and step.meta["status"] == "Maximum_WallTime_Exceeded"
+    assert 0.0 <= step.meta["violation"] <= 1e9
+
+
 def test_solve_deadlines_nest_to_the_earlier():
     """Inside a plan's deadline a shorter one holds for the solves within it, a longer
     one does not extend it, and leaving a deadline restores the one around it."""
