@@ -386,10 +386,11 @@ PLAN_MAX_ITER = 150
 PLAN_ACCEPT_VIOLATION = 1e-3
 """largest row violation of a plan stopped at its deadline that is still applied: 1 mm
 of stair clearance or touchdown position, 1 mrad (1 mrad/s) of collocation defect,
-1e-3 N m of dynamics residual, 1e-3 body weights (0.3 N) of contact rows, all below
-what the tracking controller's feedback corrects within a sample; IPOPT's iterates
-come below it a few iterations before they converge (a step plan of 12 iterations had
-a primal infeasibility of 7e-4 after 7)"""
+1e-3 N m of dynamics residual, 1e-3 body weights (0.3 N) of contact rows: two to three
+orders below the tracking errors the controller corrects in a climb (0.03-0.3 m or
+rad at most per step). A step plan of 12 iterations had a primal infeasibility of
+7e-4 after 7; in slow real-time climbs most stopped iterates were far above it (median
+largest violation 7 for step plans, 0.35 for reveals), and those plans still fail"""
 STEP_DEADLINE_S = 0.20
 """[s] default deadline of a whole step's plan in a real-time climb"""
 REVEAL_DEADLINE_S = 0.10
