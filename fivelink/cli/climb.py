@@ -79,6 +79,7 @@ def _config(args: argparse.Namespace):
         # random stairs come with their bound, which the planner is told
         rise_bound=args.rise_max if args.random is not None else None,
         mass_estimate=args.mass_estimate,
+        plan_codegen=args.plan_codegen,
         **run_settings(args),
     )
 
@@ -209,6 +210,12 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         type=finite_float,
         default=0.20,
         help="[s] deadline of a step's plan in real time",
+    )
+    p.add_argument(
+        "--plan-codegen",
+        action="store_true",
+        help="the plans' NLPs call generated C, compiled once each into the cache before "
+        "the climb (about a minute each, 11 for a preview climb in real time)",
     )
     p.add_argument(
         "--mass-estimate",

@@ -108,6 +108,11 @@ class ClimbConfig:
     only checks the rises. The candidates nearest the true rise are the ones
     interpolated, and the ends of the range are the hardest plans (most of the
     candidate plans that fail or run late)"""
+    plan_codegen: bool = False
+    """the plans' NLPs call generated C (:attr:`~fivelink.gaits.gait.GaitOptions.
+    generated`): each compiled once into the package's cache before the climb (about a
+    minute each; a preview climb in real time has about 11), then a fifth less wall
+    time per plan"""
     mass_estimate: bool | None = None
     """real time: estimate the plant's mass-matrix scale online and run the plans'
     predictions and the plans themselves on a model with it where it is below the
@@ -127,6 +132,8 @@ class ClimbConfig:
             )
         one_of(self.transition, "transition", TRANSITIONS, ConfigError)
         one_of(self.planning, "planning", PLANNING, ConfigError)
+        if not isinstance(self.plan_codegen, bool):
+            raise ConfigError(f"plan_codegen is {self.plan_codegen!r}; valid: True or False")
         positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
         positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
         if self.candidate_spacing is not None:

@@ -233,8 +233,9 @@ class StepPlanner:
         """Build the NLPs of the plans before the climb starts (the step's about 1 s,
         each reveal's 0.15-0.4 s), so that a plan's wall time inside the loop is its
         solve."""
-        options = plan_options(self.first_gait, fast=True)
-        step = step_plan_options(self.first_gait, fast=True)
+        generated = self.config.plan_codegen
+        options = plan_options(self.first_gait, fast=True, generated=generated)
+        step = step_plan_options(self.first_gait, fast=True, generated=generated)
         transition_problem(self.walker, step, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
         cfg = self.config
         if cfg.preview_s is None or self._known_at_start:
@@ -262,7 +263,7 @@ class StepPlanner:
         than :data:`SLOW_PLAN_SHARE` of the step deadline: the plans will then come in
         late (docs/robustness.md, "Real time on a slower machine")."""
         cfg, gait = self.config, self.first_gait
-        options = step_plan_options(gait, fast=True)
+        options = step_plan_options(gait, fast=True, generated=cfg.plan_codegen)
         for _ in range(2):
             t0 = time.perf_counter()
             with solve_deadline(t0 + cfg.step_deadline_s):
@@ -375,6 +376,7 @@ class StepPlanner:
                 shift=ref.shift_m,
                 initial=self._last_reveals.get(warm),
                 fast=self.config.realtime,
+                generated=self.config.plan_codegen,
                 **self._model(),
             )
             if warm is not None and gait.meta.get("reveal_node") == warm[1]:
@@ -510,6 +512,7 @@ class StepPlanner:
                     shift,
                     self.walker,
                     fast=self.config.realtime,
+                    generated=self.config.plan_codegen,
                     **self._model(),
                 )
             return lib.transition(previous, rise)

@@ -22,14 +22,15 @@ from dataclasses import asdict
 import casadi as ca
 import numpy as np
 
-from .. import limits
 from ..errors import GaitError, StateError
 from ..robot.coordinates import ACTUATED, NQ, NU, NX, REDUCED, reset_map
 from . import deadline
-from .bezier import bezier, bezier_derivative, derivative_coefficients, fit_bezier, hermite_basis
+from .bezier import bezier, bezier_derivative, derivative_coefficients, fit_bezier
 from .gait import Gait, GaitOptions
+from .generated import generated_functions
 from .ipopt_settings import FAST_MUMPS_OPTIONS, MUMPS_OPTIONS, WARM_START_OPTIONS
 from .metrics import gait_metrics
+from .stair_bound import hermite_positions, stair_bound
 
 __all__ = ["StepNLP", "Rows"]
 
@@ -38,52 +39,6 @@ GRAVITY = 9.81  # [m/s^2], only to scale the force rows
 # Variable scaling (IPOPT works on w / scale): contact forces in body weights,
 # accelerations in units of 10 rad/s^2; without it IPOPT stalls on the cold start.
 ACC_SCALE = 10.0
-
-
-def _hermite_positions(X, tau: float, dt: float):
-    """Positions (7, K) at local phase tau of every interval, on the Hermite cubic
-    through the node states X (14, K+1) (position slopes dq)."""
-    h00, h10, h01, h11 = hermite_basis(tau)
-    q, dq = X[:NQ, :], X[NQ:, :]
-    return h00 * q[:, :-1] + h10 * dt * dq[:, :-1] + h01 * q[:, 1:] + h11 * dt * dq[:, 1:]
-
-
-def _ramp(xi, width: float):
-    """0 for xi <= 0, 1 for xi >= width, quintic smootherstep in between (C2)."""
-    r = ca.fmin(ca.fmax(xi / width, 0), 1)
-    return r**3 * (10 - 15 * r + 6 * r**2)
-
-
-def _stair_bound(x, behind, ahead, step_length: float, options: GaitOptions, x_lift):
-    """C2 lower bound of the swing toe's height (symbolic in x and the two rises: behind
-    the stance stair, its top at -behind, and ahead, the next stair's top): each stair's
-    top reaches edge_margin past its edge, then a ramp of width edge_ramp joins the
-    lower stair; the ramps sit before a rising riser (rise > 0), after a falling one.
-    Over each riser (rise != 0) a bump of riser_clearance rises on a ramp that ends
-    edge_margin before the riser and falls on one that starts edge_margin after it.
-    Over the stair behind, tread_clearance rises past the toe's lift-off point x_lift
-    (:data:`~fivelink.limits.TREAD_LIFT_RUN`) and leaves with that stair's top."""
-    ramp, margin, lift = options.edge_ramp, options.edge_margin, options.riser_clearance
-
-    def shift(rise):
-        return ca.if_else(rise > 0, margin + ramp, -margin)
-
-    def bump(rise, riser):
-        height = ca.if_else(ca.fabs(rise) > 0, lift, 0.0)
-        return height * (_ramp(x - riser + margin + ramp, ramp) - _ramp(x - riser - margin, ramp))
-
-    riser_now = -options.nose_setback
-    riser_next = step_length - options.nose_setback
-    leaves_behind = _ramp(x - riser_now + shift(behind), ramp)  # 0 over the stair behind
-    start, run = limits.TREAD_LIFT_RUN
-    return (  # a tread clearance of 0 leaves no term: SX folds 0 * e
-        -behind
-        + behind * leaves_behind
-        + ahead * _ramp(x - riser_next + shift(ahead), ramp)
-        + bump(behind, riser_now)
-        + bump(ahead, riser_next)
-        + options.tread_clearance * _ramp(x - x_lift - start, run) * (1 - leaves_behind)
-    )
 
 
 def _partial_hessian(w, params, cost, g, curved: np.ndarray) -> ca.Function:
@@ -259,6 +214,15 @@ class StepNLP(ABC):
         curved = self.curved_rows = rows.curved_rows()
         if curved.size < g.numel():
             options["hess_lag"] = _partial_hessian(w, params, cost, g, curved)
+        self.generated = False
+        """whether IPOPT calls the NLP's generated C (:attr:`GaitOptions.generated`)"""
+        if opt.generated:
+            hess = options.get("hess_lag") or _partial_hessian(w, params, cost, g, curved)
+            made = generated_functions(self._name, w, params, cost, g, hess)
+            if made is not None:
+                nlp, functions = made
+                options.update(functions, expand=False, calc_lam_p=False)
+                self.generated = True
         self._stop = deadline.StopAtDeadline(self.n_variables, self.n_constraints)
         options["iteration_callback"] = self._stop
         self.solver = ca.nlpsol(self._name, "ipopt", nlp, options)
@@ -362,11 +326,11 @@ class StepNLP(ABC):
         toe = self._toe_swing_q.map(K - f)
         n_sub = opt.stair_checks_per_interval
         for j in range(1, n_sub):
-            q_sub = Xm[:NQ, :] if 2 * j == n_sub else _hermite_positions(X, j / n_sub, dt)
+            q_sub = Xm[:NQ, :] if 2 * j == n_sub else hermite_positions(X, j / n_sub, dt)
             points.append(toe(q_sub[:, f:]))
         p = ca.horzcat(*points)
         x_lift = self._toe_swing(X[:, 0])[0][0] + shift
-        clear = p[1, :] - _stair_bound(p[0, :] + shift, behind, ahead, L, opt, x_lift)
+        clear = p[1, :] - stair_bound(p[0, :] + shift, behind, ahead, L, opt, x_lift)
         rows.add(clear, 0.0, ca.inf, curved=opt.stair_curvature)
 
     def _impact_rows(self, v: dict, target, scale, rows: Rows) -> None:

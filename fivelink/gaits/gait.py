@@ -296,6 +296,10 @@ class GaitOptions:
     (:func:`~fivelink.gaits.deadline.solve_deadline`) or wall-time limit that is
     still returned as the solution, in the rows' units (rad, rad/s, m, N m, body
     weights); 0: a stopped solve fails"""
+    generated: bool = False
+    """IPOPT's functions (rows, derivatives, Hessian) from generated C, compiled once per
+    NLP into the package's cache (:mod:`~fivelink.gaits.generated`): the same NLP, a
+    third of its time per iteration, after a compile of about a minute"""
     print_level: int = 0
     """IPOPT print level (0 silent, 5 one line per iteration)"""
 
@@ -305,8 +309,9 @@ class GaitOptions:
             for name, valid, ok in self._valid_ranges()
             if not ok(number(getattr(self, name)))
         ]
-        if not isinstance(self.stair_curvature, bool):
-            bad.append(f"stair_curvature = {self.stair_curvature!r} (valid: True or False)")
+        for flag in ("stair_curvature", "generated"):
+            if not isinstance(getattr(self, flag), bool):
+                bad.append(f"{flag} = {getattr(self, flag)!r} (valid: True or False)")
         if bad:
             raise ConfigError(f"invalid gait options: {'; '.join(bad)}")
 

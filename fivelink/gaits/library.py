@@ -190,6 +190,7 @@ class GaitLibrary:
         walker=None,
         fast: bool = False,
         mass_scale: float = 1.0,
+        generated: bool = False,
     ) -> Gait:
         """The step from the state `start` (14,, stance frame) where a step on a
         stair of rise `before` [m] left the walker, with its stance toe `shift` [m] past
@@ -204,6 +205,7 @@ class GaitLibrary:
         at the deadline of :func:`~fivelink.gaits.deadline.solve_deadline` (its
         iterate kept when nearly feasible, and then not cached). `mass_scale`: planned
         on the walker with its mass matrix scaled by it (an estimate of the plant's).
+        ``generated``: the NLP's functions from generated C (the same step).
         Raises StateError for a non-finite start or shift, GaitLibraryError for a rise
         outside the range, GaitError when the optimization fails (or stops at the
         deadline too far from feasible)."""
@@ -212,7 +214,7 @@ class GaitLibrary:
         if not np.isfinite(shift):
             raise StateError(f"a transition needs a finite shift [m], got {shift}")
         initial = self.transition_guess(before, after) if fast else None
-        options = step_plan_options(b, fast)
+        options = step_plan_options(b, fast, generated)
         key = state_transition_key(
             a, b, start, shift, REVEAL_RESET_WEIGHT, options, initial, mass_scale
         )
@@ -247,6 +249,7 @@ class GaitLibrary:
         shift: float | None = None,
         mass_scale: float = 1.0,
         initial: Gait | None = None,
+        generated: bool = False,
     ) -> Gait:
         """The late-reveal step: the gait of signed rise `before` (or the step
         `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
@@ -261,9 +264,10 @@ class GaitLibrary:
         :meth:`transition_from`; `mass_scale` too). `initial`: IPOPT's initial guess
         (None: the walked step blended onto the gait of `after`), e.g. the last
         late-reveal step onto the same stair from the same node; it moves the iterates,
-        not the problem (the solution to the tolerance), so it is not part of the key.
-        Raises ConfigError for a preview that is not a late reveal, GaitLibraryError for
-        a rise outside the range, GaitError when the optimization fails."""
+        not the problem (the solution to the tolerance), so it is not part of the key;
+        ``generated`` neither (as for :meth:`transition_from`). Raises ConfigError
+        for a preview that is not a late reveal, GaitLibraryError for a rise outside the
+        range, GaitError when the optimization fails."""
         a = before if isinstance(before, Gait) else self._periodic(before, walker, fast)
         b = self._periodic(after, walker, fast)
         walked_shift = float(a.meta.get("shift_m", 0.0))
@@ -272,7 +276,7 @@ class GaitLibrary:
             raise StateError(f"a reveal needs a finite shift [m], got {shift}")
         if abs(a.height - b.height) <= MATCH_TOL and abs(shift - walked_shift) <= SHIFT_TOL:
             return a
-        options = plan_options(b, fast)
+        options = plan_options(b, fast, generated)
         node = reveal_node(preview_s, options)
         if start is not None:
             start = _finite_state(start, "a reveal")

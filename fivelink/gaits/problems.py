@@ -408,14 +408,14 @@ PLAN_STEP_NODES = 11
 its time per IPOPT iteration; a late reveal keeps the walked step's grid)"""
 
 
-def step_plan_options(after: Gait, fast: bool = False) -> GaitOptions:
+def step_plan_options(after: Gait, fast: bool = False, generated: bool = False) -> GaitOptions:
     """:func:`plan_options` of a whole step planned during a climb; with ``fast`` on
     :data:`PLAN_STEP_NODES` nodes."""
-    options = plan_options(after, fast)
+    options = plan_options(after, fast, generated)
     return replace(options, nodes=PLAN_STEP_NODES) if fast else options
 
 
-def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
+def plan_options(after: Gait, fast: bool = False, generated: bool = False) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
     :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`) and swing-toe clearance above the
@@ -424,12 +424,14 @@ def plan_options(after: Gait, fast: bool = False) -> GaitOptions:
     ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
     plan made against a deadline, and its iterate accepted when the deadline
     (:func:`~fivelink.gaits.deadline.solve_deadline`) stops it within
-    :data:`PLAN_ACCEPT_VIOLATION`."""
+    :data:`PLAN_ACCEPT_VIOLATION`. ``generated``: its NLP's functions from generated C
+    (:attr:`~fivelink.gaits.gait.GaitOptions.generated`)."""
     options = replace(
         transition_options(after),
         mu_design=limits.MU_PLAN,
         normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
         tread_clearance=limits.TREAD_CLEARANCE_PLAN,
+        generated=bool(generated),
     )
     if not fast:
         return options

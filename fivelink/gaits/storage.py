@@ -208,12 +208,18 @@ _LATER_FIELDS = {
 }
 
 
+# options fields that change how a step is computed, not what it is: never in a key
+_HOW_FIELDS = ("generated",)
+
+
 def _options_json(options) -> bytes:
-    """The options as a key holds them (see _LATER_FIELDS)."""
+    """The options as a key holds them (see _LATER_FIELDS and _HOW_FIELDS)."""
     fields = asdict(options)
     for name, value in _LATER_FIELDS.items():
         if fields.get(name) == value:
             del fields[name]
+    for name in _HOW_FIELDS:
+        fields.pop(name, None)
     return json.dumps(fields, sort_keys=True).encode()
 
 
