@@ -25,7 +25,7 @@ from ..plant.hybrid import HybridPlant
 from ..robot.coordinates import stance_frame
 from .planner import StepReference
 
-__all__ = ["Prediction", "ClosedLoopPredictor", "PREDICTION_SUBSTEPS"]
+__all__ = ["Prediction", "ClosedLoopPredictor", "PREDICTION_SUBSTEPS", "TOUCHDOWN_WATCH"]
 
 PREDICTION_SUBSTEPS = 2
 """RK4 substeps per control period of the prediction's model (the plant takes 10). On
@@ -33,6 +33,13 @@ the three-step preview climb of the tests (nominal plant), the predicted post-im
 states missed the walker's by at most 2.6e-11 with 4 substeps, 4.3e-10 with 2 and
 6.8e-9 with 1; a predicted period cost 1.18, 0.67 and 0.76 ms (median; the touchdown's
 root finding takes more substeps' work where each substep is longer)"""
+TOUCHDOWN_WATCH = 20
+"""periods before the reference's touchdown from which a prediction through the
+touchdown runs the model's full period (its touchdown search and contact checks);
+before them its stance flow alone, 0.09 ms a period instead of 0.58 ms. A touchdown
+more than 0.1 s before the planned one is a walker far off its step, and its
+prediction fails: the toe was not watched, and the model's first full period refuses a
+toe inside a stair"""
 
 
 @dataclass
@@ -97,7 +104,9 @@ class ClosedLoopPredictor:
         budget_s: float = math.inf,
     ):
         """As :meth:`to_sample`, the state after the next impact; None when the model
-        fails first, has no touchdown within `limit` periods or runs past `budget_s`."""
+        fails first, has no touchdown within `limit` periods or runs past `budget_s`.
+        Up to :data:`TOUCHDOWN_WATCH` periods before the reference's touchdown the model
+        runs its stance flow alone, its full period from there."""
         return self._run(ctl, plant, x, ref, k, k_ref, limit, None, budget_s)
 
     def _run(self, ctl, plant, x, ref, k, k_ref, limit, k_target, budget_s) -> Prediction | None:
@@ -118,10 +127,12 @@ class ClosedLoopPredictor:
             u = model.applied_input(shadow.step(x, k_ref).u0)
             if k_target is not None:
                 x = model.stance_flow(x, u)
-                if not np.all(np.isfinite(x)):
-                    return None
+            elif ref.samples - k_ref > TOUCHDOWN_WATCH:
+                x = model.stance_flow(x, u, clock=True)
             else:
                 x = model.step(x, u)
+            if not np.all(np.isfinite(x)):
+                return None
             if model.failure is not None:
                 return None
             if model.last_event is not None:

@@ -164,18 +164,10 @@ class HybridPlant:
         """The plant of an experiment: ``settings`` gives its period ``dt`` [s], torque
         noise ``torque_noise`` [N m] and its ``seed``, and the model mismatch
         ``mass_scale``, ``input_scale``; torques saturate at +-u_max [N m]."""
-        return cls(
-            walker,
-            settings.dt,
-            staircase,
-            u_min=-u_max,
-            u_max=u_max,
-            input_noise=settings.torque_noise,
-            seed=settings.seed,
-            mass_scale=settings.mass_scale,
-            input_scale=settings.input_scale,
-            limits=limits,
-        )
+        noise, seed = settings.torque_noise, settings.seed
+        scales = {"mass_scale": settings.mass_scale, "input_scale": settings.input_scale}
+        bounds = {"u_min": -u_max, "u_max": u_max, "limits": limits}
+        return cls(walker, settings.dt, staircase, input_noise=noise, seed=seed, **scales, **bounds)
 
     def _bounds(self, u_min, u_max) -> tuple[np.ndarray, np.ndarray]:
         def vector(value, default: float, name: str) -> np.ndarray:
@@ -370,12 +362,16 @@ class HybridPlant:
                 return self.failure.state.copy()
         return x
 
-    def stance_flow(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def stance_flow(self, x: np.ndarray, u: np.ndarray, clock: bool = False) -> np.ndarray:
         """(14,) the state one period after x under the held input u [N m] on the stance
-        dynamics alone: RK4 substeps, no events, checks or noise, the plant untouched."""
+        dynamics alone: RK4 substeps, no events, checks or noise, the plant untouched
+        but for its clock when `clock` (advanced as :meth:`step` advances it)."""
         h = self.dt / self.substeps
         for _ in range(self.substeps):
             x = self._advance_fast.views(x, u, h)[0][:NX].copy()
+        if clock:
+            self._periods += 1
+            self.time = self._periods * self.dt
         return x
 
     def _advance_by(self, x: np.ndarray, u: np.ndarray, h: float) -> tuple[np.ndarray, _Probe]:

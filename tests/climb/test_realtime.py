@@ -298,6 +298,28 @@ def test_a_prediction_stops_at_the_wall_time_of_its_plan():
     assert predicted is not None and predicted.touchdown
 
 
+def test_a_prediction_coasting_to_the_touchdown_watch_lands_as_a_watched_one(monkeypatch):
+    """The stance flow before the touchdown watch is the full period's integration
+    without its checks: the post-impact state, the touchdown's shift and the periods
+    are those of a prediction that runs the full period throughout (1e-9: the two
+    share the RK4 substeps; only the touchdown search differs, and it happens inside
+    the watch)."""
+    import fivelink.climb.predict as predict
+    import fivelink.climb.run as run
+    from fivelink.robot.model import default_walker
+
+    loop = run._Climb(ClimbConfig(rises=RISES, planning="realtime"), default_walker(), LIB)
+    ref = loop.planner.begin(0, loop.plant.stance_toe, None)
+    args = (loop.ctl, loop.plant, loop.xs[0], ref, 0, 0, ref.samples + 40)
+    coasted = loop.schedule.predictor.to_touchdown(*args)
+    monkeypatch.setattr(predict, "TOUCHDOWN_WATCH", ref.samples + 40)
+    watched = loop.schedule.predictor.to_touchdown(*args)
+    assert coasted.touchdown and watched.touchdown
+    assert coasted.samples == watched.samples > predict.TOUCHDOWN_WATCH // 2
+    assert np.abs(coasted.x - watched.x).max() < 1e-9
+    assert abs(coasted.shift - watched.shift) < 1e-9
+
+
 def test_candidate_rises_end_at_the_known_bound_of_the_stairs():
     """With the stairs' bound known (a random staircase's rise_max), the candidates
     end there instead of at the library's range: the rise nearest the true one is
