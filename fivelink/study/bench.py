@@ -383,6 +383,9 @@ def run(quick: bool = False, on_row=None) -> tuple[list[dict], dict]:
     _attempt(rows, {"kind": "eval", "function": "all"}, lambda: eval_rows(walker), on_row)
     _log("the plans of a real-time climb")
     _attempt(rows, {"kind": "plan", "plan": "all"}, plan_rows, on_row)
+    _log("the same plans, their NLPs from generated C (compiled once into the cache)")
+    what = {"kind": "plan", "plan": "all", "generated": True}
+    _attempt(rows, what, lambda: plan_rows(generated=True), on_row)
     done = [r for r in rows if "failure" not in r]
     metrics = _metrics(done)
     if on_row is not None:

@@ -16,7 +16,9 @@ bench measures them as a climb makes them, on fixed cases:
   onto a stair), and from the last reveal onto the same stair (the next ones).
 
 Each plan is solved to convergence with no wall-time cap (a climb stops it at its
-deadline), so that a row says how far over the deadline this machine is.
+deadline), so that a row says how far over the deadline this machine is. The same rows
+with the NLPs' functions from generated C (``plan_rows(generated=True)``, the climb's
+``--plan-codegen``) compile two NLPs into the cache first (about a minute each).
 """
 
 from __future__ import annotations
@@ -55,6 +57,7 @@ REVEAL_RISES = (-0.15, -0.10, 0.0, 0.10, 0.15)
 PLAN_KEYS = [
     "kind",
     "plan",
+    "generated",
     "cases",
     "wall_ms_median",
     "wall_ms_max",
@@ -64,11 +67,12 @@ PLAN_KEYS = [
 ]
 
 
-def _row(plan: str, solved: list, deadline_s: float) -> dict:
+def _row(plan: str, solved: list, deadline_s: float, generated: bool) -> dict:
     wall = np.array([s for s, _ in solved])
     return {
         "kind": "plan",
         "plan": plan,
+        "generated": generated,
         "cases": len(solved),
         "wall_ms_median": float(np.median(wall) * 1e3),
         "wall_ms_max": float(wall.max() * 1e3),
@@ -85,14 +89,15 @@ def _timed(solve, *args, **kwargs) -> tuple[float, int]:
     return time.perf_counter() - t0, int(gait.meta["iterations"])
 
 
-def plan_rows() -> list[dict]:
+def plan_rows(generated: bool = False) -> list[dict]:
     """One row per kind of plan: median and largest wall time [ms], IPOPT iterations,
-    and how many of the cases ran over the climb's default deadline."""
+    and how many of the cases ran over the climb's default deadline; ``generated``: the
+    NLPs call generated C."""
     lib, walker = default_library(), default_walker()
     steps = []
     for before, after in STEP_PAIRS:
         a, b = lib.seed(before), lib.seed(after)
-        args = (walker, a, b, step_plan_options(b, fast=True), lib.transition_guess(before, after))
+        args = (walker, a, b, step_plan_options(b, fast=True, generated=generated), lib.transition_guess(before, after))
         perturbed_step_plan(*args)  # its NLP built before timing
         steps.append(_timed(perturbed_step_plan, *args))
     common = {"reset_weight": REVEAL_RESET_WEIGHT, "held_torque": PLAN_HELD_TORQUE}
@@ -101,14 +106,14 @@ def plan_rows() -> list[dict]:
     first, again = [], []
     for rise in REVEAL_RISES:
         b = lib.seed(rise)
-        options = plan_options(b, fast=True)
+        options = plan_options(b, fast=True, generated=generated)
         own = optimize_reveal(walker, walked, b, 0.3, options=options, **common)
         start = lib.seed(0.05).x[:, reveal_node(0.3, options)]
         kw = {"options": options, "start": start, **common}
         first.append(_timed(optimize_reveal, walker, walked, b, 0.3, **kw))
         again.append(_timed(optimize_reveal, walker, walked, b, 0.3, initial=own, **kw))
     return [
-        _row("step", steps, STEP_DEADLINE_S),
-        _row("reveal (first onto its stair)", first, REVEAL_DEADLINE_S),
-        _row("reveal (from the last onto its stair)", again, REVEAL_DEADLINE_S),
+        _row("step", steps, STEP_DEADLINE_S, generated),
+        _row("reveal (first onto its stair)", first, REVEAL_DEADLINE_S, generated),
+        _row("reveal (from the last onto its stair)", again, REVEAL_DEADLINE_S, generated),
     ]
