@@ -358,10 +358,15 @@ class StepPlanner:
             return interpolated(plans, rise)
         return self.plan_candidate(ref, rise, start, at_s)
 
-    def plan_candidate(self, ref: StepReference, rise: float, start=None, at_s=None):
+    def plan_candidate(
+        self, ref: StepReference, rise: float, start=None, at_s=None, initial: Gait | None = None
+    ):
         """The late-reveal step onto the stair of `rise` (as :meth:`plan_reveal`
         without candidates); None, with a warning, when it cannot be had, and None when
-        the step walked has no planned step to go on from (a blend of two gaits)."""
+        the step walked has no planned step to go on from (a blend of two gaits).
+        IPOPT starts from the last late-reveal step onto the same stair from the same
+        node, else from `initial` (e.g. the candidate plan of the nearest rise), else
+        from the walked step blended onto the stair's gait."""
         if ref.gait is None:
             return None
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
@@ -374,7 +379,7 @@ class StepPlanner:
                 self.walker,
                 start=start,
                 shift=ref.shift_m,
-                initial=self._last_reveals.get(warm),
+                initial=self._last_reveals.get(warm, initial),
                 fast=self.config.realtime,
                 generated=self.config.plan_codegen,
                 **self._model(),

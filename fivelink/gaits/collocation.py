@@ -67,6 +67,9 @@ class Rows:
         self.lower: list[np.ndarray] = []
         self.upper: list[np.ndarray] = []
         self.curved: list[np.ndarray] = []
+        self.kinds: list[np.ndarray] = []
+        self.kind = "rows"
+        """what the rows added next are (named in a stopped solve's violation)"""
 
     def equal(self, expr) -> None:
         self.add(expr, 0.0, 0.0)
@@ -79,6 +82,7 @@ class Rows:
         self.lower.append(np.full(expr.numel(), lower))
         self.upper.append(np.full(expr.numel(), upper))
         self.curved.append(np.full(expr.numel(), bool(curved)))
+        self.kinds.append(np.full(expr.numel(), self.kind, dtype=object))
 
     def stacked(self):
         return ca.vertcat(*self.exprs), np.concatenate(self.lower), np.concatenate(self.upper)
@@ -186,11 +190,17 @@ class StepNLP(ABC):
         scale = ca.SX.sym("mass_scale")
         params = ca.vertcat(params, scale)
         rows = Rows()
+        rows.kind = "dynamics, collocation or stance toe"
         self._dynamics_rows(v, scale, rows)
+        rows.kind = "virtual constraints"
         self._virtual_constraint_rows(v, rows)
+        rows.kind = "stance force"
         self._contact_rows(v, rows)
+        rows.kind = "swing toe over the stairs or touchdown"
         self._swing_rows(v, behind, ahead, shift, rows)
+        rows.kind = "impact"
         self._impact_rows(v, target, scale, rows)
+        self._row_kinds = np.concatenate(rows.kinds)
         cost = self._cost(v)
         g, self._lbg, self._ubg = rows.stacked()
         self.n_constraints = g.numel()
@@ -510,11 +520,16 @@ class StepNLP(ABC):
         detail = ""
         if stopped and self.options.accept_violation > 0:
             g = np.array(self._rows_fun(w, params)).ravel()
-            violation = float(np.max(np.r_[self._lbg - g, g - self._ubg, 0.0]))
+            excess = np.maximum(self._lbg - g, g - self._ubg)
+            worst = int(np.argmax(excess))
+            violation = max(float(excess[worst]), 0.0)
             if violation <= self.options.accept_violation:
                 meta.update(stopped=True, violation=violation)
                 return
-            detail = f" (a row violated by {violation:.2g} > {self.options.accept_violation:g})"
+            detail = (
+                f" (a row violated by {violation:.2g} > {self.options.accept_violation:g}: "
+                f"{self._row_kinds[worst]})"
+            )
         raise GaitError(
             f"{what} failed: IPOPT status {status!r} after {iterations} iterations{detail}",
             status=status,

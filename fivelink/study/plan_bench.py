@@ -97,7 +97,13 @@ def plan_rows(generated: bool = False) -> list[dict]:
     steps = []
     for before, after in STEP_PAIRS:
         a, b = lib.seed(before), lib.seed(after)
-        args = (walker, a, b, step_plan_options(b, fast=True, generated=generated), lib.transition_guess(before, after))
+        args = (
+            walker,
+            a,
+            b,
+            step_plan_options(b, fast=True, generated=generated),
+            lib.transition_guess(before, after),
+        )
         perturbed_step_plan(*args)  # its NLP built before timing
         steps.append(_timed(perturbed_step_plan, *args))
     common = {"reset_weight": REVEAL_RESET_WEIGHT, "held_torque": PLAN_HELD_TORQUE}
