@@ -218,6 +218,8 @@ class StepPlanner:
         self._last_reveals: dict[tuple[float, int], Gait] = {}
         """the last late-reveal step solved onto each (rise, reveal node) in real time:
         the next one's initial guess"""
+        self._prebuilt_nodes: set[int] = set()
+        """the reveal nodes whose NLPs were built (and compiled) before the climb"""
         self.speed_check_s: float | None = None
         """[s] the plan-speed check's wall time (None: no step is planned from a
         predicted state in this climb)"""
@@ -252,6 +254,7 @@ class StepPlanner:
         for n in sorted(nodes):
             if 1 <= n <= options.nodes - 3:
                 reveal_problem(self.walker, options, n, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
+                self._prebuilt_nodes.add(n)
 
     def _check_plan_speed(self) -> float:
         """[s] the wall time of one step plan on this machine, before the climb: from
@@ -358,15 +361,10 @@ class StepPlanner:
             return interpolated(plans, rise)
         return self.plan_candidate(ref, rise, start, at_s)
 
-    def plan_candidate(
-        self, ref: StepReference, rise: float, start=None, at_s=None, initial: Gait | None = None
-    ):
+    def plan_candidate(self, ref: StepReference, rise: float, start=None, at_s=None):
         """The late-reveal step onto the stair of `rise` (as :meth:`plan_reveal`
         without candidates); None, with a warning, when it cannot be had, and None when
-        the step walked has no planned step to go on from (a blend of two gaits).
-        IPOPT starts from the last late-reveal step onto the same stair from the same
-        node, else from `initial` (e.g. the candidate plan of the nearest rise), else
-        from the walked step blended onto the stair's gait."""
+        the step walked has no planned step to go on from (a blend of two gaits)."""
         if ref.gait is None:
             return None
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
@@ -379,9 +377,12 @@ class StepPlanner:
                 self.walker,
                 start=start,
                 shift=ref.shift_m,
-                initial=self._last_reveals.get(warm, initial),
+                initial=self._last_reveals.get(warm),
                 fast=self.config.realtime,
-                generated=self.config.plan_codegen,
+                # generated C only where it was compiled before the climb: a compile
+                # inside the loop would hold the planner for a minute
+                generated=self.config.plan_codegen
+                and reveal_node(preview, self._options) in self._prebuilt_nodes,
                 **self._model(),
             )
             if warm is not None and gait.meta.get("reveal_node") == warm[1]:

@@ -181,18 +181,6 @@ class PlanSchedule:
         instant.payload.update(step=step, k=k, restart_phase=False)
         return instant
 
-    def _nearest_candidate(self, ref: StepReference, rise: float, now: float):
-        """The candidate plan in hand of the rise nearest `rise` (the warm start of a
-        reveal solved at the reveal: on the tuning seeds, more of them converged by
-        their deadline than from the blend guess); None when none came in."""
-        pending = self.candidates
-        if pending is None or pending.payload["ref"] is not ref or not pending.ready(now):
-            return None
-        plans = {r: p for r, p in (pending.value or {}).items() if p is not None}
-        if not plans:
-            return None
-        return plans[min(plans, key=lambda r: abs(r - rise))]
-
     # ------------------------------------------------------------ reveals
     def _request_reveal(self, step, k, k_ref, ref, x, plant) -> Pending:
         rise, cfg = self.config.rises[step], self.config
@@ -215,7 +203,6 @@ class PlanSchedule:
             at_s, k_node = node
             to_node = max(ahead, k_node - k_ref)
             work = {"ref": ref, "rise": rise, "at_s": at_s}
-            work["initial"] = self._nearest_candidate(ref, rise, plant.time)
             if cfg.replans:
                 limit = to_node + PREDICTION_SLACK
                 work["predict"] = lambda: self.predictor.to_sample(
@@ -306,10 +293,9 @@ class PlanSchedule:
             return lambda: planner.plan_step(step, start())
         if not work:
             return lambda: None
-        ref, rise, at_s = work["ref"], work["rise"], work.get("at_s")
-        if self.config.realtime:  # the reveal planned once the rise is known: for it alone
-            return lambda: planner.plan_candidate(ref, rise, start(), at_s, work.get("initial"))
-        return lambda: planner.plan_reveal(ref, rise, start(), at_s)
+        # in real time the reveal planned once the rise is known is for that rise alone
+        plan = planner.plan_candidate if self.config.realtime else planner.plan_reveal
+        return lambda: plan(work["ref"], work["rise"], start(), work.get("at_s"))
 
 
 def _within(work, deadline_s: float):
