@@ -383,14 +383,16 @@ reproducible builds; a controller tracks the plan, so 1e-6 on the dynamics defec
 far below what it can see)"""
 PLAN_MAX_ITER = 150
 """iteration cap of a plan made against a deadline (warm-started plans take 15-60)"""
-PLAN_ACCEPT_VIOLATION = 1e-3
-"""largest row violation of a plan stopped at its deadline that is still applied: 1 mm
-of stair clearance or touchdown position, 1 mrad (1 mrad/s) of collocation defect,
-1e-3 N m of dynamics residual, 1e-3 body weights (0.3 N) of contact rows: two to three
-orders below the tracking errors the controller corrects in a climb (0.03-0.3 m or
-rad at most per step). A step plan of 12 iterations had a primal infeasibility of
-7e-4 after 7; in slow real-time climbs most stopped iterates were far above it (median
-largest violation 7 for step plans, 0.35 for reveals), and those plans still fail"""
+PLAN_ACCEPT_VIOLATION = 1e-2
+"""largest row violation of a plan stopped at its deadline that is still applied: 10 mm
+of stair clearance or touchdown position (against the plans' 30 mm riser and tread
+clearances), 10 mrad (10 mrad/s) of collocation defect, 0.01 N m of dynamics residual,
+0.01 body weights (3 N) of contact rows (against the plans' 100 N force margin): an
+order below the tracking errors the controller corrects in a climb (0.03-0.3 m or rad
+at most per step), and far nearer a solution than the fallback that takes its place (a
+blend of stored steps). Nearly every stopped plan that failed was held by its dynamics
+or collocation rows (102 of 115 in a real-time campaign of the tuning seeds 0-19); 20
+of the 115 were within 1e-2, 1 within 1e-3"""
 STEP_DEADLINE_S = 0.20
 """[s] default deadline of a whole step's plan in a real-time climb"""
 REVEAL_DEADLINE_S = 0.10
