@@ -298,8 +298,9 @@ class GaitOptions:
     weights); 0: a stopped solve fails"""
     generated: bool = False
     """IPOPT's functions (rows, derivatives, Hessian) from generated C, compiled once per
-    NLP into the package's cache (:mod:`~fivelink.gaits.generated`): the same NLP, a
-    third of its time per iteration, after a compile of about a minute"""
+    NLP into the package's cache (:mod:`~fivelink.gaits.generated`): the same NLP and
+    iterates, its functions in a third of the time (a plan 10-25 % faster), after a
+    compile of about a minute"""
     print_level: int = 0
     """IPOPT print level (0 silent, 5 one line per iteration)"""
 
