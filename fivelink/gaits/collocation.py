@@ -192,9 +192,8 @@ class StepNLP(ABC):
         rows = Rows()
         rows.kind = "dynamics, collocation or stance toe"
         self._dynamics_rows(v, scale, rows)
-        if opt.virtual_constraints:
-            rows.kind = "virtual constraints"
-            self._virtual_constraint_rows(v, rows)
+        rows.kind = "virtual constraints"
+        self._virtual_constraint_rows(v, rows)
         rows.kind = "stance force"
         self._contact_rows(v, rows)
         rows.kind = "swing toe over the stairs or touchdown"
@@ -413,9 +412,6 @@ class StepNLP(ABC):
             hi["ddq" + suffix] = np.full((NQ, n), ddq_max)
             lo["lam" + suffix] = np.full((2, n), -np.inf)
             hi["lam" + suffix] = np.full((2, n), np.inf)
-        # without virtual constraints the coefficients are in no row: fixed (out of the
-        # KKT system), fitted to the solution afterwards (:meth:`_fitted_bezier`)
-        alpha_max = alpha_max if opt.virtual_constraints else 0.0
         lo["bezier"] = np.full((NU, opt.bezier_degree + 1), -alpha_max)
         hi["bezier"] = np.full((NU, opt.bezier_degree + 1), alpha_max)
         if self._tail_range is not None:
@@ -540,15 +536,6 @@ class StepNLP(ABC):
             iterations=iterations,
         )
 
-    def _fitted_bezier(self, v: dict) -> np.ndarray:
-        """(4, M+1) the least-squares Bezier coefficients of the solved joints at the
-        free nodes and midpoints, in the free part's phase (a step solved without
-        virtual constraints, so that its polynomials describe it)."""
-        K, f = self.options.nodes - 1, self._free
-        s = np.r_[np.arange(f, K + 1) - f, np.arange(f, K) + 0.5 - f] / (K - f)
-        joints = np.hstack([v["x"][ACTUATED, f:], v["x_mid"][ACTUATED, f:]])
-        return fit_bezier(joints, s, self.options.bezier_degree)
-
     def _gait(self, height: float, w: np.ndarray, meta: dict, target=None) -> Gait:
         opt = self.options
         K = opt.nodes - 1
@@ -571,7 +558,7 @@ class StepNLP(ABC):
             u_mid=v["u_mid"],
             dx=dx,
             lam=lam,
-            bezier=v["bezier"] if opt.virtual_constraints else self._fitted_bezier(v),
+            bezier=v["bezier"],
             meta=meta,
         )
         lam_mid = np.array(self._stance.map(K)(v["x_mid"], v["u_mid"], scale)[1])

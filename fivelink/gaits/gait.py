@@ -296,10 +296,6 @@ class GaitOptions:
     (:func:`~fivelink.gaits.deadline.solve_deadline`) or wall-time limit that is
     still returned as the solution, in the rows' units (rad, rad/s, m, N m, body
     weights); 0: a stopped solve fails"""
-    virtual_constraints: bool = True
-    """the joints follow the Bezier polynomials q[3:7] = B(s) (False: the joints free,
-    the polynomials fitted to the solution afterwards; for plans against a deadline,
-    whose references the controller tracks as states and torques)"""
     generated: bool = False
     """IPOPT's functions (rows, derivatives, Hessian) from generated C, compiled once per
     NLP into the package's cache (:mod:`~fivelink.gaits.generated`): the same NLP and
@@ -314,7 +310,7 @@ class GaitOptions:
             for name, valid, ok in self._valid_ranges()
             if not ok(number(getattr(self, name)))
         ]
-        for flag in ("stair_curvature", "virtual_constraints", "generated"):
+        for flag in ("stair_curvature", "generated"):
             if not isinstance(getattr(self, flag), bool):
                 bad.append(f"{flag} = {getattr(self, flag)!r} (valid: True or False)")
         if bad:

@@ -424,10 +424,7 @@ def plan_options(after: Gait, fast: bool = False, generated: bool = False) -> Ga
     tread it leaves (:data:`~fivelink.limits.TREAD_CLEARANCE_PLAN`), against the model's
     errors and the plant's; with
     ``fast``, the tolerance, iteration cap and Hessian (no stair-check curvature) of a
-    plan made against a deadline, no virtual constraints (the controller tracks the
-    plan's states and torques; a reveal took 67 instead of 87 IPOPT iterations over
-    seven cases, the step plans 107 instead of 105 over nine), and its iterate accepted
-    when the deadline
+    plan made against a deadline, and its iterate accepted when the deadline
     (:func:`~fivelink.gaits.deadline.solve_deadline`) stops it within
     :data:`PLAN_ACCEPT_VIOLATION`. ``generated``: its NLP's functions from generated C
     (:attr:`~fivelink.gaits.gait.GaitOptions.generated`)."""
@@ -446,7 +443,6 @@ def plan_options(after: Gait, fast: bool = False, generated: bool = False) -> Ga
         max_iter=PLAN_MAX_ITER,
         stair_curvature=False,
         accept_violation=PLAN_ACCEPT_VIOLATION,
-        virtual_constraints=False,
     )
 
 

@@ -205,7 +205,6 @@ _LATER_FIELDS = {
     "max_wall_s": math.inf,
     "tread_clearance": 0.0,
     "accept_violation": 0.0,
-    "virtual_constraints": True,
 }
 
 
