@@ -105,7 +105,9 @@ class StepNLP(ABC):
 
     _name = "step"
     _warm_start = False
-    """True: IPOPT starts near its initial point (:data:`WARM_START_OPTIONS`)"""
+    """True: IPOPT starts near its initial point (:attr:`_warm_start_options`)"""
+    _warm_start_options = WARM_START_OPTIONS
+    """IPOPT's options of a warm start"""
     _held_torque = False
     """True: the touchdown torque, held through the impact (legs relabelled), must keep
     the new stance toe's force in the design cone"""
@@ -217,7 +219,7 @@ class StepNLP(ABC):
             "sb": "yes",
             "linear_solver": "mumps",
             **MUMPS_OPTIONS,
-            **(WARM_START_OPTIONS | FAST_MUMPS_OPTIONS if self._warm_start else {}),
+            **(self._warm_start_options | FAST_MUMPS_OPTIONS if self._warm_start else {}),
         }
         nlp = {"x": w, "p": params, "f": cost, "g": g}
         options = {"ipopt": ipopt, "print_time": False, "expand": True}

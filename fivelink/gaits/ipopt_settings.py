@@ -14,7 +14,7 @@ __all__ = [
     "MUMPS_OPTIONS",
     "WARM_START_OPTIONS",
     "WARM_START_PUSH",
-    "WARM_START_SLACK_PUSH",
+    "STEP_PLAN_WARM_START_OPTIONS",
     "casadi_openblas",
 ]
 
@@ -66,23 +66,27 @@ FAST_MUMPS_OPTIONS = {"mumps_pivot_order": 2}
 # instead of 473 iterations (median 11 instead of 13, the longest 64 instead of 149)
 # and the reveals 868 instead of 913 (longest 28 instead of 46), the same solutions to
 # 2.1e-4; 1e-4 and 1e-2 saved less.
-# The slacks of the inequality rows pushed 1e-2 into their interior: the stored steps a
-# plan starts from violate the plans' tighter contact and clearance rows, and slacks
-# pushed 1e-3 from their bounds cut IPOPT's first steps to a few percent of their
-# length (the fraction-to-the-boundary rule). On the bench's step plans and 9 pairs of
-# rises: 105 instead of 123 iterations (the (0.10, 0.10) step 7 instead of 12, the
-# (0.15, -0.15) step 13 instead of 20, to another local optimum of 0.8 % lower cost);
-# reveals 87 either way from the blend guess, 71 instead of 68 from the last reveal;
-# 3e-2 saved no more
 WARM_START_PUSH = 1e-3
-WARM_START_SLACK_PUSH = 1e-2
 WARM_START_OPTIONS = {
     "warm_start_init_point": "yes",
     "mu_strategy": "adaptive",
     "mu_init": 1e-4,
     "warm_start_bound_push": WARM_START_PUSH,
     "warm_start_mult_bound_push": WARM_START_PUSH,
-    "warm_start_slack_bound_push": WARM_START_SLACK_PUSH,
+    "warm_start_slack_bound_push": WARM_START_PUSH,
     "warm_start_bound_frac": WARM_START_PUSH,
-    "warm_start_slack_bound_frac": WARM_START_SLACK_PUSH,
+    "warm_start_slack_bound_frac": WARM_START_PUSH,
+}
+# A whole step's plan (not a reveal) with the slacks of its inequality rows pushed 1e-2
+# into their interior: the stored steps it starts from violate the plans' tighter
+# contact and clearance rows, and slacks pushed 1e-3 from their bounds cut IPOPT's first
+# steps to a few percent of their length (the fraction-to-the-boundary rule). On nine
+# step plans: 105 instead of 123 iterations (the (0.10, 0.10) step 7 instead of 12, the
+# (0.15, -0.15) step 13 instead of 20, to another local optimum of 0.8 % lower cost);
+# on seven reveals 87 either way from the blend guess and 71 instead of 68 from the last
+# reveal, so reveals keep 1e-3; 3e-2 saved no more
+STEP_PLAN_SLACK_PUSH = 1e-2
+STEP_PLAN_WARM_START_OPTIONS = WARM_START_OPTIONS | {
+    "warm_start_slack_bound_push": STEP_PLAN_SLACK_PUSH,
+    "warm_start_slack_bound_frac": STEP_PLAN_SLACK_PUSH,
 }

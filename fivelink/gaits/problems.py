@@ -28,6 +28,7 @@ from ..robot.coordinates import NQ, NU, NX, reset_map
 from .bezier import fit_bezier
 from .collocation import Rows, StepNLP
 from .gait import Gait, GaitOptions, blend_gaits
+from .ipopt_settings import STEP_PLAN_WARM_START_OPTIONS, WARM_START_OPTIONS
 
 __all__ = [
     "GaitProblem",
@@ -168,6 +169,8 @@ class TransitionProblem(StepNLP):
         self._warm_start = bool(warm_start)
         super().__init__(walker, options)
 
+    _warm_start_options = STEP_PLAN_WARM_START_OPTIONS
+
     def _guess(self, before: Gait, after: Gait) -> Gait:
         return transition_guess(before, after)
 
@@ -275,6 +278,7 @@ class RevealProblem(TransitionProblem):
 
     _name = "reveal"
     _what = "late-reveal step"
+    _warm_start_options = WARM_START_OPTIONS  # not a step plan's slack push
 
     def __init__(
         self,

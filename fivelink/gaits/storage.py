@@ -23,7 +23,7 @@ from ..cache import touch
 from ..errors import FiveLinkError, StorageError
 from ..fileio import atomic_write, cache_dir, json_default, write_text
 from .gait import Gait
-from .ipopt_settings import WARM_START_OPTIONS
+from .ipopt_settings import STEP_PLAN_WARM_START_OPTIONS, WARM_START_OPTIONS
 from .problems import PLAN_HELD_TORQUE, REVEAL_TAIL_SCALE, transition_options
 
 __all__ = [
@@ -230,6 +230,8 @@ def _plan_digest(digest, options) -> None:
     digest.update(_options_json(options))
     digest.update(repr(PLAN_HELD_TORQUE).encode())
     digest.update(json.dumps(WARM_START_OPTIONS, sort_keys=True).encode())
+    if STEP_PLAN_WARM_START_OPTIONS != WARM_START_OPTIONS:
+        digest.update(json.dumps(STEP_PLAN_WARM_START_OPTIONS, sort_keys=True).encode())
 
 
 def state_transition_key(
