@@ -111,7 +111,7 @@ class ClimbConfig:
     plan_codegen: bool = False
     """the plans' NLPs call generated C (:attr:`~fivelink.gaits.gait.GaitOptions.
     generated`): each compiled once into the package's cache before the climb (about a
-    minute each; a preview climb in real time has 11), then 10-25 % less wall time per
+    minute each; a preview climb in real time has 11), then 10-50 % less wall time per
     plan"""
     mass_estimate: bool | None = None
     """real time: estimate the plant's mass-matrix scale online and run the plans'

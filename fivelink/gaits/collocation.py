@@ -229,7 +229,9 @@ class StepNLP(ABC):
         self.generated = False
         """whether IPOPT calls the NLP's generated C (:attr:`GaitOptions.generated`)"""
         if opt.generated:
-            hess = options.get("hess_lag") or _partial_hessian(w, params, cost, g, curved)
+            hess = options.get("hess_lag")  # the partial Hessian, else the whole one
+            if hess is None:
+                hess = _partial_hessian(w, params, cost, g, curved)
             made = generated_functions(self._name, w, params, cost, g, hess)
             if made is not None:
                 nlp, functions = made

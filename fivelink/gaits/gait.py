@@ -299,7 +299,7 @@ class GaitOptions:
     generated: bool = False
     """IPOPT's functions (rows, derivatives, Hessian) from generated C, compiled once per
     NLP into the package's cache (:mod:`~fivelink.gaits.generated`): the same NLP and
-    iterates, its functions in a third of the time (a plan 10-25 % faster), after a
+    iterates, its functions in a third of the time (a plan 10-50 % faster), after a
     compile of about a minute"""
     print_level: int = 0
     """IPOPT print level (0 silent, 5 one line per iteration)"""

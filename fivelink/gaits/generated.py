@@ -6,8 +6,9 @@ compiled instead of run by CasADi's SX virtual machine: the cost and rows, the c
 gradient, the rows' Jacobian, the Hessian of the Lagrangian and the Lagrangian's
 gradient that nlpsol evaluates at the solution. On the 11-node step plan the four
 functions an iteration calls took 1.2 ms from C (-O1) against 3.7 ms in the SX virtual
-machine (an iteration took 6.5-7 ms in all), and the plans 10-25 % less wall time,
-MUMPS's factorizations being then half of it; their C (8.4 MB) took 66 s to compile.
+machine (an iteration took 6.5-7 ms in all), and the plans 10-50 % less wall time
+(the bench's plan rows in different hours), MUMPS's factorizations being then half of
+it; their C (8.4 MB) took 66 s to compile.
 
 The library is compiled once per NLP (its C holds the NLP's options as constants) and
 kept in the package's cache, keyed by the hash of its source
