@@ -214,8 +214,8 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--plan-codegen",
         action="store_true",
-        help="the plans' NLPs call generated C, compiled once each into the cache before "
-        "the climb (about a minute each, 11 for a preview climb in real time)",
+        help="with --planning realtime: the plans' NLPs call generated C, compiled once "
+        "each into the cache before the climb (about a minute each, 11 with a preview)",
     )
     p.add_argument(
         "--mass-estimate",

@@ -109,7 +109,7 @@ class ClimbConfig:
     interpolated, and the ends of the range are the hardest plans (most of the
     candidate plans that fail or run late)"""
     plan_codegen: bool = False
-    """the plans' NLPs call generated C (:attr:`~fivelink.gaits.gait.GaitOptions.
+    """real time: the plans' NLPs call generated C (:attr:`~fivelink.gaits.gait.GaitOptions.
     generated`): each compiled once into the package's cache before the climb (about a
     minute each; a preview climb in real time has 11), then 10-50 % less wall time per
     plan"""
@@ -134,6 +134,12 @@ class ClimbConfig:
         one_of(self.planning, "planning", PLANNING, ConfigError)
         if not isinstance(self.plan_codegen, bool):
             raise ConfigError(f"plan_codegen is {self.plan_codegen!r}; valid: True or False")
+        if self.plan_codegen and not self.realtime:
+            raise ConfigError(
+                "plan_codegen is for planning='realtime' (its NLPs are compiled before the "
+                "climb); offline the plant waits for the plans, and their NLPs would be "
+                "compiled inside the climb"
+            )
         positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
         positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
         if self.candidate_spacing is not None:

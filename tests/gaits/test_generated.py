@@ -68,3 +68,11 @@ def test_generated_and_plan_codegen_are_refused_unless_boolean():
         GaitOptions(generated="yes")
     with pytest.raises(ConfigError, match="plan_codegen is 1"):
         ClimbConfig(plan_codegen=1).check()
+
+
+def test_plan_codegen_is_refused_offline():
+    """Offline the plant waits for the plans: generated C would only add compiles
+    inside the climb (its NLPs are compiled before a real-time climb)."""
+    with pytest.raises(ConfigError, match="plan_codegen is for planning='realtime'"):
+        ClimbConfig(plan_codegen=True).check()
+    ClimbConfig(plan_codegen=True, planning="realtime").check()
