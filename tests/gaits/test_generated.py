@@ -76,3 +76,29 @@ def test_plan_codegen_is_refused_offline():
     with pytest.raises(ConfigError, match="plan_codegen is for planning='realtime'"):
         ClimbConfig(plan_codegen=True).check()
     ClimbConfig(plan_codegen=True, planning="realtime").check()
+
+
+def test_plan_codegen_asks_for_generated_c_for_every_nlp_built_before_the_climb(monkeypatch):
+    """A real-time planner with plan_codegen builds its step NLP and its reveal NLPs
+    with generated C (here the request is recorded and declined, so that nothing is
+    compiled); without it, none is asked for."""
+    from fivelink.climb.planner import StepPlanner
+    from fivelink.gaits import collocation
+
+    asked = []
+
+    def record(name, *args):
+        asked.append(name)
+        return None  # as a failed compile: the NLP stays in process
+
+    monkeypatch.setattr(collocation, "generated_functions", record)
+    monkeypatch.setattr(problems, "_PROBLEMS", {})  # every NLP built anew, so each asks
+    rises = (0.05, 0.05, -0.05)
+    config = ClimbConfig(rises=rises, preview_s=0.3, planning="realtime", plan_codegen=True)
+    planner = StepPlanner(config, default_library())
+    assert asked.count("transition") == 1
+    assert asked.count("reveal") == len(planner._prebuilt_nodes) >= 1
+    asked.clear()
+    monkeypatch.setattr(problems, "_PROBLEMS", {})
+    StepPlanner(replace(config, plan_codegen=False), default_library())
+    assert asked == []
