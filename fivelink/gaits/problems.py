@@ -153,6 +153,7 @@ class TransitionProblem(StepNLP):
 
     _name = "transition"
     _what = "transition gait"
+    _warm_start_options = STEP_PLAN_WARM_START_OPTIONS
 
     def __init__(
         self,
@@ -168,8 +169,6 @@ class TransitionProblem(StepNLP):
         self._held_torque = bool(held_torque)
         self._warm_start = bool(warm_start)
         super().__init__(walker, options)
-
-    _warm_start_options = STEP_PLAN_WARM_START_OPTIONS
 
     def _guess(self, before: Gait, after: Gait) -> Gait:
         return transition_guess(before, after)

@@ -230,8 +230,7 @@ def _plan_digest(digest, options) -> None:
     digest.update(_options_json(options))
     digest.update(repr(PLAN_HELD_TORQUE).encode())
     digest.update(json.dumps(WARM_START_OPTIONS, sort_keys=True).encode())
-    if STEP_PLAN_WARM_START_OPTIONS != WARM_START_OPTIONS:
-        digest.update(json.dumps(STEP_PLAN_WARM_START_OPTIONS, sort_keys=True).encode())
+    digest.update(json.dumps(STEP_PLAN_WARM_START_OPTIONS, sort_keys=True).encode())
 
 
 def state_transition_key(
