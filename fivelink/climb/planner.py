@@ -495,8 +495,9 @@ class StepPlanner:
         ones around the two rises (:meth:`~fivelink.gaits.library.GaitLibrary.
         transition_guess`): a step that late reveals can be planned from, where the
         blend of the two periodic gaits (no planned step) left the reveal on its own
-        fallback too. None, with a warning, when a transition cannot be had (IPOPT
-        failed; without ``solve``, none stored around the rises)."""
+        fallback too. A plan that fails (IPOPT, or a stopped iterate too far from
+        feasible) falls back on that blend as well, with a warning; None when none is
+        stored around the rises."""
         config, lib = self.config, self.library
         changes = start is not None or abs(previous - rise) > _SAME_RISE
         if not (config.transition_gaits and changes):
@@ -523,13 +524,17 @@ class StepPlanner:
                 )
             return lib.transition(previous, rise)
         except (GaitError, GaitLibraryError, StateError) as exc:
+            # a failed plan falls back as a late one does: on a planned step, from
+            # which the step's late reveal can still be planned
+            guess = lib.transition_guess(previous, rise)
+            instead = "the two periodic gaits'" if guess is None else "the stored steps'"
             warnings.warn(
                 f"no transition step {previous:+.3f} -> {rise:+.3f} m ({exc}); "
-                f"blending the two periodic gaits instead",
+                f"walking {instead} blend instead",
                 stacklevel=3,
             )
             self._failed("step", previous, rise, exc)
-            return None
+            return guess
 
     def _unplanned_reveal(self, ref: StepReference, rise: float, k: int) -> StepReference:
         """The blend onto, or the eq 17 switch to, the true rise's periodic gait."""

@@ -375,3 +375,26 @@ def test_a_late_step_plan_falls_back_on_a_planned_step():
     assert fallback.gait.height == pytest.approx(-0.121)
     ref = planner.step_reference(fallback, np.zeros(2))
     assert ref.gait is fallback.gait and ref.x_ref.shape[0] == 14
+
+
+def test_a_failed_step_plan_falls_back_on_a_planned_step(monkeypatch):
+    """A step plan that fails (here IPOPT's error, injected) falls back as a late one
+    does, on the blend of the stored transitions around its two rises, so that the
+    step's late reveal can still be planned from it; the failure is recorded."""
+    from fivelink.errors import GaitError
+
+    rises = (0.083, -0.121)
+    planner = StepPlanner(ClimbConfig(rises=rises, preview_s=1.5, planning="realtime"), LIB)
+
+    def fails(*args, **kwargs):
+        raise GaitError("IPOPT status Maximum_Iterations_Exceeded (injected)")
+
+    monkeypatch.setattr(LIB, "transition_from", fails)
+    start = (LIB.seed(0.083).x[:, 0], 0.0)
+    with pytest.warns(UserWarning, match="walking the stored steps' blend instead"):
+        plan = planner.plan_step(1, start)
+    assert plan.gait is not None and plan.gait.height == pytest.approx(-0.121)
+    assert plan.gait.meta["blend_of"] == LIB.transition_guess(0.083, -0.121).meta["blend_of"]
+    assert planner.failures[-1]["kind"] == "step"
+    assert "injected" in planner.failures[-1]["reason"]
+    assert planner.step_reference(plan, np.zeros(2)).gait is plan.gait
