@@ -64,6 +64,10 @@ class ClimbConfig:
     velocity_weight: float = 1.0
     terminal_cost: str | None = None
     """None: Q_term = Q; "lqr", "tvlqr": see nmpc.TrackingNMPC"""
+    cone_torque_margin: float = 0.0
+    """[N m] the controller's contact rows hold for every torque error of this Euclidean
+    norm (:func:`~fivelink.control.stance_nmpc.friction_cone`): a back-off against the
+    plant's torque noise"""
     torque_noise: float = 0.0
     """[N m] sigma of white noise on the applied torques"""
     seed: int = 0
@@ -190,6 +194,7 @@ class ClimbConfig:
         one_of(self.terminal_cost, "terminal_cost", (None, "lqr", "tvlqr"), ConfigError)
         for name in ("swing_foot_weight", "position_weight", "velocity_weight"):
             nonnegative(getattr(self, name), name, "1", ConfigError)
+        nonnegative(self.cone_torque_margin, "cone_torque_margin", "N m", ConfigError)
 
     def _check_plant(self) -> None:
         nonnegative(self.torque_noise, "torque noise sigma", "N m", ConfigError)

@@ -15,6 +15,8 @@ import numpy as np
 import nmpc
 
 from .. import limits
+from ..checks import nonnegative
+from ..errors import ConfigError
 from ..fileio import codegen_options
 from ..robot.coordinates import NU, NX, REDUCED, stance_functions
 from ..robot.model import Walker
@@ -33,14 +35,25 @@ def _reduce(v):
     return v[REDUCED] if v.ndim == 1 else v[REDUCED, :]
 
 
-def friction_cone(grf: ca.Function, mu: float, lam_min: float):
+def friction_cone(grf: ca.Function, mu: float, lam_min: float, torque_margin: float = 0.0):
     """Path rows keeping the predicted stance force in a friction cone with a margin:
     (casadi.Function (x, u) -> [lam_z, lam_x - mu lam_z, -lam_x - mu lam_z], lower
-    bounds, upper bounds), for a ``grf`` (x, u) -> lam of any state size."""
+    bounds, upper bounds), for a ``grf`` (x, u) -> lam of any state size.
+
+    ``torque_margin`` [N m]: the rows also hold for the inputs u + e with any torque
+    error |e|_2 <= torque_margin (the plant's torque noise). The stance force is affine
+    in u, so each row h_i moves by grad_u h_i . e, at most torque_margin |grad_u h_i|:
+    each row is backed off by that much (on this walker about 120 N per N m for the
+    friction rows, 125 N for the normal force)."""
     xs = ca.SX.sym("x", grf.numel_in(0))
     us = ca.SX.sym("u", grf.numel_in(1))
     lam = grf(xs, us)
     h = ca.vertcat(lam[1], lam[0] - mu * lam[1], -lam[0] - mu * lam[1])
+    margin = nonnegative(torque_margin, "torque_margin", "N m", ConfigError)
+    if margin > 0:
+        grad = ca.jacobian(h, us)  # independent of u: the force is affine in it
+        backoff = margin * ca.sqrt(ca.sum2(grad * grad))
+        h = h + ca.vertcat(-backoff[0], backoff[1], backoff[2])
     return (
         ca.Function("contact", [xs, us], [h]),
         np.array([lam_min, -np.inf, -np.inf]),
@@ -59,9 +72,10 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
 
     Args: the walker, then as nmpc.TrackingNMPC with 14-state Q (its 10 x 10 block
     on x_r is used), x_ref (14, T+1), bounds x_min, x_max (14,). ``contact``: the
-    friction-cone rows (mu, normal force min [N]) on the predicted stance force, or
-    None. ``swing_foot_weight``: weight of the swing toe's position relative to the
-    stance toe, against the reference's.
+    friction-cone rows (mu, normal force min [N][, torque margin [N m]]) on the
+    predicted stance force (:func:`friction_cone`), or None. ``swing_foot_weight``:
+    weight of the swing toe's position relative to the stance toe, against the
+    reference's.
     """
 
     def __init__(
@@ -152,16 +166,19 @@ def tracking_controller(
     velocity_weight: float = 1.0,
     u_max: float = limits.U_MAX,
     contact: bool = True,
+    torque_margin: float = 0.0,
     swing_foot_weight: float = 0.0,
     **options,
 ) -> StanceTrackingNMPC:
     """The package's tracking controller: stance coordinates, Q = Q_term =
     :func:`tracking_weights`, R = I, the state bounds of eq 14, |u| <= u_max [N m], the
-    controller's friction cone (``contact``), generated C in the package's cache.
+    controller's friction cone (``contact``; holding under torque errors up to
+    ``torque_margin`` [N m], see :func:`friction_cone`), generated C in the package's
+    cache.
     ``options``: further :class:`nmpc.TrackingNMPC` options (backend, codegen,
     terminal_cost, soft_bounds, solver_options, ...)."""
     Q = tracking_weights(position_weight, velocity_weight)
-    cone = (limits.MU_CONTROL, limits.NORMAL_FORCE_MIN_CONTROL) if contact else None
+    cone = (limits.MU_CONTROL, limits.NORMAL_FORCE_MIN_CONTROL, torque_margin) if contact else None
     options.setdefault("codegen_options", codegen_options())
     if options.get("backend") is None:
         options["backend"] = nmpc.DEFAULT_BACKEND
