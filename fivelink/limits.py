@@ -19,6 +19,7 @@ __all__ = [
     "NORMAL_FORCE_MIN_GAIT",
     "NORMAL_FORCE_MIN_CONTROL",
     "NORMAL_FORCE_MIN_PLAN",
+    "CONE_TORQUE_MARGIN",
     "DT",
     "U_MAX",
     "X_MAX",
@@ -69,6 +70,14 @@ NORMAL_FORCE_MIN_CONTROL = 10.0
 NORMAL_FORCE_MIN_PLAN = 100.0
 """[N] least stance normal force of the steps planned during a climb (a third of the
 walker's weight)"""
+
+CONE_TORQUE_MARGIN = 0.2
+"""[N m] torque error (Euclidean norm over the four motors) under which the climb's
+controller keeps its contact rows: twice the torque noise of the advertised envelope
+(0.1 N m per motor). The stance force moves by about 120 N per N m of motor torque, so
+the plant's ground (MU 0.6) against the controller's cone (MU_CONTROL 0.5) left a
+margin of 15 N at a 150 N normal force, 1.3 standard deviations of the noise's effect:
+each sample at the cone's edge slipped with a chance of about 10 %"""
 
 # ----------------------------------------------------------------- the study's bounds
 DT = 0.005

@@ -64,10 +64,10 @@ class ClimbConfig:
     velocity_weight: float = 1.0
     terminal_cost: str | None = None
     """None: Q_term = Q; "lqr", "tvlqr": see nmpc.TrackingNMPC"""
-    cone_torque_margin: float = 0.0
+    cone_torque_margin: float = limits.CONE_TORQUE_MARGIN
     """[N m] the controller's contact rows hold for every torque error of this Euclidean
     norm (:func:`~fivelink.control.stance_nmpc.friction_cone`): a back-off against the
-    plant's torque noise"""
+    plant's torque noise; 0: the plain cone"""
     torque_noise: float = 0.0
     """[N m] sigma of white noise on the applied torques"""
     seed: int = 0
