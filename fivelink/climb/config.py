@@ -59,6 +59,9 @@ class ClimbConfig:
     """[s] each step's rise becomes known this long before its touchdown; None: always"""
     swing_foot_weight: float = 30.0
     """weight of the swing toe against its reference path (stance frame)"""
+    swing_foot_x_ratio: float = limits.SWING_FOOT_X_RATIO
+    """the swing toe's weight along the ground is this times ``swing_foot_weight`` (its
+    height's): a toe ahead of its plan reaches the riser before it is high enough"""
     position_weight: float = 100.0
     """Q = diag(position_weight I_7, velocity_weight I_7)"""
     velocity_weight: float = 1.0
@@ -195,6 +198,7 @@ class ClimbConfig:
         for name in ("swing_foot_weight", "position_weight", "velocity_weight"):
             nonnegative(getattr(self, name), name, "1", ConfigError)
         nonnegative(self.cone_torque_margin, "cone_torque_margin", "N m", ConfigError)
+        nonnegative(self.swing_foot_x_ratio, "swing_foot_x_ratio", "1", ConfigError)
 
     def _check_plant(self) -> None:
         nonnegative(self.torque_noise, "torque noise sigma", "N m", ConfigError)

@@ -68,7 +68,14 @@ def _controller(config: ClimbConfig, walker: Walker, planner: StepPlanner) -> St
     """TT-NMPC in the stance coordinates (base x, the one unbounded coordinate on a
     staircase, is not among them), built on the first rise's gait."""
     x_ref, u_ref = planner.first_gait.sample(config.dt)
-    return controller_for(walker, x_ref, u_ref, config, torque_margin=config.cone_torque_margin)
+    return controller_for(
+        walker,
+        x_ref,
+        u_ref,
+        config,
+        torque_margin=config.cone_torque_margin,
+        swing_foot_x_ratio=config.swing_foot_x_ratio,
+    )
 
 
 class _Climb:

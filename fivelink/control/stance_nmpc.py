@@ -75,7 +75,7 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
     friction-cone rows (mu, normal force min [N][, torque margin [N m]]) on the
     predicted stance force (:func:`friction_cone`), or None. ``swing_foot_weight``:
     weight of the swing toe's position relative to the stance toe, against the
-    reference's.
+    reference's; ``swing_foot_x_ratio`` times that along the ground.
     """
 
     def __init__(
@@ -91,6 +91,7 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
         x_max=None,
         contact=None,
         swing_foot_weight: float = 0.0,
+        swing_foot_x_ratio: float = 1.0,
         **kwargs,
     ):
         f_r, self._to_full, grf, swing = stance_functions(walker)
@@ -103,7 +104,9 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
             path, lo, hi = friction_cone(grf, *contact)
             kwargs.update(path=path, path_min=lo, path_max=hi)
         if swing_foot_weight > 0:
-            kwargs.update(output=swing, output_weight=swing_foot_weight * np.eye(2))
+            ratio = nonnegative(swing_foot_x_ratio, "swing_foot_x_ratio", "1", ConfigError)
+            weight = swing_foot_weight * np.diag([ratio, 1.0])  # (along the ground, height)
+            kwargs.update(output=swing, output_weight=weight)
         super().__init__(
             f_r,
             REDUCED.size,
@@ -168,6 +171,7 @@ def tracking_controller(
     contact: bool = True,
     torque_margin: float = 0.0,
     swing_foot_weight: float = 0.0,
+    swing_foot_x_ratio: float = 1.0,
     **options,
 ) -> StanceTrackingNMPC:
     """The package's tracking controller: stance coordinates, Q = Q_term =
@@ -197,6 +201,7 @@ def tracking_controller(
         Q_term=Q,
         contact=cone,
         swing_foot_weight=swing_foot_weight,
+        swing_foot_x_ratio=swing_foot_x_ratio,
         **options,
     )
 
