@@ -622,6 +622,18 @@ CASES = [
     ("climb-N-fraction", lambda e: ClimbConfig(N=1.5).check(), ConfigError, has("1.5", "integer")),
     ("climb-N-text", lambda e: ClimbConfig(N="20").check(), ConfigError, has("'20'", "integer")),
     (
+        "climb-cone-margin-negative",
+        lambda e: ClimbConfig(cone_torque_margin=-0.1).check(),
+        ConfigError,
+        has("cone_torque_margin", "-0.1", ">= 0"),
+    ),
+    (
+        "climb-swing-x-ratio-nan",
+        lambda e: ClimbConfig(swing_foot_x_ratio=float("nan")).check(),
+        ConfigError,
+        has("swing_foot_x_ratio", "nan", ">= 0"),
+    ),
+    (
         "climb-seed-negative",
         lambda e: ClimbConfig(seed=-1).check(),
         ConfigError,

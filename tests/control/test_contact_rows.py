@@ -68,3 +68,20 @@ def test_no_margin_is_the_plain_cone_and_a_negative_one_is_refused(cone):
     np.testing.assert_array_equal(_rows(zero, x, u), _rows(plain, x, u))
     with pytest.raises(ConfigError, match="torque_margin"):
         friction_cone(grf, MU, LAM_MIN, -0.1)
+
+
+def test_the_swing_toe_along_the_ground_weighs_the_ratio_times_its_height(walker):
+    """swing_foot_x_ratio scales the swing toe's weight along the ground (the output's
+    first component, stance frame) and leaves its height's."""
+    from fivelink.control.stance_nmpc import tracking_controller
+
+    gait = default_library().get(0.05, "up")
+    x_ref, u_ref = gait.sample(0.005)
+    ctl = tracking_controller(
+        walker, x_ref, u_ref, N=5, codegen=False, swing_foot_weight=30.0, swing_foot_x_ratio=2.0
+    )
+    np.testing.assert_array_equal(np.asarray(ctl.ocp.W), np.diag([60.0, 30.0]))
+    with pytest.raises(ConfigError, match="swing_foot_x_ratio"):
+        tracking_controller(
+            walker, x_ref, u_ref, N=5, codegen=False, swing_foot_weight=30.0, swing_foot_x_ratio=-1
+        )
