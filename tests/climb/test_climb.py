@@ -94,24 +94,15 @@ def test_random_staircase_with_the_rise_known_300_ms_ahead(tmp_path, monkeypatch
     assert all(result.rows[i]["plan_reveal_s"] is not None for i in changed)
 
 
-SEED_4_SLIPS = pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="a known failure (docs/robustness_analysis.md, 'A seed the changes lose'): the "
-    "late reveal of step 4 takes the normal force to 110 N at the plans' cone, the "
-    "command follows at 0.49 and the noise adds 0.1: slip at t = 3.59 s",
-)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [0, 1, 2, 3, pytest.param(4, marks=SEED_4_SLIPS)])
+@pytest.mark.parametrize("seed", range(5))
 def test_preview_with_a_heavier_plant_and_torque_noise(tmp_path, monkeypatch, seed):
     """The same staircases with the plant's D scaled 1.1 and torque noise 0.1 N m: no
     failure. The controller plans its cone (0.5) on its own, 10 % light model; the
     plant's stance force stays inside the ground's cone (0.6), which the planned
-    steps' margins (mu 0.35, normal force >= 100 N) keep it in. Seed 4 slips (held-out,
-    this cell climbs 47 of 50): marked as the known failure it is, so that a change
-    that makes it climb, or one that breaks seeds 0-3, shows."""
+    steps' margins (mu 0.35, normal force >= 100 N) keep it in. Seed 4 slipped when the
+    controller's cone had no torque margin (docs/robustness_analysis.md, 'A seed the
+    changes lose'): the noise of one sample took its command at 0.49 past 0.6."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     rises = tuple(np.random.default_rng(seed).uniform(-0.15, 0.15, 8))
     config = ClimbConfig(rises=rises, preview_s=0.3, seed=seed, torque_noise=0.1, mass_scale=1.1)
