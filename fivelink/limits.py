@@ -76,10 +76,10 @@ SWING_FOOT_X_RATIO = 2.0
 """the climb's controller weighs the swing toe's position along the ground this many
 times its height. In real-time climbs that hit a riser with every plan in (tuning seed
 1, D x 1.1, noise 0.1) the trailing toe, lifting off the tread below, ran 0.1 m ahead
-of the plan's toe at the same hip phase and 25 mm above it, so that along its path it
-was 30 mm lower than the plan where it met the riser (1.4 mm below the riser's top,
-against the plans' 30 mm clearance). Weighing where it is along the ground holds the
-toe to the plan's path over the riser"""
+of the plan's toe at the same hip phase and 25 mm above it: it met the riser 1.4 mm
+below its top, where the plan's toe keeps 30 mm above it (the plans' riser clearance).
+Weighing where it is along the ground holds the toe to the plan's path over the
+riser"""
 
 CONE_TORQUE_MARGIN = 0.2
 """[N m] torque error (Euclidean norm over the four motors) under which the climb's
