@@ -156,12 +156,15 @@ def test_model_error_estimate_with_a_heavier_plant(tmp_path, monkeypatch):
 
 
 def test_failed_transition_falls_back_to_the_blend(monkeypatch):
-    """When a transition step cannot be optimized (IPOPT fails on that pair), the climb
-    warns, names the pair, blends the two periodic gaits and walks on."""
+    """When a transition step cannot be optimized (IPOPT fails on that pair) and none is
+    stored around it, the climb warns, names the pair, blends the two periodic gaits
+    and walks on."""
     from fivelink.errors import GaitError
     from fivelink.gaits.library import GaitLibrary
 
-    def fail(self, before, after, walker=None):
+    def fail(self, before, after, walker=None, solve=True):
+        if not solve:
+            return None  # none stored: the pair had to be optimized
         raise GaitError(f"IPOPT status 'Restoration_Failed' for {before} -> {after}")
 
     monkeypatch.setattr(GaitLibrary, "transition", fail)
