@@ -43,8 +43,8 @@ def friction_cone(grf: ca.Function, mu: float, lam_min: float, torque_margin: fl
     ``torque_margin`` [N m]: the rows also hold for the inputs u + e with any torque
     error |e|_2 <= torque_margin (the plant's torque noise). The stance force is affine
     in u, so each row h_i moves by grad_u h_i . e, at most torque_margin |grad_u h_i|:
-    each row is backed off by that much (on this walker about 120 N per N m for the
-    friction rows, 125 N for the normal force)."""
+    each row is backed off by that much (on this walker, at a post-impact state, 119
+    and 55 N per N m for the two friction rows, 123 N for the normal force)."""
     xs = ca.SX.sym("x", grf.numel_in(0))
     us = ca.SX.sym("u", grf.numel_in(1))
     lam = grf(xs, us)
