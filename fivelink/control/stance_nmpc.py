@@ -103,8 +103,8 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
         if contact is not None:
             path, lo, hi = friction_cone(grf, *contact)
             kwargs.update(path=path, path_min=lo, path_max=hi)
+        ratio = nonnegative(swing_foot_x_ratio, "swing_foot_x_ratio", "1", ConfigError)
         if swing_foot_weight > 0:
-            ratio = nonnegative(swing_foot_x_ratio, "swing_foot_x_ratio", "1", ConfigError)
             weight = swing_foot_weight * np.diag([ratio, 1.0])  # (along the ground, height)
             kwargs.update(output=swing, output_weight=weight)
         super().__init__(

@@ -85,3 +85,22 @@ def test_the_swing_toe_along_the_ground_weighs_the_ratio_times_its_height(walker
         tracking_controller(
             walker, x_ref, u_ref, N=5, codegen=False, swing_foot_weight=30.0, swing_foot_x_ratio=-1
         )
+
+
+def test_a_climbs_margin_and_ratio_reach_its_controller(walker):
+    """ClimbConfig.cone_torque_margin and swing_foot_x_ratio are the climb's
+    controller's: its path rows are the backed-off cone of that margin, its swing-toe
+    weight the ratio along the ground."""
+    from fivelink.climb import ClimbConfig
+    from fivelink.climb.planner import StepPlanner
+    from fivelink.climb.run import _controller
+    from fivelink.limits import MU_CONTROL, NORMAL_FORCE_MIN_CONTROL
+
+    config = ClimbConfig(rises=(0.05, 0.05), cone_torque_margin=0.3, swing_foot_x_ratio=2.5)
+    ctl = _controller(config, walker, StepPlanner(config, default_library()))
+    grf = stance_functions(walker)[2]
+    expected = friction_cone(grf, MU_CONTROL, NORMAL_FORCE_MIN_CONTROL, 0.3)[0]
+    gait = default_library().get(0.05, "up")
+    x, u = gait.x[REDUCED, 6], gait.u[:, 6]
+    np.testing.assert_allclose(_rows(ctl.ocp.path, x, u), _rows(expected, x, u), rtol=1e-12)
+    np.testing.assert_array_equal(np.asarray(ctl.ocp.W), np.diag([2.5, 1.0]) * 30.0)
