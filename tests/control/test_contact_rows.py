@@ -20,7 +20,7 @@ MU, LAM_MIN, MARGIN = 0.5, 10.0, 0.2  # [1], [N], [N m]
 def cone(walker):
     grf = stance_functions(walker)[2]
     plain = friction_cone(grf, MU, LAM_MIN)[0]
-    backed, lo, hi = friction_cone(grf, MU, LAM_MIN, MARGIN)
+    backed = friction_cone(grf, MU, LAM_MIN, MARGIN)[0]
     gait = default_library().get(0.05, "up")
     return grf, plain, backed, gait
 
@@ -48,7 +48,7 @@ def test_backed_off_rows_hold_for_every_torque_error_within_the_margin(cone):
 def test_the_back_off_is_reached_by_the_worst_torque_error(cone):
     """Each row's back-off is exactly the margin times its input gradient's norm: the
     error along that gradient moves the plain row onto the backed-off one."""
-    grf, plain, backed, gait = cone
+    _, plain, backed, gait = cone
     xs, us = ca.SX.sym("x", 10), ca.SX.sym("u", 4)
     grad = ca.Function("g", [xs, us], [ca.jacobian(plain(xs, us), us)])
     x, u = gait.x[REDUCED, 10], gait.u[:, 10]
