@@ -351,12 +351,13 @@ class _RecedingHorizon(abc.ABC):
             Y_ref = np.stack([np.array(self._y_window(x)) for x in X_ref])
         rows = ocp.parameter_rows(X_ref, U_ref, W, c, t, P, Y_ref)
         samples = []
-        for p, x_ref, u_ref, live in zip(rows, X_ref, U_ref, lives.tolist()):
+        end_stages = self._end_stages(ks)
+        for p, x_ref, u_ref, live, end in zip(rows, X_ref, U_ref, lives.tolist(), end_stages):
             box = None
             if self._terminal_constraint is not None:
                 lo, hi = self._terminal_constraint
                 box = (x_ref[:, live] + lo, x_ref[:, live] + hi)
-            bounds = (*self._bounds(live, box), *self._rows(live))
+            bounds = (*self._bounds(live, box), *self._rows(live, end))
             samples.append(_Sample(p, bounds, live, x_ref, u_ref))
         return samples
 
@@ -378,10 +379,16 @@ class _RecedingHorizon(abc.ABC):
             self._live_cache[live] = self.ocp.variable_bounds(live, None, live)
         return self._live_cache[live]
 
-    def _rows(self, live: int):
-        if ("rows", live) not in self._live_cache:
-            self._live_cache[("rows", live)] = self.ocp.row_bounds(live)
-        return self._live_cache[("rows", live)]
+    def _rows(self, live: int, end_stage: int | None):
+        key = ("rows", live, end_stage)
+        if key not in self._live_cache:
+            self._live_cache[key] = self.ocp.row_bounds(live, end_stage)
+        return self._live_cache[key]
+
+    def _end_stages(self, ks) -> list:
+        """Per sample of ks, the stage whose interval ends at the reference end (None:
+        the end is past the horizon, or there is none)."""
+        return [None] * len(ks)
 
     def step(self, x, k: int = 0, w_preview=None) -> SolveResult:
         """Solve at state x (nx,), sample k; ``w_preview`` (nx, N) overrides the preview
@@ -559,11 +566,22 @@ class TrackingNMPC(_RecedingHorizon):
         t = (np.arange(N + 1) == live[:, None]).astype(float)
         return x_ref, u_ref, c, t, live, np.minimum(ks + live, T)
 
+    def _end_stages(self, ks) -> list:
+        """The reference's end is inside the window from N samples before it; past it
+        (a plant late on its reference) it is the coming interval, stage 0."""
+        remaining = self.T - _sample_indices(ks)
+        return [int(max(r, 1)) - 1 if r <= self.N else None for r in remaining.tolist()]
+
 
 class RegulatorNMPC(_RecedingHorizon):
     """R-NMPC (eq 3): drive the state to a set point (x_set (nx,), u_set (nu,))."""
 
     def __init__(self, f, nx, nu, dt, N, Q, R, x_set, u_set, **kwargs):
+        if kwargs.get("path_end_rows"):
+            raise ConfigurationError(
+                f"path_end_rows is {kwargs['path_end_rows']!r}; a regulator has no "
+                f"reference end for them to hold at (valid: 0)"
+            )
         super().__init__(f, nx, nu, dt, N, Q, R, **kwargs)
         self.set_point(x_set, u_set)
 

@@ -112,6 +112,11 @@ class OCP(GaussNewtonQP):
         path, path_min, path_max: optional path constraints path_min <= h(x_k, u_k) <=
             path_max at the stages k = 0..N-1 (h a casadi.Function (x, u) -> (nh,)),
             e.g. a contact force inside its friction cone.
+        path_end_rows: the last this many rows of h hold only at the two stages whose
+            intervals end at, or one sample before, the reference end, and only while
+            that end is inside the horizon (:meth:`row_bounds` with ``end_stage``);
+            elsewhere they are released. For rows about an event at the reference end,
+            e.g. a contact force after an impact under the input held through it.
         output, output_weight: an optional output y = output(x) (ny,) tracked with
             weight W at every stage with that stage's weight, |y(x_k) - y_ref_k|_W^2
             (e.g. a swing-foot position); y_ref is a parameter like x_ref.
@@ -146,6 +151,7 @@ class OCP(GaussNewtonQP):
         path: ca.Function | None = None,
         path_min=None,
         path_max=None,
+        path_end_rows: int = 0,
         state_difference: ca.Function | None = None,
         state_integrate: ca.Function | None = None,
     ):
@@ -191,6 +197,11 @@ class OCP(GaussNewtonQP):
                 raise ConfigurationError(f"path must map (x ({nx},), u ({nu},)) to h; got {path}")
             self.path_min = _as_bound(path_min, self.nh, -np.inf, "path_min")
             self.path_max = _as_bound(path_max, self.nh, np.inf, "path_max")
+        self.path_end_rows = integer(path_end_rows, "path_end_rows", 0)
+        if self.path_end_rows > self.nh:
+            raise ConfigurationError(
+                f"path_end_rows is {path_end_rows}; the path has {self.nh} rows"
+            )
         self.integrator, self.substeps = integrator, int(substeps)
         self.soft_bounds = bool(soft_bounds)
         self.slack_weight, self.slack_quadratic = float(slack_weight), float(slack_quadratic)
@@ -447,12 +458,21 @@ class OCP(GaussNewtonQP):
             parts.append(a.transpose(0, 2, 1).reshape(K, -1) if a.ndim == 3 else a)
         return np.concatenate(parts, axis=1)
 
-    def row_bounds(self, live: int | None = None):
+    def row_bounds(self, live: int | None = None, end_stage: int | None = None):
         """(lbg, ubg) of the rows; with ``live`` < N the path and slack rows of the
         stages past the live horizon are released (those stages only continue the
         prediction past the reference end: a walker that has touched down need not keep
-        its contact force there)."""
+        its contact force there). With ``live`` given, the ``path_end_rows`` hold only
+        at the stages ``end_stage`` (whose interval ends at the reference end) and
+        ``end_stage`` - 1; None: the end is past the horizon and they hold nowhere.
+        Without ``live`` every row holds (the nominal layout)."""
         lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        if live is not None and self.path_end_rows:
+            held = () if end_stage is None else (end_stage - 1, end_stage)
+            for k, rows in self.path_rows.items():
+                if k not in held:
+                    end = rows[self.nh - self.path_end_rows :]
+                    lbg[end], ubg[end] = -np.inf, np.inf
         if live is not None and live < self.N:
             for k, rows in self.path_rows.items():
                 if k >= live:

@@ -634,6 +634,34 @@ CASES = [
         has("swing_foot_x_ratio", "nan", ">= 0"),
     ),
     (
+        "climb-held-torque-text",
+        lambda e: ClimbConfig(held_torque="yes").check(),
+        ConfigError,
+        has("held_torque", "'yes'", "None, True or False"),
+    ),
+    (
+        "nmpc-path-end-rows-past-the-path",
+        lambda e: tracking(
+            path=ca.Function("h", [_x, _u], [_x[0]]),
+            path_min=[-1.0],
+            path_max=[1.0],
+            path_end_rows=2,
+        ),
+        ConfigurationError,
+        has("path_end_rows", r"\b2\b", "1 rows"),
+    ),
+    (
+        "nmpc-path-end-rows-regulator",
+        lambda e: regulator(
+            path=ca.Function("h", [_x, _u], [_x[0]]),
+            path_min=[-1.0],
+            path_max=[1.0],
+            path_end_rows=1,
+        ),
+        ConfigurationError,
+        has("path_end_rows", "regulator", "valid: 0"),
+    ),
+    (
         "climb-seed-negative",
         lambda e: ClimbConfig(seed=-1).check(),
         ConfigError,

@@ -71,6 +71,12 @@ class ClimbConfig:
     """[N m] the controller's contact rows hold for every torque error of this Euclidean
     norm (:func:`~fivelink.control.stance_nmpc.friction_cone`): a back-off against the
     plant's torque noise; 0: the plain cone"""
+    held_torque: bool | None = None
+    """the controller keeps the cone also on the new stance toe's force after the
+    touchdown, under the torque held through the impact
+    (:func:`~fivelink.control.stance_nmpc.touchdown_cone`), as the plans do; None:
+    where the steps are re-planned (:attr:`replans`: their touchdowns come from
+    wherever the walker is, not from a library step's planned impact)"""
     torque_noise: float = 0.0
     """[N m] sigma of white noise on the applied torques"""
     seed: int = 0
@@ -141,6 +147,8 @@ class ClimbConfig:
         one_of(self.planning, "planning", PLANNING, ConfigError)
         if not isinstance(self.plan_codegen, bool):
             raise ConfigError(f"plan_codegen is {self.plan_codegen!r}; valid: True or False")
+        if self.held_torque is not None and not isinstance(self.held_torque, bool):
+            raise ConfigError(f"held_torque is {self.held_torque!r}; valid: None, True or False")
         if self.plan_codegen and not self.realtime:
             raise ConfigError(
                 "plan_codegen is for planning='realtime' (its NLPs are compiled before the "
@@ -234,6 +242,11 @@ class ClimbConfig:
     def replans(self) -> bool:
         """Whether each step is planned from the walker's own state after the impact."""
         return self.preview_s is not None if self.replan is None else self.replan
+
+    @property
+    def holds_torque(self) -> bool:
+        """Whether the controller keeps the cone after the touchdown (``held_torque``)."""
+        return self.replans if self.held_torque is None else self.held_torque
 
     def known_at_start(self, duration: float) -> bool:
         """Whether a step's rise is known when it starts (a preview at least as long as

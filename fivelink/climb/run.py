@@ -74,6 +74,7 @@ def _controller(config: ClimbConfig, walker: Walker, planner: StepPlanner) -> St
         u_ref,
         config,
         torque_margin=config.cone_torque_margin,
+        held_torque=config.holds_torque,
         swing_foot_x_ratio=config.swing_foot_x_ratio,
     )
 

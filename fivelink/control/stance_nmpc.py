@@ -18,12 +18,13 @@ from .. import limits
 from ..checks import nonnegative
 from ..errors import ConfigError
 from ..fileio import codegen_options
-from ..robot.coordinates import NU, NX, REDUCED, stance_functions
+from ..robot.coordinates import NU, NX, REDUCED, reset_map, stance_functions
 from ..robot.model import Walker
 
 __all__ = [
     "StanceTrackingNMPC",
     "friction_cone",
+    "touchdown_cone",
     "tracking_weights",
     "tracking_controller",
     "controller_for",
@@ -47,18 +48,53 @@ def friction_cone(grf: ca.Function, mu: float, lam_min: float, torque_margin: fl
     and 55 N per N m for the two friction rows, 123 N for the normal force)."""
     xs = ca.SX.sym("x", grf.numel_in(0))
     us = ca.SX.sym("u", grf.numel_in(1))
-    lam = grf(xs, us)
+    h = _cone_rows(grf(xs, us), us, mu, torque_margin)
+    return ca.Function("contact", [xs, us], [h]), *_cone_bounds(lam_min, 1)
+
+
+def touchdown_cone(walker: Walker, mu: float, lam_min: float, torque_margin=0.0):
+    """Path rows keeping the new stance toe's force in the friction cone of
+    :func:`friction_cone` should the swing toe touch down in the interval from x_r
+    under u: the torque is held through the impact until the next control update, so
+    right after it the same motors drive the relabelled legs (u[[2, 3, 0, 1]]) from the
+    post-impact state. The rows take the impact of x_r itself, the interval's start:
+    on a measured touchdown the held torque's ratio was 0.669 from the sample before
+    it, 0.624 from the sample after and 0.644 on the plant, 2.8 ms in, so a period's
+    drift (0.045) is within the 0.1 between the controller's cone (0.5) and the
+    ground's (0.6); rows at the interval's end too (its Euler step) made the stage
+    function six times the plain one's (77,000 SX instructions against 13,000; 24,000
+    with these). Returns (casadi.Function (x_r, u) -> 3 rows, lower bounds, upper
+    bounds)."""
+    _, to_full, grf, _ = stance_functions(walker)
+    xs, us = ca.SX.sym("x", REDUCED.size), ca.SX.sym("u", NU)
+    x_plus = reset_map(walker, to_full(xs))[0]
+    rows = _cone_rows(grf(x_plus[REDUCED], us[[2, 3, 0, 1]]), us, mu, torque_margin)
+    return ca.Function("touchdown_contact", [xs, us], [rows]), *_cone_bounds(lam_min, 1)
+
+
+def _cone_rows(lam, us, mu: float, torque_margin: float):
+    """[lam_z, lam_x - mu lam_z, -lam_x - mu lam_z] of a force lam affine in the
+    inputs us, each backed off by torque_margin |grad_u| (see :func:`friction_cone`)."""
     h = ca.vertcat(lam[1], lam[0] - mu * lam[1], -lam[0] - mu * lam[1])
     margin = nonnegative(torque_margin, "torque_margin", "N m", ConfigError)
     if margin > 0:
         grad = ca.jacobian(h, us)  # independent of u: the force is affine in it
         backoff = margin * ca.sqrt(ca.sum2(grad * grad))
         h = h + ca.vertcat(-backoff[0], backoff[1], backoff[2])
-    return (
-        ca.Function("contact", [xs, us], [h]),
-        np.array([lam_min, -np.inf, -np.inf]),
-        np.array([np.inf, 0.0, 0.0]),
-    )
+    return h
+
+
+def _stacked(*rows):
+    """One path of (function (x, u) -> h, lower, upper) triples, rows in their order."""
+    xs, us = ca.SX.sym("x", REDUCED.size), ca.SX.sym("u", NU)
+    h = ca.vertcat(*(fun(xs, us) for fun, _, _ in rows))
+    lo, hi = (np.concatenate([r[i] for r in rows]) for i in (1, 2))
+    return ca.Function("contact", [xs, us], [h]), lo, hi
+
+
+def _cone_bounds(lam_min: float, copies: int):
+    lo = np.tile([lam_min, -np.inf, -np.inf], copies)
+    return lo, np.tile([np.inf, 0.0, 0.0], copies)
 
 
 def tracking_weights(position_weight: float, velocity_weight: float) -> np.ndarray:
@@ -73,7 +109,10 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
     Args: the walker, then as nmpc.TrackingNMPC with 14-state Q (its 10 x 10 block
     on x_r is used), x_ref (14, T+1), bounds x_min, x_max (14,). ``contact``: the
     friction-cone rows (mu, normal force min [N][, torque margin [N m]]) on the
-    predicted stance force (:func:`friction_cone`), or None. ``swing_foot_weight``:
+    predicted stance force (:func:`friction_cone`), or None; ``held_torque``: with
+    them, the same cone on the new stance toe's force after an impact at the stages
+    that end at the reference's touchdown (:func:`touchdown_cone`, held only there:
+    ``path_end_rows`` of :class:`nmpc.OCP`). ``swing_foot_weight``:
     weight of the swing toe's position relative to the stance toe, against the
     reference's; ``swing_foot_x_ratio`` times that along the ground.
     """
@@ -90,6 +129,7 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
         x_min=None,
         x_max=None,
         contact=None,
+        held_torque: bool = False,
         swing_foot_weight: float = 0.0,
         swing_foot_x_ratio: float = 1.0,
         **kwargs,
@@ -100,8 +140,17 @@ class StanceTrackingNMPC(nmpc.TrackingNMPC):
         Q_term = kwargs.pop("Q_term", None)
         if Q_term is not None:
             Q_term = np.asarray(Q_term, float)[np.ix_(REDUCED, REDUCED)]
+        if held_torque and contact is None:
+            raise ConfigError(
+                "held_torque is True but contact is None: the rows after the impact are "
+                "the contact cone's; give contact=(mu, lam_min[, margin]) or held_torque=False"
+            )
         if contact is not None:
             path, lo, hi = friction_cone(grf, *contact)
+            if held_torque:
+                end = touchdown_cone(walker, *contact)
+                path, lo, hi = _stacked((path, lo, hi), end)
+                kwargs.update(path_end_rows=end[1].size)
             kwargs.update(path=path, path_min=lo, path_max=hi)
         ratio = nonnegative(swing_foot_x_ratio, "swing_foot_x_ratio", "1", ConfigError)
         if swing_foot_weight > 0:

@@ -4,11 +4,13 @@ than that (the back-off is the worst case over the ball, reached by one error)."
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
 
-from fivelink.control.stance_nmpc import friction_cone
+from fivelink.control.stance_nmpc import friction_cone, touchdown_cone
 from fivelink.errors import ConfigError
 from fivelink.gaits.library import default_library
 from fivelink.robot.coordinates import REDUCED, stance_functions
@@ -88,19 +90,34 @@ def test_the_swing_toe_along_the_ground_weighs_the_ratio_times_its_height(walker
 
 
 def test_a_climbs_margin_and_ratio_reach_its_controller(walker):
-    """ClimbConfig.cone_torque_margin and swing_foot_x_ratio are the climb's
-    controller's: its path rows are the backed-off cone of that margin, its swing-toe
-    weight the ratio along the ground."""
+    """ClimbConfig.cone_torque_margin, held_torque and swing_foot_x_ratio are the
+    climb's controller's: its path rows are the backed-off cone of that margin, then
+    the same cone after a touchdown, its swing-toe weight the ratio along the
+    ground."""
     from fivelink.climb import ClimbConfig
     from fivelink.climb.planner import StepPlanner
     from fivelink.climb.run import _controller
     from fivelink.limits import MU_CONTROL, NORMAL_FORCE_MIN_CONTROL
 
-    config = ClimbConfig(rises=(0.05, 0.05), cone_torque_margin=0.3, swing_foot_x_ratio=2.5)
+    config = ClimbConfig(
+        rises=(0.05, 0.05), cone_torque_margin=0.3, swing_foot_x_ratio=2.5, held_torque=True
+    )
     ctl = _controller(config, walker, StepPlanner(config, default_library()))
     grf = stance_functions(walker)[2]
     expected = friction_cone(grf, MU_CONTROL, NORMAL_FORCE_MIN_CONTROL, 0.3)[0]
     gait = default_library().get(0.05, "up")
     x, u = gait.x[REDUCED, 6], gait.u[:, 6]
-    np.testing.assert_allclose(_rows(ctl.ocp.path, x, u), _rows(expected, x, u), rtol=1e-12)
+    after = touchdown_cone(walker, MU_CONTROL, NORMAL_FORCE_MIN_CONTROL, 0.3)[0]
+    rows = _rows(ctl.ocp.path, x, u)
+    np.testing.assert_allclose(rows[:3], _rows(expected, x, u), rtol=1e-12)
+    np.testing.assert_allclose(rows[3:], _rows(after, x, u), rtol=1e-12)
+    assert ctl.ocp.path_end_rows == 3
     np.testing.assert_array_equal(np.asarray(ctl.ocp.W), np.diag([2.5, 1.0]) * 30.0)
+    without = _controller(
+        replace(config, held_torque=False), walker, StepPlanner(config, default_library())
+    )
+    assert without.ocp.nh == 3 and without.ocp.path_end_rows == 0
+    # by default where the steps are re-planned (a preview), not on the library's steps
+    assert not ClimbConfig().holds_torque
+    assert ClimbConfig(preview_s=0.3).holds_torque
+    assert not ClimbConfig(preview_s=0.3, replan=False).holds_torque
