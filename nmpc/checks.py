@@ -9,7 +9,15 @@ import numpy as np
 
 from .errors import ConfigurationError
 
-__all__ = ["number", "integer", "positive", "nonnegative", "vector"]
+__all__ = [
+    "number",
+    "integer",
+    "positive",
+    "nonnegative",
+    "vector",
+    "weight_matrix",
+    "bound_vector",
+]
 
 
 def number(value) -> float:
@@ -57,4 +65,47 @@ def vector(value, n: int, name: str) -> np.ndarray:
         raise ConfigurationError(f"{name} is {value!r} (shape {shape}); it must be {n} numbers")
     if not np.all(np.isfinite(arr)):
         raise ConfigurationError(f"{name} is {arr.tolist()}; it must be finite (no nan, inf)")
+    return arr
+
+
+def weight_matrix(M, n: int, name: str) -> np.ndarray:
+    """M as a symmetric positive semidefinite (n, n) matrix: a number (times I), n
+    diagonal entries or the matrix itself."""
+    try:
+        A = np.asarray(M, dtype=float)
+    except (TypeError, ValueError):
+        raise ConfigurationError(
+            f"{name} is {M!r}; it must be a number, {n} diagonal entries or an ({n}, {n}) matrix"
+        ) from None
+    if A.ndim == 0:
+        A = A * np.eye(n)
+    elif A.ndim == 1:
+        if A.size != n:
+            raise ConfigurationError(f"{name} has {A.size} diagonal entries, expected {n}")
+        A = np.diag(A)
+    if A.shape != (n, n):
+        raise ConfigurationError(f"{name} has shape {A.shape}, expected ({n}, {n})")
+    if not np.all(np.isfinite(A)):
+        raise ConfigurationError(f"{name} has non-finite entries")
+    if not np.allclose(A, A.T):
+        raise ConfigurationError(f"{name} must be symmetric")
+    if np.linalg.eigvalsh(A).min() < -1e-12:
+        raise ConfigurationError(f"{name} must be positive semidefinite")
+    return A
+
+
+def bound_vector(b, n: int, default: float, name: str) -> np.ndarray:
+    """b as n bounds: None (all `default`), one number for all, or n numbers (no NaN)."""
+    if b is None:
+        return np.full(n, default)
+    try:
+        arr = np.asarray(b, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} is {b!r}; it must be a number or {n} numbers") from None
+    if arr.size == 1:
+        arr = np.full(n, float(arr[0]))
+    if arr.size != n:
+        raise ConfigurationError(f"{name} has {arr.size} entries, expected {n}")
+    if np.any(np.isnan(arr)):
+        raise ConfigurationError(f"{name} contains NaN")
     return arr

@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .checks import integer, nonnegative, positive
+from .checks import bound_vector, integer, nonnegative, positive, weight_matrix
 from .errors import ConfigurationError
 from .gauss_newton import GaussNewtonQP
 from .stage_nlp import StageNLP
@@ -53,46 +53,6 @@ class StageDims:
     nx: list[int]
     nu: list[int]  # controls and slacks of each stage; 0 at stage N
     ng: list[int]  # non-dynamics rows of each stage
-
-
-def _as_matrix(M, n: int, name: str) -> np.ndarray:
-    try:
-        A = np.asarray(M, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigurationError(
-            f"{name} is {M!r}; it must be a number, {n} diagonal entries or an ({n}, {n}) matrix"
-        ) from None
-    if A.ndim == 0:
-        A = A * np.eye(n)
-    elif A.ndim == 1:
-        if A.size != n:
-            raise ConfigurationError(f"{name} has {A.size} diagonal entries, expected {n}")
-        A = np.diag(A)
-    if A.shape != (n, n):
-        raise ConfigurationError(f"{name} has shape {A.shape}, expected ({n}, {n})")
-    if not np.all(np.isfinite(A)):
-        raise ConfigurationError(f"{name} has non-finite entries")
-    if not np.allclose(A, A.T):
-        raise ConfigurationError(f"{name} must be symmetric")
-    if np.linalg.eigvalsh(A).min() < -1e-12:
-        raise ConfigurationError(f"{name} must be positive semidefinite")
-    return A
-
-
-def _as_bound(b, n: int, default: float, name: str) -> np.ndarray:
-    if b is None:
-        return np.full(n, default)
-    try:
-        arr = np.asarray(b, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise ConfigurationError(f"{name} is {b!r}; it must be a number or {n} numbers") from None
-    if arr.size == 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.size != n:
-        raise ConfigurationError(f"{name} has {arr.size} entries, expected {n}")
-    if np.any(np.isnan(arr)):
-        raise ConfigurationError(f"{name} contains NaN")
-    return arr
 
 
 class OCP(GaussNewtonQP):
@@ -169,13 +129,13 @@ class OCP(GaussNewtonQP):
             )
         self.f, self.nx, self.nu, self.dt, self.N = f, int(nx), int(nu), float(dt), int(N)
         self.ndx = ndx
-        self.Q = _as_matrix(Q, ndx, "Q")
-        self.R = _as_matrix(R, nu, "R")
-        self.Q_term = self.Q.copy() if Q_term is None else _as_matrix(Q_term, ndx, "Q_term")
-        self.x_min = _as_bound(x_min, nx, -np.inf, "x_min")
-        self.x_max = _as_bound(x_max, nx, np.inf, "x_max")
-        self.u_min = _as_bound(u_min, nu, -np.inf, "u_min")
-        self.u_max = _as_bound(u_max, nu, np.inf, "u_max")
+        self.Q = weight_matrix(Q, ndx, "Q")
+        self.R = weight_matrix(R, nu, "R")
+        self.Q_term = self.Q.copy() if Q_term is None else weight_matrix(Q_term, ndx, "Q_term")
+        self.x_min = bound_vector(x_min, nx, -np.inf, "x_min")
+        self.x_max = bound_vector(x_max, nx, np.inf, "x_max")
+        self.u_min = bound_vector(u_min, nu, -np.inf, "u_min")
+        self.u_max = bound_vector(u_max, nu, np.inf, "u_max")
         for lo, hi, name in ((self.x_min, self.x_max, "x"), (self.u_min, self.u_max, "u")):
             if np.any(lo > hi):
                 k = int(np.flatnonzero(lo > hi)[0])
@@ -189,14 +149,14 @@ class OCP(GaussNewtonQP):
         if output is not None:
             if output.n_in() != 1 or output.numel_in(0) != nx:
                 raise ConfigurationError(f"output must map x ({nx},) to y; got {output}")
-            self.W = _as_matrix(1.0 if output_weight is None else output_weight, self.ny, "W")
+            self.W = weight_matrix(1.0 if output_weight is None else output_weight, self.ny, "W")
         self.path = path
         self.nh = 0 if path is None else int(path.numel_out(0))
         if path is not None:
             if path.n_in() != 2 or path.numel_in(0) != nx or path.numel_in(1) != nu:
                 raise ConfigurationError(f"path must map (x ({nx},), u ({nu},)) to h; got {path}")
-            self.path_min = _as_bound(path_min, self.nh, -np.inf, "path_min")
-            self.path_max = _as_bound(path_max, self.nh, np.inf, "path_max")
+            self.path_min = bound_vector(path_min, self.nh, -np.inf, "path_min")
+            self.path_max = bound_vector(path_max, self.nh, np.inf, "path_max")
         self.path_end_rows = integer(path_end_rows, "path_end_rows", 0)
         if self.path_end_rows > self.nh:
             raise ConfigurationError(
