@@ -23,8 +23,7 @@ MU, LAM_MIN = MU_CONTROL, NORMAL_FORCE_MIN_CONTROL  # [1], [N]
 
 @pytest.fixture(scope="module")
 def down():
-    """The 0.10 m down gait (its touchdown comes with a light stance toe) sampled at
-    the control period."""
+    """The 0.10 m down gait sampled at the control period."""
     gait = default_library().get(0.10, "down")
     x_ref, u_ref = gait.sample(DT)
     return gait, x_ref, u_ref
@@ -50,7 +49,7 @@ def test_the_rows_are_the_cone_of_the_force_after_the_impact_under_the_held_torq
     for k in (T - 2, T - 1):
         x_r, u = x_ref[REDUCED, k], u_ref[:, k]
         lam = _after_impact(walker, np.array(to_full(x_r)).ravel(), u)
-        # forces of about 100 N through two different compositions: round-off
+        # forces of 100-300 N through two different compositions: round-off
         np.testing.assert_allclose(np.array(rows(x_r, u)).ravel(), _cone(lam), atol=1e-8)
 
 
