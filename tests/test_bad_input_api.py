@@ -62,6 +62,8 @@ _x, _u = ca.SX.sym("x", 2), ca.SX.sym("u", 1)
 F = ca.Function("f", [_x, _u], [ca.vertcat(_x[1], _u)])
 """a double integrator: x = (position, velocity), u = force"""
 XREF, UREF = np.zeros((2, 11)), np.zeros((1, 10))
+ONE_ROW_PATH = {"path": ca.Function("h", [_x, _u], [_x[0]]), "path_min": [-1.0], "path_max": [1.0]}
+"""a path of one row, -1 <= position <= 1"""
 
 
 def tracking(**changes) -> nmpc.TrackingNMPC:
@@ -641,23 +643,13 @@ CASES = [
     ),
     (
         "nmpc-path-end-rows-past-the-path",
-        lambda e: tracking(
-            path=ca.Function("h", [_x, _u], [_x[0]]),
-            path_min=[-1.0],
-            path_max=[1.0],
-            path_end_rows=2,
-        ),
+        lambda e: tracking(**ONE_ROW_PATH, path_end_rows=2),
         ConfigurationError,
         has("path_end_rows", r"\b2\b", "1 rows"),
     ),
     (
         "nmpc-path-end-rows-regulator",
-        lambda e: regulator(
-            path=ca.Function("h", [_x, _u], [_x[0]]),
-            path_min=[-1.0],
-            path_max=[1.0],
-            path_end_rows=1,
-        ),
+        lambda e: regulator(**ONE_ROW_PATH, path_end_rows=1),
         ConfigurationError,
         has("path_end_rows", "regulator", "valid: 0"),
     ),

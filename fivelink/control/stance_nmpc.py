@@ -49,7 +49,7 @@ def friction_cone(grf: ca.Function, mu: float, lam_min: float, torque_margin: fl
     xs = ca.SX.sym("x", grf.numel_in(0))
     us = ca.SX.sym("u", grf.numel_in(1))
     h = _cone_rows(grf(xs, us), us, mu, torque_margin)
-    return ca.Function("contact", [xs, us], [h]), *_cone_bounds(lam_min, 1)
+    return ca.Function("contact", [xs, us], [h]), *_cone_bounds(lam_min)
 
 
 def touchdown_cone(walker: Walker, mu: float, lam_min: float, torque_margin=0.0):
@@ -69,7 +69,7 @@ def touchdown_cone(walker: Walker, mu: float, lam_min: float, torque_margin=0.0)
     xs, us = ca.SX.sym("x", REDUCED.size), ca.SX.sym("u", NU)
     x_plus = reset_map(walker, to_full(xs))[0]
     rows = _cone_rows(grf(x_plus[REDUCED], us[[2, 3, 0, 1]]), us, mu, torque_margin)
-    return ca.Function("touchdown_contact", [xs, us], [rows]), *_cone_bounds(lam_min, 1)
+    return ca.Function("touchdown_contact", [xs, us], [rows]), *_cone_bounds(lam_min)
 
 
 def _cone_rows(lam, us, mu: float, torque_margin: float):
@@ -92,9 +92,8 @@ def _stacked(*rows):
     return ca.Function("contact", [xs, us], [h]), lo, hi
 
 
-def _cone_bounds(lam_min: float, copies: int):
-    lo = np.tile([lam_min, -np.inf, -np.inf], copies)
-    return lo, np.tile([np.inf, 0.0, 0.0], copies)
+def _cone_bounds(lam_min: float):
+    return np.array([lam_min, -np.inf, -np.inf]), np.array([np.inf, 0.0, 0.0])
 
 
 def tracking_weights(position_weight: float, velocity_weight: float) -> np.ndarray:
