@@ -47,6 +47,7 @@ import casadi as ca
 from .errors import CacheWarning, CodegenError, CompilerNotFound
 from .ipopt_keep import keep_ipopt_problem
 from .solver_stats import StatsReader, instrument
+from .tables import pack_tables
 
 __all__ = [
     "CompiledFunction",
@@ -466,8 +467,9 @@ def compile_solver(
 def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) -> tuple:
     """(C source, nlpsol plugin or None): what :func:`compile_solver` compiles for
     ``fun`` and ``companions`` (HPIPM options completed, a generated nlpsol's last
-    solve recorded, a generated IPOPT's problem kept between calls), without compiling
-    it. Its length is the ``source_bytes``."""
+    solve recorded, a generated IPOPT's problem kept between calls, its large integer
+    tables packed: :mod:`codegen.tables`), without compiling it. Its length is the
+    ``source_bytes``."""
     with tempfile.TemporaryDirectory(prefix="casadi-codegen-") as tmp:
         name = f"{fun.name()}.c"
         cwd = os.getcwd()
@@ -482,7 +484,7 @@ def generate_source(fun: ca.Function, companions: Sequence[ca.Function] = ()) ->
             os.chdir(cwd)
         source = reapply_fatrop_options(complete_hpipm_options((Path(tmp) / name).read_text()))
     source, solver = instrument(source, fun.name())
-    return keep_ipopt_problem(source), solver
+    return pack_tables(keep_ipopt_problem(source)), solver
 
 
 def _build_entry(

@@ -106,21 +106,11 @@ def _cart_pole() -> ca.Function:
     return ca.Function("f", [x, u], [ca.vertcat(x[2], x[3], acc, alpha)])
 
 
-def _qp_factor_tables(source: str) -> int:
-    """Bytes of the static tables qrqp keeps for its KKT matrix and sparse QR factors
-    (sp_kkt, sp_v, sp_r): the QP solver's own fill pattern, which grows with N."""
-    names = set(re.findall(r"p\.sp_(?:kkt|v|r) = (casadi_s\d+);", source))
-    total = 0
-    for name in names:
-        m = re.search(rf"static const casadi_int {name}\[\d+\] =\s*\{{", source)
-        total += source.index("};", m.end()) - m.start()
-    return total
-
-
 def _integer_tables(source: str) -> int:
     """Bytes of the generated source's static integer tables (sparsity patterns and
-    index maps), which grow with N by their nature."""
-    pattern = r"static const casadi_int casadi_s\d+\[\d+\] =\s*\{.*?\};"
+    index maps, written out or packed: codegen/tables.py), which grow with N by their
+    nature."""
+    pattern = r"static (?:const )?casadi_int casadi_s\d+(?:_packed)?\[\d+\]( =\s*\{.*?\})?;"
     return sum(m.end() - m.start() for m in re.finditer(pattern, source, re.S))
 
 
@@ -147,17 +137,18 @@ def _cart_pole_source(backend: str, N: int, **options) -> tuple[str, str]:
     return codegen.generate_source(ctl.backend.solver)
 
 
-@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp"])
+@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp", "sqp-gn"])
 def test_generated_code_size_does_not_grow_with_the_horizon(backend):
-    """The NLP is made of stage functions mapped over the stages: C at N = 100 is less
-    than twice the C at N = 10 (only index tables grow). Generated, not compiled.
-    sqpmethod's QP solver (qrqp) stores the fill pattern of its sparse QR of the whole
-    KKT matrix, which grows with N by itself; for sqp that pattern is left out."""
+    """The NLP is made of stage functions mapped over the stages and the index tables
+    that grow with N are stored packed: C at N = 100 is less than twice the C at
+    N = 10, also for sqpmethod, whose QP solver (qrqp) keeps the fill pattern of its
+    sparse QR of the whole KKT matrix. Generated, not compiled."""
+    kw = {"solver_options": {"hessian": "gauss-newton"}} if backend == "sqp-gn" else {}
     sizes = []
     for N in (10, 100):
-        source, solver = _cart_pole_source(backend, N)
-        assert solver == {"sqp": "sqpmethod"}.get(backend, backend)
-        sizes.append(len(source) - (_qp_factor_tables(source) if backend == "sqp" else 0))
+        source, solver = _cart_pole_source(backend.removesuffix("-gn"), N, **kw)
+        assert solver == {"sqp": "sqpmethod"}.get(backend.removesuffix("-gn"), backend)
+        sizes.append(len(source))
     assert sizes[1] < 2 * sizes[0], sizes
 
 
@@ -167,7 +158,8 @@ def test_generated_code_apart_from_its_tables_is_the_same_at_every_horizon(backe
     the source without its tables at N = 100 is within 5 % of N = 10's (measured:
     0.2-1.3 %; what differs is the sizes printed in comments and declarations). sqp-gn
     (Gauss-Newton Hessian, HPIPM's QPs) has a smaller fixed part than the exact
-    Hessian's, so its tables weigh more in the whole: 2.17x here with them."""
+    Hessian's, so without packing its tables would weigh more in the whole (2.17x
+    here with them written out)."""
     kw = {"solver_options": {"hessian": "gauss-newton"}} if backend == "sqp-gn" else {}
     code = []
     for N in (10, 100):

@@ -4,7 +4,6 @@ with the horizon (sizes, never times; the benchmark reports the times)."""
 from __future__ import annotations
 
 import pytest
-from test_codegen import _qp_factor_tables
 
 import codegen
 from fivelink.robot.model import default_walker
@@ -13,11 +12,11 @@ from fivelink.study.track import TrackConfig, _controller, reference
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["ipopt", "fatrop", "sqp"])
+@pytest.mark.parametrize("name", ["ipopt", "fatrop", "sqp", "sqp-gn"])
 def test_five_link_generated_code_size_does_not_grow_with_the_horizon(name):
     """The study's TT-NMPC (stance coordinates, 10 states): generated C at N = 100 is
-    less than twice the C at N = 10 (for sqp without qrqp's own KKT and QR fill
-    patterns, see tests/test_codegen.py). Generated, not compiled."""
+    less than twice the C at N = 10, qrqp's KKT and QR fill patterns and HPIPM's block
+    maps included (stored packed: codegen/tables.py). Generated, not compiled."""
     backend, options = BACKEND_CASES[name]
     sizes = []
     for N in (10, 100):
@@ -27,5 +26,5 @@ def test_five_link_generated_code_size_does_not_grow_with_the_horizon(name):
         x_ref, u_ref = reference(cfg)
         ctl = _controller(cfg, default_walker(), x_ref, u_ref)
         source, _ = codegen.generate_source(ctl.backend.solver)
-        sizes.append(len(source) - (_qp_factor_tables(source) if name == "sqp" else 0))
+        sizes.append(len(source))
     assert sizes[1] < 2 * sizes[0], sizes
