@@ -7,7 +7,8 @@
   default controller of the commands (Gauss-Newton RTI, generated, with the
   friction-cone constraints); the cart-pole R-NMPC of Table I (N = 200; every back end
   in process and generated; ``--quick``: generated rti only). The converged solvers
-  (ipopt, fatrop, sqp, sqp-gn: Gauss-Newton SQP with HPIPM) stop at KKT tolerance
+  (ipopt, fatrop, fatrop-gn: FATROP with the Gauss-Newton Hessian, sqp, sqp-gn:
+  Gauss-Newton SQP with HPIPM) stop at KKT tolerance
   ``CONVERGED_TOL``. Per-step solve time (median, p95, max, from Python), iterations,
   the closed loop's tracking error (a faster but worse controller shows as such), C
   size and compile time, the time of one call of the generated solver measured by the
@@ -52,10 +53,11 @@ BACKEND_CASES = {
     "rti": ("rti", {}),
     "sqp-rti": ("sqp", {"rti": True}),
     "sqp": ("sqp", {"tol": CONVERGED_TOL}),
-    # the exact Hessian, as the study: with hessian="gauss-newton" FATROP is 10-15 %
-    # faster at N = 100, but its generated C grows 2.05x from N = 10 to 100 (its fixed
-    # part shrinks, the per-stage tables stay; docs/benchmark.md)
+    # the exact Hessian, as the study
     "fatrop": ("fatrop", {"tol": CONVERGED_TOL}),
+    # the same KKT points (exact gradient) with the least-squares cost's Hessian:
+    # cheaper iterations, no curvature of the rows
+    "fatrop-gn": ("fatrop", {"tol": CONVERGED_TOL, "hessian": "gauss-newton"}),
     "ipopt": ("ipopt", {"tol": CONVERGED_TOL}),
     # the same KKT points (exact gradient) by Gauss-Newton SQP, its convex QPs solved
     # by HPIPM over the stages
@@ -425,7 +427,7 @@ def _targets(rows: list[dict]) -> dict:
     }
     out = {}
     for system, N in (("fivelink", 10), ("fivelink", 100), ("cartpole", 200)):
-        for name in ("fatrop", "ipopt", "sqp", "sqp-gn"):
+        for name in ("fatrop", "fatrop-gn", "ipopt", "sqp", "sqp-gn"):
             gen, inp = solve.get((system, N, name, True)), solve.get((system, N, name, False))
             if gen is None:
                 continue

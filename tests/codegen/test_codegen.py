@@ -37,7 +37,7 @@ def private_cache(tmp_path, monkeypatch):
 _GN = {"solver_options": {"hessian": "gauss-newton"}}
 
 
-@pytest.mark.parametrize("backend", ["rti", "sqp", "sqp-gn", "ipopt", "fatrop"])
+@pytest.mark.parametrize("backend", ["rti", "sqp", "sqp-gn", "ipopt", "fatrop", "fatrop-gn"])
 def test_generated_solver_equals_in_process(backend, private_cache):
     """Same inputs, same solution: the generated code runs the same algorithm on the
     same functions; only the arithmetic's order may differ (compiled C against
@@ -45,9 +45,9 @@ def test_generated_solver_equals_in_process(backend, private_cache):
     converged solver stops where its KKT error is below tol = 1e-8; a rounding
     difference can move that stop by an iteration, and two points that both meet the
     tolerance on this problem lie within 1e-6 of each other, the bound used. The
-    generated solvers report their own iterations and status, as in process. sqp-gn:
-    sqp with the Gauss-Newton Hessian (HPIPM's QPs)."""
-    kw = _GN if backend == "sqp-gn" else {}
+    generated solvers report their own iterations and status, as in process. -gn: the
+    Gauss-Newton Hessian (sqp: HPIPM's QPs)."""
+    kw = _GN if backend.endswith("-gn") else {}
     backend = backend.removesuffix("-gn")
     inproc = _controller(backend, False, **kw)
     gen = _controller(backend, True, **kw)
@@ -137,30 +137,31 @@ def _cart_pole_source(backend: str, N: int, **options) -> tuple[str, str]:
     return codegen.generate_source(ctl.backend.solver)
 
 
-@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp", "sqp-gn"])
+@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "fatrop-gn", "sqp", "sqp-gn"])
 def test_generated_code_size_does_not_grow_with_the_horizon(backend):
     """The NLP is made of stage functions mapped over the stages and the index tables
     that grow with N are stored packed: C at N = 100 is less than twice the C at
     N = 10, also for sqpmethod, whose QP solver (qrqp) keeps the fill pattern of its
     sparse QR of the whole KKT matrix. Generated, not compiled."""
-    kw = {"solver_options": {"hessian": "gauss-newton"}} if backend == "sqp-gn" else {}
+    kw = _GN if backend.endswith("-gn") else {}
+    plugin = backend.removesuffix("-gn")
     sizes = []
     for N in (10, 100):
-        source, solver = _cart_pole_source(backend.removesuffix("-gn"), N, **kw)
-        assert solver == {"sqp": "sqpmethod"}.get(backend.removesuffix("-gn"), backend)
+        source, solver = _cart_pole_source(plugin, N, **kw)
+        assert solver == {"sqp": "sqpmethod"}.get(plugin, plugin)
         sizes.append(len(source))
     assert sizes[1] < 2 * sizes[0], sizes
 
 
-@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "sqp", "sqp-gn"])
+@pytest.mark.parametrize("backend", ["ipopt", "fatrop", "fatrop-gn", "sqp", "sqp-gn"])
 def test_generated_code_apart_from_its_tables_is_the_same_at_every_horizon(backend):
     """Every line of generated code but the integer tables is written once, whatever N:
     the source without its tables at N = 100 is within 5 % of N = 10's (measured:
-    0.2-1.3 %; what differs is the sizes printed in comments and declarations). sqp-gn
-    (Gauss-Newton Hessian, HPIPM's QPs) has a smaller fixed part than the exact
+    0.2-1.3 %; what differs is the sizes printed in comments and declarations). -gn
+    (Gauss-Newton Hessian; sqp: HPIPM's QPs) has a smaller fixed part than the exact
     Hessian's, so without packing its tables would weigh more in the whole (2.17x
     here with them written out)."""
-    kw = {"solver_options": {"hessian": "gauss-newton"}} if backend == "sqp-gn" else {}
+    kw = _GN if backend.endswith("-gn") else {}
     code = []
     for N in (10, 100):
         source, _ = _cart_pole_source(backend.removesuffix("-gn"), N, **kw)

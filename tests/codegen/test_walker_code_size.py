@@ -12,7 +12,7 @@ from fivelink.study.track import TrackConfig, _controller, reference
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["ipopt", "fatrop", "sqp", "sqp-gn"])
+@pytest.mark.parametrize("name", ["ipopt", "fatrop", "fatrop-gn", "sqp", "sqp-gn"])
 def test_five_link_generated_code_size_does_not_grow_with_the_horizon(name):
     """The study's TT-NMPC (stance coordinates, 10 states): generated C at N = 100 is
     less than twice the C at N = 10, qrqp's KKT and QR fill patterns and HPIPM's block
