@@ -35,6 +35,7 @@ __all__ = [
     "TREAD_LIFT_RUN",
     "EDGE_MARGIN",
     "EDGE_RAMP",
+    "LANDING_WINDOW_MAX",
     "TOUCHDOWN_VZ_MAX",
     "IMPULSE_MIN",
     "MAX_TOE_DRIFT",
@@ -126,6 +127,10 @@ EDGE_MARGIN = 0.02
 """[m] how far the gaits' stair bound carries each tread past its edge"""
 EDGE_RAMP = 0.02
 """[m] width of the ramp that takes that bound down to the lower tread"""
+LANDING_WINDOW_MAX = 0.075
+"""[m] largest landing window of a planned step (half the nose setback of 0.15 m, so
+that a toe that came down at its end stands 0.075 m past its riser, where the next
+step's plan still finds the stair behind it)"""
 TOUCHDOWN_VZ_MAX = -0.05
 """[m/s] largest vertical swing-toe velocity at touchdown (it must come down)"""
 IMPULSE_MIN = 1.0

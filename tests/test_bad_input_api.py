@@ -642,6 +642,18 @@ CASES = [
         has("held_torque", "'yes'", "None, True or False"),
     ),
     (
+        "climb-landing-window-too-wide",
+        lambda e: ClimbConfig(reveal_landing_window=0.1).check(),
+        ConfigError,
+        has("reveal_landing_window", "0.1", "0.075"),
+    ),
+    (
+        "climb-landing-window-nan",
+        lambda e: ClimbConfig(reveal_landing_window=float("nan")).check(),
+        ConfigError,
+        has("reveal_landing_window", "nan", "0.075"),
+    ),
+    (
         "nmpc-path-end-rows-past-the-path",
         lambda e: tracking(**ONE_ROW_PATH, path_end_rows=2),
         ConfigurationError,

@@ -121,6 +121,10 @@ class ClimbConfig:
     only checks the rises. The candidates nearest the true rise are the ones
     interpolated, and the ends of the range are the hardest plans (most of the
     candidate plans that fail or run late)"""
+    reveal_landing_window: float = 0.0
+    """[m] a late-reveal step may come down this far from its planned landing point,
+    either way along the tread (0: on it); the next step is planned from where it
+    landed"""
     plan_codegen: bool = False
     """real time: the plans' NLPs call generated C (:attr:`~fivelink.gaits.gait.GaitOptions.
     generated`): each compiled once into the package's cache before the climb (about a
@@ -156,6 +160,11 @@ class ClimbConfig:
                 "compiled inside the climb"
             )
         positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
+        if not 0 <= number(self.reveal_landing_window) <= limits.LANDING_WINDOW_MAX:
+            raise ConfigError(
+                f"reveal_landing_window is {self.reveal_landing_window!r}; valid: "
+                f"[0, {limits.LANDING_WINDOW_MAX:g}] m"
+            )
         positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
         if self.candidate_spacing is not None:
             nonnegative(self.candidate_spacing, "candidate_spacing", "m", ConfigError)

@@ -317,7 +317,8 @@ class StepNLP(ABC):
         rows.add(-lam[0, :] - opt.mu_design * lam[1, :], -ca.inf, 0.0)
 
     def _swing_rows(self, v: dict, behind, ahead, shift, rows: Rows) -> None:
-        """Touchdown at (L - shift, ahead) moving down, mid-step clearance, stair boxes
+        """Touchdown at (L - shift, ahead) moving down (its x within the options'
+        landing window of that point, when it has one), mid-step clearance, stair boxes
         (the stance stair's top at 0, the one behind at -behind, the next at ahead;
         the risers `shift` nearer than for a stance toe on its planned landing point),
         so that a step from a toe that landed `shift` long lands where it was meant to."""
@@ -328,7 +329,13 @@ class StepNLP(ABC):
         X, Xm = v["x"], v["x_mid"]
         L = opt.step_length
         p_T, v_T = self._toe_swing(X[:, K])
-        rows.equal(p_T - ca.vertcat(L - shift, ahead))
+        # the touchdown's distance past its planned point: 0, or within the window
+        self._landing_offset = p_T[0] - (L - shift)
+        rows.equal(p_T[1] - ahead)
+        if opt.landing_window > 0:
+            rows.add(self._landing_offset, -opt.landing_window, opt.landing_window)
+        else:
+            rows.equal(self._landing_offset)
         rows.add(v_T[1], -ca.inf, opt.touchdown_vz_max)
         if (K % 2 == 0 and K // 2 > f) or (K % 2 == 1 and K // 2 >= f):  # else fixed
             x_half = X[:, K // 2] if K % 2 == 0 else Xm[:, K // 2]
@@ -379,7 +386,8 @@ class StepNLP(ABC):
 
     def _cost(self, v: dict):
         """Simpson quadrature of ||u||^2 (+ regularization times that of ||dq||^2,
-        + the reset weight times the squared reset error)."""
+        + the reset weight times the squared reset error, + with a landing window the
+        landing weight times the squared landing offset)."""
         opt = self.options
         h = ca.horzcat(*self._interval_lengths(v))
 
@@ -389,6 +397,8 @@ class StepNLP(ABC):
         cost = simpson(ca.sum1(v["u"] ** 2), ca.sum1(v["u_mid"] ** 2))
         if self._reset_weight is not None:
             cost = cost + self._reset_weight * ca.sumsqr(self._reset_residual)
+        if opt.landing_window > 0:
+            cost = cost + opt.landing_weight * self._landing_offset**2
         if opt.regularization > 0:
             dq2 = ca.sum1(v["x"][NQ:, :] ** 2)
             dq2_mid = ca.sum1(v["x_mid"][NQ:, :] ** 2)

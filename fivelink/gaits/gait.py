@@ -273,6 +273,12 @@ class GaitOptions:
     stair_checks_per_interval: int = 6
     """swing-toe stair checks per interval: the node and n - 1 points of the Hermite
     cubic (n even, so that the midpoint is one of them)"""
+    landing_window: float = 0.0
+    """[m] how far from its planned landing point the swing toe may come down, either
+    way along the tread (0: on it; the risers' clearances hold all the same)"""
+    landing_weight: float = 0.0
+    """[1/m^2 in the cost's units, N^2 m^2 s] weight of the squared landing offset in
+    the cost (with a landing window): how much a planned point is preferred"""
     touchdown_vz_max: float = limits.TOUCHDOWN_VZ_MAX
     """upper bound on the swing-toe vertical velocity at touchdown [m/s]"""
     impulse_min: float = limits.IMPULSE_MIN
@@ -322,6 +328,7 @@ class GaitOptions:
         whole = float.is_integer
         friction = number(self.friction)
         knee_max, pitch_max = number(self.knee_max), number(self.pitch_max)
+        setback = number(self.nose_setback)
         return [
             ("nodes", "an integer >= 3", lambda v: whole(v) and v >= 3),
             ("duration", "> 0 s", lambda v: v > 0),
@@ -346,6 +353,12 @@ class GaitOptions:
                 "an even integer >= 2",
                 lambda v: whole(v) and v >= 2 and v % 2 == 0,
             ),
+            (
+                "landing_window",
+                f"in [0, nose_setback / 2 = {setback / 2!r}] m",
+                lambda v: 0 <= v <= setback / 2,
+            ),
+            ("landing_weight", ">= 0", lambda v: v >= 0),
             ("touchdown_vz_max", "a finite number [m/s]", lambda v: math.isfinite(v)),
             ("impulse_min", ">= 0 N s", lambda v: v >= 0),
             ("max_toe_drift", "> 0 m", lambda v: v > 0),

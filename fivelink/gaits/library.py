@@ -250,6 +250,7 @@ class GaitLibrary:
         mass_scale: float = 1.0,
         initial: Gait | None = None,
         generated: bool = False,
+        landing_window: float = 0.0,
     ) -> Gait:
         """The late-reveal step: the gait of signed rise `before` (or the step
         `before` itself) walked until the rise `after` [m] becomes known `preview_s` [s]
@@ -267,7 +268,9 @@ class GaitLibrary:
         not the problem (the solution to the tolerance), so it is not part of the key;
         ``generated`` neither (as for :meth:`transition_from`). Raises ConfigError
         for a preview that is not a late reveal, GaitLibraryError for a rise outside the
-        range, GaitError when the optimization fails."""
+        range, GaitError when the optimization fails. `landing_window` [m]: how far
+        from the planned landing point it may come down (:func:`~fivelink.gaits.
+        problems.plan_options`; in its key)."""
         a = before if isinstance(before, Gait) else self._periodic(before, walker, fast)
         b = self._periodic(after, walker, fast)
         walked_shift = float(a.meta.get("shift_m", 0.0))
@@ -276,7 +279,7 @@ class GaitLibrary:
             raise StateError(f"a reveal needs a finite shift [m], got {shift}")
         if abs(a.height - b.height) <= MATCH_TOL and abs(shift - walked_shift) <= SHIFT_TOL:
             return a
-        options = plan_options(b, fast, generated)
+        options = plan_options(b, fast, generated, landing_window)
         node = reveal_node(preview_s, options)
         if start is not None:
             start = _finite_state(start, "a reveal")

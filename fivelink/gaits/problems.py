@@ -380,6 +380,13 @@ PLAN_HELD_TORQUE = True
 under the touchdown torque held through the impact (see :class:`TransitionProblem`)."""
 
 
+LANDING_WEIGHT = 1000.0
+"""weight of the squared landing offset [m] in a plan's cost when it has a landing
+window: 2.5 at 5 cm, against costs of 1-25 for the late reveals at 0.2 s; a reveal
+onto a stair up after one down then lands at the window's near end, the others within
+5-40 mm of the planned point (0.2 s preview, from the library gaits' states)"""
+
+
 PLAN_TOL = 1e-6
 """IPOPT tolerance of a plan made against a deadline (the library's 1e-10 is for
 reproducible builds; a controller tracks the plan, so 1e-6 on the dynamics defects is
@@ -420,7 +427,9 @@ def step_plan_options(after: Gait, fast: bool = False, generated: bool = False) 
     return replace(options, nodes=PLAN_STEP_NODES) if fast else options
 
 
-def plan_options(after: Gait, fast: bool = False, generated: bool = False) -> GaitOptions:
+def plan_options(
+    after: Gait, fast: bool = False, generated: bool = False, landing_window: float = 0.0
+) -> GaitOptions:
     """Options of a step planned during a climb towards the gait `after`: its
     transition options with the plan's contact margins (:data:`~fivelink.limits.MU_PLAN`,
     :data:`~fivelink.limits.NORMAL_FORCE_MIN_PLAN`) and swing-toe clearance above the
@@ -430,9 +439,13 @@ def plan_options(after: Gait, fast: bool = False, generated: bool = False) -> Ga
     plan made against a deadline, and its iterate accepted when the deadline
     (:func:`~fivelink.gaits.deadline.solve_deadline`) stops it within
     :data:`PLAN_ACCEPT_VIOLATION`. ``generated``: its NLP's functions from generated C
-    (:attr:`~fivelink.gaits.gait.GaitOptions.generated`)."""
+    (:attr:`~fivelink.gaits.gait.GaitOptions.generated`). `landing_window` [m]: how far
+    from its planned landing point the step may come down (with
+    :data:`LANDING_WEIGHT`; 0: on it)."""
     options = replace(
         transition_options(after),
+        landing_window=landing_window,
+        landing_weight=LANDING_WEIGHT if landing_window > 0 else 0.0,
         mu_design=limits.MU_PLAN,
         normal_force_min=limits.NORMAL_FORCE_MIN_PLAN,
         tread_clearance=limits.TREAD_CLEARANCE_PLAN,

@@ -205,6 +205,8 @@ _LATER_FIELDS = {
     "max_wall_s": math.inf,
     "tread_clearance": 0.0,
     "accept_violation": 0.0,
+    "landing_window": 0.0,
+    "landing_weight": 0.0,
 }
 
 

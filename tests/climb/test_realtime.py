@@ -14,6 +14,7 @@ from fivelink.climb.clock import InlineExecutor, PlanClock
 from fivelink.climb.planner import StepPlanner
 from fivelink.errors import ConfigError
 from fivelink.gaits.library import default_library
+from fivelink.world.staircase import STEP_LENGTH
 
 RISES = (0.05, 0.05, -0.05)  # library rises: every plan is a lookup or a short solve
 LIB = default_library()
@@ -234,6 +235,29 @@ def test_a_real_time_reveal_starts_from_the_last_one_onto_its_stair(monkeypatch,
         planner.plan_candidate(ref, 0.10)
         assert first is not None and seen[:2] == [None, None]
         assert seen[2] is (first if planning == "realtime" else None)
+
+
+def test_a_climbs_landing_window_reaches_its_reveals(monkeypatch, tmp_path):
+    """``reveal_landing_window`` is the window of every late reveal the planner asks
+    for (0 by default), and the reveal it gets back lands within it."""
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    seen = []
+    original = type(LIB).reveal
+
+    def reveal(self, *args, landing_window=0.0, **kwargs):
+        seen.append(landing_window)
+        return original(self, *args, landing_window=landing_window, **kwargs)
+
+    monkeypatch.setattr(type(LIB), "reveal", reveal)
+    for window in (0.0, 0.04):
+        config = ClimbConfig(rises=RISES, preview_s=0.3, reveal_landing_window=window)
+        planner = StepPlanner(config, LIB)
+        ref = planner.step_reference(planner.plan_step(1, None, solve=False), np.zeros(2))
+        step = planner.plan_candidate(ref, 0.10)
+        assert seen[-1] == window and step.meta["options"]["landing_window"] == window
+        end = np.array(planner.walker.p_swing(step.x[:7, -1])).ravel()
+        planned = STEP_LENGTH - step.meta["shift_m"]  # the tread's planned landing point
+        assert abs(end[0] - planned) <= window + 1e-6
 
 
 def test_a_real_time_climb_times_a_step_plan_before_it_starts(monkeypatch):

@@ -348,6 +348,9 @@ def test_cold_start_guess_is_a_stance_pose(walker):
         ("accept_violation", {"accept_violation": -1e-3}),
         ("tread_clearance", {"tread_clearance": -0.01}),
         ("tread_clearance", {"tread_clearance": 0.5}),
+        ("landing_window", {"landing_window": -0.01}),
+        ("landing_window", {"landing_window": 0.08}),
+        ("landing_weight", {"landing_weight": -1.0}),
     ],
 )
 def test_posture_and_friction_options_are_validated(field, options):
