@@ -331,11 +331,11 @@ class StepNLP(ABC):
         p_T, v_T = self._toe_swing(X[:, K])
         # the touchdown's distance past its planned point: 0, or within the window
         self._landing_offset = p_T[0] - (L - shift)
-        rows.equal(p_T[1] - ahead)
         if opt.landing_window > 0:
+            rows.equal(p_T[1] - ahead)
             rows.add(self._landing_offset, -opt.landing_window, opt.landing_window)
-        else:
-            rows.equal(self._landing_offset)
+        else:  # the rows every stored step was solved with
+            rows.equal(p_T - ca.vertcat(L - shift, ahead))
         rows.add(v_T[1], -ca.inf, opt.touchdown_vz_max)
         if (K % 2 == 0 and K // 2 > f) or (K % 2 == 1 and K // 2 >= f):  # else fixed
             x_half = X[:, K // 2] if K % 2 == 0 else Xm[:, K // 2]
