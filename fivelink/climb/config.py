@@ -20,6 +20,12 @@ DEFAULT_RISES = (0.10,) * 6 + (0.0,) + (-0.05,) * 4
 """the main job: 6 steps up of 0.10 m, a landing, 4 steps down of 0.05 m"""
 DEFAULT_CANDIDATE_SPACING = 0.1
 """[m] spacing of the candidate rises of a real-time late reveal"""
+REVEAL_LANDING_WINDOW = 0.05
+"""[m] the late reveals' landing window of a real-time climb. Side by side on held-out
+seeds 600-619 x D {0.9, 1.0, 1.1} x noise {0, 0.1}, preview 0.3: 107 -> 114 of 120
+climbed (wrong treads 6 -> 1); from the library gaits' states, offline, it makes three
+of the four reveals from a step down onto a stair up that are infeasible with a 0.2 s
+preview feasible (docs/robustness.md)"""
 TRANSITIONS = ("blend", "switch")
 """how a previewed rise enters when no late-reveal step can be had"""
 PLANNING = ("realtime", "offline")
@@ -121,10 +127,10 @@ class ClimbConfig:
     only checks the rises. The candidates nearest the true rise are the ones
     interpolated, and the ends of the range are the hardest plans (most of the
     candidate plans that fail or run late)"""
-    reveal_landing_window: float = 0.0
+    reveal_landing_window: float | None = None
     """[m] a late-reveal step may come down this far from its planned landing point,
     either way along the tread (0: on it); the next step is planned from where it
-    landed"""
+    landed. None: :data:`REVEAL_LANDING_WINDOW` in real time, 0 offline"""
     plan_codegen: bool = False
     """real time: the plans' NLPs call generated C (:attr:`~fivelink.gaits.gait.GaitOptions.
     generated`): each compiled once into the package's cache before the climb (about a
@@ -160,7 +166,8 @@ class ClimbConfig:
                 "compiled inside the climb"
             )
         positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
-        if not 0 <= number(self.reveal_landing_window) <= limits.LANDING_WINDOW_MAX:
+        window = self.reveal_landing_window
+        if window is not None and not 0 <= number(window) <= limits.LANDING_WINDOW_MAX:
             raise ConfigError(
                 f"reveal_landing_window is {self.reveal_landing_window!r}; valid: "
                 f"[0, {limits.LANDING_WINDOW_MAX:g}] m"
@@ -234,6 +241,13 @@ class ClimbConfig:
         if self.candidate_spacing is None:
             return DEFAULT_CANDIDATE_SPACING if self.realtime else 0.0
         return float(self.candidate_spacing)
+
+    @property
+    def landing_window(self) -> float:
+        """[m] the late reveals' landing window in effect (0: none)."""
+        if self.reveal_landing_window is None:
+            return REVEAL_LANDING_WINDOW if self.realtime else 0.0
+        return float(self.reveal_landing_window)
 
     @property
     def estimates_mass(self) -> bool:

@@ -236,7 +236,7 @@ class StepPlanner:
         each reveal's 0.15-0.4 s), so that a plan's wall time inside the loop is its
         solve."""
         cfg, generated = self.config, self.config.plan_codegen
-        options = plan_options(self.first_gait, True, generated, cfg.reveal_landing_window)
+        options = plan_options(self.first_gait, True, generated, cfg.landing_window)
         step = step_plan_options(self.first_gait, fast=True, generated=generated)
         transition_problem(self.walker, step, REVEAL_RESET_WEIGHT, PLAN_HELD_TORQUE, True)
         if cfg.preview_s is None or self._known_at_start:
@@ -382,7 +382,7 @@ class StepPlanner:
                 # inside the loop would hold the planner for a minute
                 generated=self.config.plan_codegen
                 and reveal_node(preview, self._options) in self._prebuilt_nodes,
-                landing_window=self.config.reveal_landing_window,
+                landing_window=self.config.landing_window,
                 **self._model(),
             )
             if warm is not None and gait.meta.get("reveal_node") == warm[1]:

@@ -11,6 +11,7 @@ import pytest
 from fivelink.climb import ClimbConfig, climb
 from fivelink.climb import clock as clock_module
 from fivelink.climb.clock import InlineExecutor, PlanClock
+from fivelink.climb.config import REVEAL_LANDING_WINDOW
 from fivelink.climb.planner import StepPlanner
 from fivelink.errors import ConfigError
 from fivelink.gaits.library import default_library
@@ -239,7 +240,8 @@ def test_a_real_time_reveal_starts_from_the_last_one_onto_its_stair(monkeypatch,
 
 def test_a_climbs_landing_window_reaches_its_reveals(monkeypatch, tmp_path):
     """``reveal_landing_window`` is the window of every late reveal the planner asks
-    for (0 by default), and the reveal it gets back lands within it."""
+    for (by default REVEAL_LANDING_WINDOW in real time, 0 offline), and the reveal it
+    gets back lands within it."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     seen = []
     original = type(LIB).reveal
@@ -249,6 +251,8 @@ def test_a_climbs_landing_window_reaches_its_reveals(monkeypatch, tmp_path):
         return original(self, *args, landing_window=landing_window, **kwargs)
 
     monkeypatch.setattr(type(LIB), "reveal", reveal)
+    assert ClimbConfig(planning="realtime").landing_window == REVEAL_LANDING_WINDOW > 0
+    assert ClimbConfig(planning="offline").landing_window == 0.0
     for window in (0.0, 0.04):
         config = ClimbConfig(rises=RISES, preview_s=0.3, reveal_landing_window=window)
         planner = StepPlanner(config, LIB)
