@@ -641,17 +641,14 @@ CASES = [
         ConfigError,
         has("held_torque", "'yes'", "None, True or False"),
     ),
-    (
-        "climb-landing-window-too-wide",
-        lambda e: ClimbConfig(reveal_landing_window=0.1).check(),
-        ConfigError,
-        has("reveal_landing_window", "0.1", "0.075"),
-    ),
-    (
-        "climb-landing-window-nan",
-        lambda e: ClimbConfig(reveal_landing_window=float("nan")).check(),
-        ConfigError,
-        has("reveal_landing_window", "nan", "0.075"),
+    *(
+        (
+            f"climb-landing-window-{label}",
+            lambda e, window=window: ClimbConfig(reveal_landing_window=window).check(),
+            ConfigError,
+            has("reveal_landing_window", shown, "0.075"),
+        )
+        for label, window, shown in (("too-wide", 0.1, "0.1"), ("nan", float("nan"), "nan"))
     ),
     (
         "nmpc-path-end-rows-past-the-path",
