@@ -384,7 +384,7 @@ LANDING_WEIGHT = 1000.0
 """weight of the squared landing offset [m] in a plan's cost when it has a landing
 window: 2.5 at 5 cm, against costs of 1-25 for the late reveals at 0.2 s; a reveal
 onto a stair up after one down then lands at the window's near end, the others within
-5-40 mm of the planned point (0.2 s preview, from the library gaits' states)"""
+5-36 mm of the planned point (0.2 s preview, from the library gaits' states)"""
 
 
 PLAN_TOL = 1e-6

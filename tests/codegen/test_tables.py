@@ -79,7 +79,10 @@ def test_source_without_large_tables_is_unchanged():
     assert pack_tables(source) == source
 
 
-@pytest.mark.skipif(os.environ.get("FIVELINK_NO_CC") == "1", reason="no compiler wanted")
+@pytest.mark.skipif(
+    os.environ.get("FIVELINK_NO_CC") == "1",
+    reason="FIVELINK_NO_CC=1: no compiler wanted, so no library to load",
+)
 def test_compiled_library_unpacks_its_tables(tmp_path, monkeypatch):
     """The library's own sparsity pattern (read from the unpacked table through the
     loaded function) and values equal the in-process function's."""
