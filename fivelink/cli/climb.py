@@ -76,6 +76,7 @@ def _config(args: argparse.Namespace):
         reveal_deadline_s=args.reveal_deadline,
         step_deadline_s=args.step_deadline,
         candidate_spacing=args.candidate_spacing,
+        assumed_rise_min=args.assumed_rise_min,
         # random stairs come with their bound, which the planner is told
         rise_bound=args.rise_max if args.random is not None else None,
         mass_estimate=args.mass_estimate,
@@ -232,6 +233,14 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         help="[m] plan late reveals for candidate rises this far apart (in real time "
         "before the rise is known) and interpolate; 0: plan the true rise once known "
         "(default: 0.1 in real time, 0 offline)",
+    )
+    p.add_argument(
+        "--assumed-rise-min",
+        type=finite_float,
+        default=None,
+        help="[m] with --preview: a step whose stair is not seen yet is planned onto the "
+        "previous rise, or onto this one where the previous is lower (default: 0.05 in "
+        "real time, none offline)",
     )
 
 

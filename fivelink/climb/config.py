@@ -14,7 +14,14 @@ from ..errors import ConfigError
 from ..gaits.problems import REVEAL_DEADLINE_S, STEP_DEADLINE_S
 from ..world.staircase import STEP_LENGTH
 
-__all__ = ["ClimbConfig", "DEFAULT_RISES", "TRANSITIONS", "PLANNING", "config_params"]
+__all__ = [
+    "ASSUMED_RISE_MIN",
+    "ClimbConfig",
+    "DEFAULT_RISES",
+    "TRANSITIONS",
+    "PLANNING",
+    "config_params",
+]
 
 DEFAULT_RISES = (0.10,) * 6 + (0.0,) + (-0.05,) * 4
 """the main job: 6 steps up of 0.10 m, a landing, 4 steps down of 0.05 m"""
@@ -26,6 +33,13 @@ seeds 600-619 x D {0.9, 1.0, 1.1} x noise {0, 0.1}, preview 0.3: 107 -> 114 of 1
 climbed (wrong treads 6 -> 1); from the library gaits' states, offline, it makes three
 of the four reveals from a step down onto a stair up that are infeasible with a 0.2 s
 preview feasible (docs/robustness.md)"""
+ASSUMED_RISE_MIN = 0.05
+"""[m] a step whose stair is not seen yet is planned onto the previous rise, but no
+lower than this, in real time. A swing toe planned for a step down is too low to reach
+a stair up revealed late: from the library gaits' states with a 0.2 s preview, IPOPT
+proves the reveals from -0.10 m onto +0.10 and +0.15 m infeasible and from -0.05 m onto
++0.15 m too; from +0.05 m every rise in [-0.15, 0.15] m is reachable, at costs of at
+most 3.2 (1.9 with a 0.3 s preview; docs/robustness.md)"""
 TRANSITIONS = ("blend", "switch")
 """how a previewed rise enters when no late-reveal step can be had"""
 PLANNING = ("realtime", "offline")
@@ -131,6 +145,10 @@ class ClimbConfig:
     """[m] a late-reveal step may come down this far from its planned landing point,
     either way along the tread (0: on it); the next step is planned from where it
     landed. None: :data:`REVEAL_LANDING_WINDOW` in real time, 0 offline"""
+    assumed_rise_min: float | None = None
+    """[m] with a preview: until its stair is seen, a step is planned onto the previous
+    rise, or onto this one where the previous is lower (never above ``rise_bound``).
+    None: :data:`ASSUMED_RISE_MIN` in real time, no floor offline"""
     plan_codegen: bool = False
     """real time: the plans' NLPs call generated C (:attr:`~fivelink.gaits.gait.GaitOptions.
     generated`): each compiled once into the package's cache before the climb (about a
@@ -173,6 +191,12 @@ class ClimbConfig:
                 f"[0, {limits.LANDING_WINDOW_MAX:g}] m"
             )
         positive(self.step_deadline_s, "step_deadline_s", "s", ConfigError)
+        floor = self.assumed_rise_min
+        if floor is not None and not abs(number(floor)) <= limits.RISE_MAX:
+            raise ConfigError(
+                f"assumed_rise_min is {floor!r}; valid: a rise in "
+                f"[{-limits.RISE_MAX:+.2f}, {limits.RISE_MAX:+.2f}] m"
+            )
         if self.candidate_spacing is not None:
             nonnegative(self.candidate_spacing, "candidate_spacing", "m", ConfigError)
         self._check_rise_bound()
@@ -248,6 +272,18 @@ class ClimbConfig:
         if self.reveal_landing_window is None:
             return REVEAL_LANDING_WINDOW if self.realtime else 0.0
         return float(self.reveal_landing_window)
+
+    def assumed_rise(self, previous: float) -> float:
+        """[m] the rise a step whose stair is not seen yet is planned onto, after a step
+        of rise `previous`: the previous one, raised to :attr:`assumed_rise_min` (in
+        effect) and capped at ``rise_bound``."""
+        floor = self.assumed_rise_min
+        if floor is None:
+            floor = ASSUMED_RISE_MIN if self.realtime else -np.inf
+        assumed = max(float(previous), float(floor))
+        if self.rise_bound is not None:  # the previous rise is within it
+            assumed = min(assumed, float(self.rise_bound))
+        return assumed
 
     @property
     def estimates_mass(self) -> bool:

@@ -304,13 +304,15 @@ class StepPlanner:
     # ------------------------------------------------------------ steps
     def plan_step(self, step: int, start=None, solve: bool = True) -> StepPlan:
         """The plan of step `step` from `start` ((state, shift), stance frame; None: the
-        start of the previous rise's gait). Its rise known (or the same as the previous
-        one's): the planned step onto it; unknown yet: onto the previous rise (a
-        staircase of constant rise is assumed until the preview arrives)."""
+        start of the previous rise's gait). Its rise known (or the one assumed): the
+        planned step onto it; unknown yet: onto the assumed rise
+        (:meth:`~fivelink.climb.config.ClimbConfig.assumed_rise`: the previous one,
+        raised to a floor in real time) until the preview arrives."""
         rises = self.config.rises
         rise, previous = rises[step], rises[step - 1] if step > 0 else rises[step]
-        known = self._known_at_start or step == 0 or abs(previous - rise) < _SAME_RISE
-        target = rise if known else previous
+        assumed = self.config.assumed_rise(previous)
+        known = self._known_at_start or step == 0 or abs(assumed - rise) < _SAME_RISE
+        target = rise if known else assumed
         gait = self._planned(previous, target, start, solve)
         return StepPlan(step, previous, target, known, gait)
 
