@@ -293,7 +293,7 @@ def test_a_step_without_a_prediction_optimizes_no_gait_in_real_time(monkeypatch)
     rise off the library, the same as the previous one: its reference is the blend of
     the library gaits around it, with no gait optimized inside the loop (that took
     0.3-1.1 s); offline the rise's own gait is optimized."""
-    rises = (0.046, 0.046, 0.046)  # off the library's grid
+    rises = (0.066, 0.066, 0.066)  # off the library's grid, above the assumed rise's floor
     optimized = []
     original = type(LIB).gait_at
 
@@ -312,7 +312,7 @@ def test_a_step_without_a_prediction_optimizes_no_gait_in_real_time(monkeypatch)
     offline = StepPlanner(ClimbConfig(rises=rises, preview_s=0.3), LIB)
     optimized.clear()
     offline.plan_step(1, None)
-    assert optimized == [0.046]
+    assert optimized == [0.066]
 
 
 def test_a_prediction_stops_at_the_wall_time_of_its_plan():
