@@ -51,13 +51,15 @@ _SAME_RISE = 1e-12  # [m] two rises closer than this need no transition step
 _RESET_SETTLED = 1e-6  # a planned impact this close to its gait's start leads onto that gait
 SLOW_PLAN_SHARE = 0.3
 """a real-time climb warns when the plan-speed check takes more than this share of the
-step deadline. The check is a mild plan (about 9 IPOPT iterations, the climb's 11-14),
-and a step plan also holds the prediction: where the check took 0.092 s the step plans
-took 0.228 s (median) and seeds 0-19 climbed 0 of 20 in real time; the deadlines were
-chosen on a machine about 2.6x faster (the check about 0.035 s there)"""
+step deadline. The check is a mild plan (about 9 IPOPT iterations, the climb's took
+11-14) and a step plan's wall time also holds the prediction to the touchdown: on a
+machine where the check took 0.092 s the step plans took 0.228 s (median) and seeds
+0-19 climbed 0 of 20 in real time; the deadlines were chosen on one about 2.6x faster
+(the check would take about 0.035 s there, by that ratio)"""
 PREBUILT_LAG_S = 0.4
-"""[s] a real-time climb builds its reveal NLPs before it starts for a walker up to this
-late (D x 1.1 lagged 0.2-0.4 s at the reveal; a node built in the loop took 0.15-0.4 s)"""
+"""[s] the reveal NLPs of a real-time climb are built before it starts for a walker up
+to this late on its reference (a plant with D x 1.1 lagged 0.2-0.4 s at the reveal; a
+node built inside the loop costs 0.15-0.4 s and makes its plan late)"""
 
 
 @dataclass
@@ -213,9 +215,9 @@ class StepPlanner:
         self._options = plan_options(self.first_gait)
         self.walker = walker or default_walker()
         self._to_full = stance_functions(self.walker)[1]
-        self._last_reveals: dict[tuple[float, float, int], Gait] = {}
-        """the last late-reveal step solved from a step onto each rise, onto each rise,
-        from each reveal node in real time: the next one's initial guess"""
+        self._last_reveals: dict[tuple[float, int], Gait] = {}
+        """the last late-reveal step solved onto each (rise, reveal node) in real time:
+        the next one's initial guess"""
         self._prebuilt_nodes: set[int] = set()
         """the reveal nodes whose NLPs were built (and compiled) before the climb"""
         self.speed_check_s: float | None = None
@@ -368,7 +370,7 @@ class StepPlanner:
             return None
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
         try:
-            warm = self._warm_key(ref.gait, rise, preview)
+            warm = self._warm_key(rise, preview)
             gait = self.library.reveal(
                 ref.gait,
                 rise,
@@ -385,7 +387,7 @@ class StepPlanner:
                 landing_window=self.config.landing_window,
                 **self._model(),
             )
-            if warm is not None and gait.meta.get("reveal_node") == warm[2]:
+            if warm is not None and gait.meta.get("reveal_node") == warm[1]:
                 self._last_reveals[warm] = gait
             return gait
         except (GaitError, GaitLibraryError, ConfigError, StateError) as exc:
@@ -552,18 +554,16 @@ class StepPlanner:
         )
 
     # ------------------------------------------------------------ helpers
-    def _warm_key(self, walked: Gait, rise: float, preview_s: float):
-        """Where a real-time reveal from `walked` onto `rise` keeps its solution as the
-        next one's guess (None: offline). The last one from a step of the same rise, from
-        the same node, is a closer start than the walked step blended onto the stair's
-        gait (seven reveals between library gaits: 6-9 IPOPT iterations instead of
-        10-21); from a step of another rise a worse one (after steps of +0.05 m, the
-        five from one of +0.119 m stopped at their deadline 16-59 from feasible; their
-        own guess solved in 8-16)."""
+    def _warm_key(self, rise: float, preview_s: float) -> tuple[float, int] | None:
+        """Where a real-time reveal onto `rise` keeps its solution as the next one's
+        initial guess (None: offline, where plans are solved from their own guess). The
+        last solution onto the same stair from the same node is a closer start than the
+        walked step blended onto the stair's gait: on seven reveals from one library
+        gait's node to another's (onto -0.15 to +0.15 m) IPOPT took 6-9 iterations
+        instead of 10-21, 0.04-0.06 s instead of 0.07-0.14 s, to the same costs."""
         if not self.config.realtime:
             return None
-        node = reveal_node(preview_s, self._options)
-        return round(float(walked.height), 9), round(float(rise), 9), node
+        return round(float(rise), 9), reveal_node(preview_s, self._options)
 
     def _model(self) -> dict:
         """The model a plan is made on: the walker's with the estimate's mass scale."""

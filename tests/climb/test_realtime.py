@@ -12,7 +12,7 @@ from fivelink.climb import ClimbConfig, climb
 from fivelink.climb import clock as clock_module
 from fivelink.climb.clock import InlineExecutor, PlanClock
 from fivelink.climb.config import REVEAL_LANDING_WINDOW
-from fivelink.climb.planner import StepPlan, StepPlanner
+from fivelink.climb.planner import StepPlanner
 from fivelink.errors import ConfigError
 from fivelink.gaits.library import default_library
 from fivelink.world.staircase import STEP_LENGTH
@@ -215,10 +215,9 @@ def test_a_reveal_from_a_toe_past_the_nose_setback_falls_back():
 
 
 def test_a_real_time_reveal_starts_from_the_last_one_onto_its_stair(monkeypatch, tmp_path):
-    """In real time the planner hands each late reveal the last one it solved from a
-    step of the same rise onto the same stair from the same node as IPOPT's initial
-    guess (none for the first, nor for another stair, nor from a step of another rise);
-    offline every reveal starts from its own guess."""
+    """In real time the planner hands each late reveal the last one it solved onto the
+    same stair from the same node as IPOPT's initial guess (none for the first, nor for
+    another stair); offline every reveal starts from its own guess."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     seen = []
     original = type(LIB).reveal
@@ -237,9 +236,6 @@ def test_a_real_time_reveal_starts_from_the_last_one_onto_its_stair(monkeypatch,
         planner.plan_candidate(ref, 0.10)
         assert first is not None and seen[:2] == [None, None]
         assert seen[2] is (first if planning == "realtime" else None)
-        other = StepPlan(1, 0.05, 0.05, False, LIB.get(-0.05))  # walked onto -0.05 m
-        planner.plan_candidate(planner.step_reference(other, np.zeros(2)), 0.10)
-        assert seen[3] is None
 
 
 def test_a_climbs_landing_window_reaches_its_reveals(monkeypatch, tmp_path):
