@@ -41,6 +41,12 @@ POST_SOLVE_S = 0.015
 make the plan from the solver's iterate (its gait, interpolants and figures: 4-6 ms
 here; the step plans stopped 10 ms before their deadline ended up to 7 ms past it)"""
 
+LAST_RESORT_VIOLATION = 1.0
+"""largest row violation of a real-time reveal stopped at its deadline that is still
+applied: the reveal planned once the rise is known is the last plan of its step (its
+candidates failed or were not in), and what takes its place otherwise is the blend of
+the walked reference onto the stair's periodic gait, which follows no dynamics"""
+
 
 class PlanSchedule:
     """The plans of one climb on the clock."""
@@ -268,7 +274,8 @@ class PlanSchedule:
         payload: dict = {"step": step}
         plan = self._work(kind, step, work, payload)
         if self.config.realtime:
-            plan = _within(plan, deadline)
+            # the reveal planned once the rise is known has no plan after it
+            plan = _within(plan, deadline, LAST_RESORT_VIOLATION if kind == "reveal" else None)
         pending = self.clock.request(kind, step, now, deadline, plan)
         pending.record.failed = len(self.planner.failures) > failures
         pending.payload.update(payload)
@@ -298,12 +305,13 @@ class PlanSchedule:
         return lambda: plan(work["ref"], work["rise"], start(), work.get("at_s"))
 
 
-def _within(work, deadline_s: float):
+def _within(work, deadline_s: float, accept: float | None = None):
     """`work` with every solve in it stopped :data:`POST_SOLVE_S` before `deadline_s`
-    [s] from its start."""
+    [s] from its start, its iterate taken within `accept` of every row (None: the
+    plan's own acceptance)."""
 
     def run():
-        with solve_deadline(time.perf_counter() + deadline_s - POST_SOLVE_S):
+        with solve_deadline(time.perf_counter() + deadline_s - POST_SOLVE_S, accept):
             return work()
 
     return run

@@ -524,26 +524,24 @@ class StepNLP(ABC):
 
     def _accept_stopped(self, w: np.ndarray, params: np.ndarray, meta: dict, what: str):
         """A solve stopped at its deadline or time limit returns its iterate when no
-        row is violated by more than ``options.accept_violation`` (``meta["stopped"]``
-        True, ``meta["violation"]``); raises GaitError otherwise, and for every other
-        failure."""
+        row is violated by more than ``options.accept_violation``, or the deadline's
+        ``accept`` when larger (``meta["stopped"]`` True, ``meta["violation"]``); raises
+        GaitError otherwise, and for every other failure."""
         status, iterations = meta["status"], meta["iterations"]
         if status == "User_Requested_Stop" and deadline.past():
             status = meta["status"] = deadline.STOPPED
         stopped = status in (deadline.STOPPED, "Maximum_WallTime_Exceeded")
         detail = ""
-        if stopped and self.options.accept_violation > 0:
+        accept = deadline.accepted(self.options.accept_violation)
+        if stopped and accept > 0:
             g = np.array(self._rows_fun(w, params)).ravel()
             excess = np.maximum(self._lbg - g, g - self._ubg)
             worst = int(np.argmax(excess))
             violation = max(float(excess[worst]), 0.0)
-            if violation <= self.options.accept_violation:
+            if violation <= accept:
                 meta.update(stopped=True, violation=violation)
                 return
-            detail = (
-                f" (a row violated by {violation:.2g} > {self.options.accept_violation:g}: "
-                f"{self._row_kinds[worst]})"
-            )
+            detail = f" (a row violated by {violation:.2g} > {accept:g}: {self._row_kinds[worst]})"
         raise GaitError(
             f"{what} failed: IPOPT status {status!r} after {iterations} iterations{detail}",
             status=status,

@@ -15,7 +15,7 @@ import time
 
 import casadi as ca
 
-__all__ = ["solve_deadline", "current", "past", "StopAtDeadline", "STOPPED"]
+__all__ = ["solve_deadline", "accepted", "current", "past", "StopAtDeadline", "STOPPED"]
 
 STOPPED = "Deadline_Reached"
 """the status of a solve stopped by :func:`solve_deadline`"""
@@ -24,17 +24,27 @@ _state = threading.local()  # each thread's deadline: a planner thread has its o
 
 
 @contextlib.contextmanager
-def solve_deadline(end: float | None):
+def solve_deadline(end: float | None, accept: float | None = None):
     """Every NLP solve inside stops at ``time.perf_counter()`` = `end` [s] (None: no
-    deadline; inside another deadline, the earlier of the two)."""
-    outer = getattr(_state, "end", None)
+    deadline; inside another deadline, the earlier of the two). `accept`: the largest
+    row violation of an iterate stopped there that the plan takes instead of its
+    fallback, when it is above the solve's own ``accept_violation`` (None: that one)."""
+    outer, outer_accept = getattr(_state, "end", None), getattr(_state, "accept", None)
     if end is not None and outer is not None:
         end = min(end, outer)
     _state.end = outer if end is None else end
+    _state.accept = outer_accept if accept is None else float(accept)
     try:
         yield
     finally:
-        _state.end = outer
+        _state.end, _state.accept = outer, outer_accept
+
+
+def accepted(own: float) -> float:
+    """The largest row violation of a stopped iterate that is accepted: the solve's
+    `own`, or the deadline's ``accept`` when that is larger."""
+    extra = getattr(_state, "accept", None)
+    return own if extra is None else max(own, extra)
 
 
 def current() -> float | None:

@@ -135,7 +135,9 @@ def instant_plans(monkeypatch):
     monkeypatch.setattr(clock_module, "InlineExecutor", _InstantExecutor)
     monkeypatch.setattr(schedule, "time", still)
     monkeypatch.setattr(predict, "time", still)
-    monkeypatch.setattr(schedule, "solve_deadline", lambda end: contextlib.nullcontext())
+    monkeypatch.setattr(
+        schedule, "solve_deadline", lambda end, accept=None: contextlib.nullcontext()
+    )
 
 
 def test_prediction_on_the_exact_model_is_the_walk(instant_plans, monkeypatch):
@@ -426,3 +428,30 @@ def test_a_failed_step_plan_falls_back_on_a_planned_step(monkeypatch):
     assert planner.failures[-1]["kind"] == "step"
     assert "injected" in planner.failures[-1]["reason"]
     assert planner.step_reference(plan, np.zeros(2)).gait is plan.gait
+
+
+def test_only_the_reveal_planned_once_the_rise_is_known_takes_a_rougher_iterate():
+    """In real time the reveal requested at the reveal sample (its step's last plan)
+    runs under a deadline that accepts LAST_RESORT_VIOLATION; a step plan keeps its
+    own PLAN_ACCEPT_VIOLATION."""
+    from types import SimpleNamespace
+
+    from fivelink.climb.schedule import LAST_RESORT_VIOLATION, PlanSchedule
+    from fivelink.gaits import deadline
+    from fivelink.gaits.problems import PLAN_ACCEPT_VIOLATION
+
+    seen = {}
+
+    def plan(kind):
+        return lambda *args: seen.setdefault(kind, deadline.accepted(PLAN_ACCEPT_VIOLATION))
+
+    schedule = PlanSchedule.__new__(PlanSchedule)
+    schedule.config = ClimbConfig(rises=RISES, preview_s=0.3, planning="realtime")
+    schedule.clock = PlanClock(True)
+    schedule.planner = SimpleNamespace(
+        failures=[], plan_candidate=plan("reveal"), plan_step=plan("step")
+    )
+    schedule._request("reveal", 1, 0.0, 0.1, ref=None, rise=0.05)
+    schedule._request("step", 1, 0.0, 0.2)
+    assert seen == {"reveal": LAST_RESORT_VIOLATION, "step": PLAN_ACCEPT_VIOLATION}
+    assert LAST_RESORT_VIOLATION > PLAN_ACCEPT_VIOLATION

@@ -534,3 +534,31 @@ def test_solve_deadlines_nest_to_the_earlier():
             assert end() == 10.0
         assert end() == 10.0
     assert end() is None
+
+
+def test_a_deadline_that_accepts_more_keeps_an_iterate_its_plan_would_refuse(
+    tmp_path, monkeypatch, walker
+):
+    """The same plan stopped after its first iteration: refused within
+    PLAN_ACCEPT_VIOLATION, returned with its violation under a deadline that accepts
+    more (the last plan of a step, whose fallback follows no dynamics); the deadline's
+    acceptance ends with it, and never lowers the plan's own."""
+    from fivelink.gaits import deadline
+    from fivelink.gaits.problems import PLAN_ACCEPT_VIOLATION
+
+    monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
+    count = iter(range(10**6))
+    monkeypatch.setattr(deadline, "past", lambda: next(count) >= 1)
+    library = GaitLibrary(list(LIBRARY), LIBRARY.path)
+    before = LIBRARY.get(0.10, "up")
+    start = before.x[:, 0] + np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
+    with solve_deadline(0.0), pytest.raises(GaitError, match="row violated by"):
+        library.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
+    count = iter(range(10**6))
+    with solve_deadline(0.0, accept=1e9):
+        stopped = library.transition_from(start, 0.10, 0.05, walker=walker, fast=True)
+        assert deadline.accepted(PLAN_ACCEPT_VIOLATION) == 1e9
+    assert stopped.meta["stopped"] and stopped.meta["violation"] > PLAN_ACCEPT_VIOLATION
+    assert deadline.accepted(PLAN_ACCEPT_VIOLATION) == PLAN_ACCEPT_VIOLATION
+    with solve_deadline(0.0, accept=0.0):
+        assert deadline.accepted(PLAN_ACCEPT_VIOLATION) == PLAN_ACCEPT_VIOLATION
