@@ -45,7 +45,9 @@ LAST_RESORT_VIOLATION = 1.0
 """largest row violation of a real-time reveal stopped at its deadline that is still
 applied: the reveal planned once the rise is known is the last plan of its step (its
 candidates failed or were not in), and what takes its place otherwise is the blend of
-the walked reference onto the stair's periodic gait, which follows no dynamics"""
+the walked reference onto the stair's periodic gait, which follows no dynamics. Side by
+side on the tuning seeds 1000-1019 over the envelope (real time, preview 0.3): 113 ->
+118 of 120 climbed against PLAN_ACCEPT_VIOLATION here"""
 
 
 class PlanSchedule:
