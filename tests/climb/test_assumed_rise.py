@@ -6,19 +6,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from reveals import late_reveal
 
 from fivelink.climb import ClimbConfig
 from fivelink.climb.config import ASSUMED_RISE_MIN
 from fivelink.climb.planner import StepPlanner
 from fivelink.errors import ConfigError, GaitError
 from fivelink.gaits.library import default_library
-from fivelink.gaits.problems import (
-    PLAN_HELD_TORQUE,
-    REVEAL_RESET_WEIGHT,
-    optimize_reveal,
-    plan_options,
-    reveal_node,
-)
 from fivelink.robot.coordinates import NQ
 
 LIB = default_library()
@@ -62,21 +56,7 @@ def test_an_unseen_stair_is_planned_onto_the_assumed_rise():
 
 
 def _reveal(walker, walked: float, revealed: float):
-    """The late reveal from the walked gait's own state at its reveal node, as a
-    real-time climb plans it (window, held torque, weighted reset), without deadline."""
-    before, after = LIB.get(walked), LIB.get(revealed)
-    options = plan_options(after, landing_window=WINDOW)
-    start = before.x[:, reveal_node(PREVIEW_S, options)]
-    step = optimize_reveal(
-        walker,
-        before,
-        after,
-        PREVIEW_S,
-        options=options,
-        start=start,
-        reset_weight=REVEAL_RESET_WEIGHT,
-        held_torque=PLAN_HELD_TORQUE,
-    )
+    _, _, options, step = late_reveal(walker, LIB, walked, revealed, PREVIEW_S, WINDOW)
     return step, options
 
 

@@ -8,17 +8,11 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from reveals import late_reveal
 
 from fivelink import GaitLibrary
 from fivelink.errors import GaitError
-from fivelink.gaits.problems import (
-    LANDING_WEIGHT,
-    PLAN_HELD_TORQUE,
-    REVEAL_RESET_WEIGHT,
-    optimize_reveal,
-    plan_options,
-    reveal_node,
-)
+from fivelink.gaits.problems import LANDING_WEIGHT, REVEAL_RESET_WEIGHT, plan_options, reveal_node
 from fivelink.gaits.storage import reveal_key
 from fivelink.world.staircase import step_profile as stair_profile
 
@@ -29,22 +23,7 @@ WINDOW = 0.05
 
 
 def _reveal(walker, window: float):
-    """The reveal from the walked gait's own state at its reveal node, as a climb plans
-    it (plan options, held torque, weighted reset), offline (no deadline)."""
-    before, after = LIBRARY.get(WALKED), LIBRARY.get(REVEALED)
-    options = plan_options(after, landing_window=window)
-    start = before.x[:, reveal_node(PREVIEW_S, options)]
-    step = optimize_reveal(
-        walker,
-        before,
-        after,
-        PREVIEW_S,
-        options=options,
-        start=start,
-        reset_weight=REVEAL_RESET_WEIGHT,
-        held_torque=PLAN_HELD_TORQUE,
-    )
-    return before, after, options, step
+    return late_reveal(walker, LIBRARY, WALKED, REVEALED, PREVIEW_S, window)
 
 
 def test_a_reveal_with_a_window_lands_on_the_tread_within_it(walker):
