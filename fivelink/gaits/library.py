@@ -57,6 +57,28 @@ SHIFT_TOL = 1e-3
 solve to land on the planned point"""
 
 
+def nearer_guess(
+    initial: Gait | None, walked: Gait, t_r: float, start: np.ndarray | None
+) -> Gait | None:
+    """`initial` when its state at the reveal, `t_r` [s] into the step, is nearer the
+    walker's state there, `start` (14,; None: the walked step's), than the walked
+    step's own (largest difference over the coordinates, rad or m and their rates);
+    else None, for the walked step blended onto the new stair's gait. A reveal's last
+    solution onto the same stair is the closer guess when the walker came to the
+    reveal as it did then, and a poor one when it came another way (a step planned
+    from another start): on 130 warm-started candidate reveals of six climbs (seeds
+    1000, 1001 and 1006-1009, D x 0.9 and 1.1, noise 0.1), IPOPT from the last solution
+    needed more than 30 iterations (about what the reveal deadline allows) 28 times,
+    from the blend never more than 22; with this choice never more than 22 either, a
+    mean of 12.3 iterations against the blend's 13.1."""
+    if initial is None:
+        return None
+    at = start if start is not None else walked.state_at(t_r)
+    gap_initial = np.abs(initial.state_at(t_r) - at).max()
+    gap_walked = np.abs(walked.state_at(t_r) - at).max()
+    return initial if gap_initial < gap_walked else None
+
+
 def _finite_state(x, what: str) -> np.ndarray:
     x = np.ascontiguousarray(x, dtype=float)
     if x.shape != (NX,) or not np.all(np.isfinite(x)):
@@ -262,10 +284,11 @@ class GaitLibrary:
         step then lands on the planned point all the same. The walked step itself when
         it already lands on `after` from that shift. Computed (about 0.1 s) and cached by
         :func:`~fivelink.gaits.storage.reveal_key` (``fast``: as for
-        :meth:`transition_from`; `mass_scale` too). `initial`: IPOPT's initial guess
-        (None: the walked step blended onto the gait of `after`), e.g. the last
-        late-reveal step onto the same stair from the same node; it moves the iterates,
-        not the problem (the solution to the tolerance), so it is not part of the key;
+        :meth:`transition_from`; `mass_scale` too). `initial`: an initial guess for
+        IPOPT, e.g. the last late-reveal step onto the same stair from the same node,
+        taken when :func:`nearer_guess` prefers it to the walked step blended onto the
+        gait of `after`; it moves the iterates, not the problem (the solution to the
+        tolerance), so it is not part of the key;
         ``generated`` neither (as for :meth:`transition_from`). Raises ConfigError
         for a preview that is not a late reveal, GaitLibraryError for a rise outside the
         range, GaitError when the optimization fails. `landing_window` [m]: how far
@@ -285,6 +308,7 @@ class GaitLibrary:
             start = _finite_state(start, "a reveal")
         key = reveal_key(a, b, node, reset_weight, options, start, shift, mass_scale)
         t_r = options.duration * node / (options.nodes - 1)
+        initial = nearer_guess(initial, a, t_r, start)
         name = f"{transition_file_name(a.height, b.height)[:-4]}_at_{t_r:.3f}s_{key[:16]}.npz"
 
         def solve() -> Gait:
