@@ -74,6 +74,7 @@ def _config(args: argparse.Namespace):
         model_error_gain=args.model_error_gain,
         planning=args.planning,
         reveal_deadline_s=args.reveal_deadline,
+        last_reveal_deadline_s=args.last_reveal_deadline,
         step_deadline_s=args.step_deadline,
         candidate_spacing=args.candidate_spacing,
         assumed_rise_min=args.assumed_rise_min,
@@ -204,7 +205,14 @@ def _add_controller(p: argparse.ArgumentParser) -> None:
         "--reveal-deadline",
         type=finite_float,
         default=0.10,
-        help="[s] deadline of a late-reveal plan in real time",
+        help="[s] deadline of a late-reveal plan for a candidate rise in real time",
+    )
+    p.add_argument(
+        "--last-reveal-deadline",
+        type=finite_float,
+        default=0.15,
+        help="[s] deadline of the late-reveal plan made once the rise is known, in real "
+        "time (--reveal-deadline where it would leave the step no node to plan from)",
     )
     p.add_argument(
         "--step-deadline",

@@ -11,7 +11,7 @@ import nmpc
 from .. import limits
 from ..checks import integer, nonnegative, number, one_of, positive
 from ..errors import ConfigError
-from ..gaits.problems import REVEAL_DEADLINE_S, STEP_DEADLINE_S
+from ..gaits.problems import LAST_REVEAL_DEADLINE_S, REVEAL_DEADLINE_S, STEP_DEADLINE_S
 from ..world.staircase import STEP_LENGTH
 
 __all__ = [
@@ -126,7 +126,10 @@ class ClimbConfig:
     """"realtime": plans take effect after their deadline and the plant never waits;
     "offline": the plant is held while a plan runs (the plan is in effect at once)"""
     reveal_deadline_s: float = REVEAL_DEADLINE_S
-    """[s] deadline of a late-reveal plan (real time)"""
+    """[s] deadline of a late-reveal plan for a candidate rise (real time)"""
+    last_reveal_deadline_s: float = LAST_REVEAL_DEADLINE_S
+    """[s] deadline of the late-reveal plan made once the rise is known (real time),
+    ``reveal_deadline_s`` where it would leave the step no node to plan from"""
     step_deadline_s: float = STEP_DEADLINE_S
     """[s] deadline of a step's plan (real time)"""
     candidate_spacing: float | None = None
@@ -184,6 +187,7 @@ class ClimbConfig:
                 "compiled inside the climb"
             )
         positive(self.reveal_deadline_s, "reveal_deadline_s", "s", ConfigError)
+        positive(self.last_reveal_deadline_s, "last_reveal_deadline_s", "s", ConfigError)
         window = self.reveal_landing_window
         if window is not None and not 0 <= number(window) <= limits.LANDING_WINDOW_MAX:
             raise ConfigError(

@@ -37,11 +37,7 @@ from ..gaits.problems import (
     step_plan_options,
     transition_problem,
 )
-from ..robot.coordinates import (
-    rebase_reference,
-    stance_frame,
-    stance_functions,
-)
+from ..robot.coordinates import rebase_reference, stance_frame, stance_functions
 from ..robot.model import default_walker
 from .config import ClimbConfig
 
@@ -58,8 +54,8 @@ machine where the check took 0.092 s the step plans took 0.228 s (median) and se
 (the check would take about 0.035 s there, by that ratio)"""
 PREBUILT_LAG_S = 0.4
 """[s] the reveal NLPs of a real-time climb are built before it starts for a walker up
-to this late on its reference (a plant with D x 1.1 lagged 0.2-0.4 s at the reveal; a
-node built inside the loop costs 0.15-0.4 s and makes its plan late)"""
+to this late on its reference (a plant with D x 1.1 lagged 0.2-0.4 s at the reveal); a
+reveal at a node not built is refused there (:meth:`StepPlanner.plan_candidate`)"""
 
 
 @dataclass
@@ -242,7 +238,7 @@ class StepPlanner:
         if cfg.preview_s is None or self._known_at_start:
             return
         h = options.duration / (options.nodes - 1)
-        at = options.duration - cfg.preview_s + cfg.reveal_deadline_s
+        at = options.duration - cfg.preview_s + cfg.last_reveal_deadline_s
         node = int(np.ceil(at / h - 1e-9))
         # the node after the deadline, a node later, and the earlier ones a walker late
         # on its reference reveals at
@@ -370,6 +366,10 @@ class StepPlanner:
             return None
         preview = self.config.preview_s if at_s is None else self._options.duration - at_s
         try:
+            node = reveal_node(preview, self._options)
+            if self.config.realtime and node not in self._prebuilt_nodes:
+                # built now, its NLP held the planner for 0.7-1.4 s: the plan late
+                raise ConfigError(f"no reveal NLP was built for node {node} before the climb")
             warm = self._warm_key(rise, preview)
             gait = self.library.reveal(
                 ref.gait,
@@ -382,8 +382,7 @@ class StepPlanner:
                 fast=self.config.realtime,
                 # generated C only where it was compiled before the climb: a compile
                 # inside the loop would hold the planner for a minute
-                generated=self.config.plan_codegen
-                and reveal_node(preview, self._options) in self._prebuilt_nodes,
+                generated=self.config.plan_codegen and node in self._prebuilt_nodes,
                 landing_window=self.config.landing_window,
                 **self._model(),
             )

@@ -200,8 +200,12 @@ class PlanSchedule:
             )
             pending.payload.update(k=k, restart_phase=measured is not None)
             return pending
-        ahead = int(round(cfg.reveal_deadline_s / cfg.dt))
-        node = self.planner.first_node_after(k_ref + ahead)
+        # the longer deadline where it leaves a node to plan from, else the candidates'
+        for deadline_s in (cfg.last_reveal_deadline_s, cfg.reveal_deadline_s):
+            ahead = int(round(deadline_s / cfg.dt))
+            node = self.planner.first_node_after(k_ref + ahead)
+            if node is not None:
+                break
         work, to_node = None, ahead
         if node is None:  # no node left after the deadline: the fallback at its time
             self.planner.failures.append(
@@ -214,9 +218,9 @@ class PlanSchedule:
             if cfg.replans:
                 limit = to_node + PREDICTION_SLACK
                 work["predict"] = lambda: self.predictor.to_sample(
-                    self.ctl, plant, x, ref, k, k_ref, k_node, limit, cfg.reveal_deadline_s
+                    self.ctl, plant, x, ref, k, k_ref, k_node, limit, deadline_s
                 )
-        pending = self._request("reveal", step, plant.time, cfg.reveal_deadline_s, **(work or {}))
+        pending = self._request("reveal", step, plant.time, deadline_s, **(work or {}))
         pending.record.failed = pending.record.failed or work is None
         predicted = pending.payload.get("prediction")
         if predicted is not None:

@@ -14,6 +14,7 @@ from fivelink.climb.clock import InlineExecutor, PlanClock
 from fivelink.climb.config import REVEAL_LANDING_WINDOW
 from fivelink.climb.planner import StepPlanner
 from fivelink.errors import ConfigError
+from fivelink.gaits import problems
 from fivelink.gaits.library import default_library
 from fivelink.world.staircase import STEP_LENGTH
 
@@ -216,10 +217,27 @@ def test_a_reveal_from_a_toe_past_the_nose_setback_falls_back():
     assert planner.failures[-1]["kind"] == "reveal"
 
 
+def test_a_real_time_reveal_at_a_node_not_built_falls_back_at_once():
+    """A walker far behind its reference reveals at a node whose NLP was not built
+    before the climb: building it inside the loop held the planner for 0.7-1.4 s and
+    the plan came in late, so the planner refuses it at once and the reveal falls
+    back."""
+    planner = StepPlanner(ClimbConfig(rises=RISES, preview_s=0.3, planning="realtime"), LIB)
+    ref = planner.step_reference(planner.plan_step(1, None, solve=False), np.zeros(2))
+    h = planner._options.duration / (planner._options.nodes - 1)
+    node = min(planner._prebuilt_nodes) - 1
+    built = dict(problems._PROBLEMS)
+    with pytest.warns(UserWarning, match=f"no reveal NLP was built for node {node}"):
+        assert planner.plan_candidate(ref, 0.10, at_s=node * h) is None
+    assert problems._PROBLEMS == built  # none built inside the loop
+    assert planner.failures[-1]["kind"] == "reveal"
+
+
 def test_a_real_time_reveal_starts_from_the_last_one_onto_its_stair(monkeypatch, tmp_path):
     """In real time the planner hands each late reveal the last one it solved onto the
-    same stair from the same node as IPOPT's initial guess (none for the first, nor for
-    another stair); offline every reveal starts from its own guess."""
+    same stair from the same node as a guess (none for the first, nor for another
+    stair; the library starts from it when it is the nearer, tests/gaits/
+    test_reveal_guess.py); offline every reveal starts from its own guess."""
     monkeypatch.setenv("FIVELINK_CACHE", str(tmp_path))
     seen = []
     original = type(LIB).reveal
@@ -455,3 +473,47 @@ def test_only_the_reveal_planned_once_the_rise_is_known_takes_a_rougher_iterate(
     schedule._request("step", 1, 0.0, 0.2)
     assert seen == {"reveal": LAST_RESORT_VIOLATION, "step": PLAN_ACCEPT_VIOLATION}
     assert LAST_RESORT_VIOLATION > PLAN_ACCEPT_VIOLATION
+
+
+def test_the_reveal_planned_once_the_rise_is_known_takes_the_longer_deadline():
+    """That reveal runs to ``last_reveal_deadline_s`` when the first node after it is
+    one a reveal can be planned from, else to the candidates' ``reveal_deadline_s``;
+    with no node after either it falls back, as before."""
+    from types import SimpleNamespace
+
+    from fivelink.climb.schedule import PlanSchedule
+
+    config = ClimbConfig(rises=RISES, preview_s=0.3, planning="realtime", replan=False)
+    offline = StepPlanner(ClimbConfig(rises=RISES, preview_s=0.3), LIB)  # builds no NLP
+    schedule = PlanSchedule.__new__(PlanSchedule)
+    schedule.config, schedule.clock = config, PlanClock(True)
+    schedule.planner = SimpleNamespace(
+        failures=[], first_node_after=offline.first_node_after, plan_candidate=lambda *a: None
+    )
+    options = offline._options
+    per_node = int(round(options.duration / (options.nodes - 1) / config.dt))
+    last = (options.nodes - 3) * per_node  # the sample of the last node to plan from
+    longer = int(round(config.last_reveal_deadline_s / config.dt))
+    shorter = int(round(config.reveal_deadline_s / config.dt))
+    assert longer > shorter
+
+    def deadline_from(k_ref):
+        now = SimpleNamespace(time=0.0)
+        return schedule._request_reveal(1, k_ref, k_ref, None, None, now).record.deadline_s
+
+    assert deadline_from(last - longer) == config.last_reveal_deadline_s
+    assert deadline_from(last - longer + 1) == config.reveal_deadline_s
+    assert not schedule.planner.failures
+    deadline_from(last - shorter + 1)
+    assert schedule.planner.failures[-1]["reason"] == "no collocation node after the deadline"
+
+
+def test_a_last_reveal_deadline_is_positive_and_set_by_the_climb_command():
+    from fivelink.cli import build_parser
+    from fivelink.cli.climb import _config
+
+    argv = ["climb", "--preview", "0.3", "--last-reveal-deadline", "0.12"]
+    args = build_parser().parse_args(argv)
+    assert _config(args).last_reveal_deadline_s == 0.12
+    with pytest.raises(ConfigError, match="last_reveal_deadline_s"):
+        ClimbConfig(last_reveal_deadline_s=0.0).check()
