@@ -409,10 +409,11 @@ REVEAL_DEADLINE_S = 0.10
 """[s] default deadline of a late reveal's plan in a real-time climb"""
 LAST_REVEAL_DEADLINE_S = 0.15
 """[s] default deadline of the late reveal planned once the rise is known in a real-time
-climb. It has no plan after it, and the blend it falls back on follows no dynamics: on
-tuning seeds 1000-1019 (D x 0.9-1.1, noise 0.1, side by side) 0.15 s for every reveal
-plan left 1 of 419 of these reveals failed against 3 of 408 at 0.10 s, but 103 candidate
-batches failed against 12 (so the candidates keep REVEAL_DEADLINE_S)"""
+climb. It has no plan after it, and the blend it falls back on follows no dynamics. With
+noise 0.1, side by side: 0.15 s for every reveal plan left 1 of these reveals failed
+against 3 at 0.10 s, but 103 candidate batches failed against 12 (tuning seeds
+1000-1019), so the candidates keep REVEAL_DEADLINE_S; 0.15 s for this one alone left 0
+failed against 3 (seeds 1020-1039, about 412 reveals)"""
 PREDICTION_ERROR = np.r_[np.zeros(9), 0.05, -0.05, 0.0, 0.05, 0.0]
 """(14,) what a step plan's start state is moved by in a real-time climb's plan-speed
 check and the bench's plan rows (joint rates off by 0.05 rad/s, as a prediction's
