@@ -13,8 +13,9 @@ walker's state then, and the plant waits for both. In real time nothing waits:
   which need no optimization) and the plan is swapped in when it arrives;
 - a plan's work runs inside its deadline (:func:`~fivelink.gaits.deadline.
   solve_deadline`, less :data:`POST_SOLVE_S`): a solve still running then stops, and
-  its iterate is the plan when it is nearly feasible
-  (:data:`~fivelink.gaits.problems.PLAN_ACCEPT_VIOLATION`);
+  its iterate is the plan when it is nearly feasible (a candidate's within
+  :data:`~fivelink.gaits.problems.PLAN_ACCEPT_VIOLATION`, a step's plan and the reveal
+  planned once the rise is known within :data:`LAST_RESORT_VIOLATION`);
 - a plan whose wall time exceeds its deadline is discarded: the fallback stays.
 """
 
@@ -42,12 +43,16 @@ make the plan from the solver's iterate (its gait, interpolants and figures: 4-6
 here; the step plans stopped 10 ms before their deadline ended up to 7 ms past it)"""
 
 LAST_RESORT_VIOLATION = 1.0
-"""largest row violation of a real-time reveal stopped at its deadline that is still
-applied: the reveal planned once the rise is known is the last plan of its step (its
-candidates failed or were not in), and what takes its place otherwise is the blend of
-the walked reference onto the stair's periodic gait, which follows no dynamics. Side by
-side on the tuning seeds 1000-1019 over the envelope (real time, preview 0.3): 113 ->
-118 of 120 climbed against PLAN_ACCEPT_VIOLATION here"""
+"""largest row violation of a real-time plan stopped at its deadline that is still
+applied, for the plans nothing planned from the walker's state comes after: the reveal
+planned once the rise is known (its candidates failed or were not in; otherwise the
+blend of the walked reference onto the stair's periodic gait, which follows no
+dynamics, takes its place) and a step's plan (otherwise the stored steps, from the
+library gait's start, not the walker's state). Side by side, real time, preview 0.3,
+against PLAN_ACCEPT_VIOLATION: for the reveal, tuning seeds 1000-1019 over the envelope
+113 -> 118 of 120 climbed; for the step plans as well, tuning seeds 1020-1059 with noise
+0.1, 118 -> 120 of 120, failed step plans 3 -> 0 (one had stopped 0.047 from feasible,
+and its fallback landed on a wrong tread)"""
 
 
 class PlanSchedule:
@@ -280,8 +285,9 @@ class PlanSchedule:
         payload: dict = {"step": step}
         plan = self._work(kind, step, work, payload)
         if self.config.realtime:
-            # the reveal planned once the rise is known has no plan after it
-            plan = _within(plan, deadline, LAST_RESORT_VIOLATION if kind == "reveal" else None)
+            # neither a step's plan nor the reveal once the rise is known has a plan
+            # from the walker's state after it
+            plan = _within(plan, deadline, LAST_RESORT_VIOLATION)
         pending = self.clock.request(kind, step, now, deadline, plan)
         pending.record.failed = len(self.planner.failures) > failures
         pending.payload.update(payload)

@@ -448,10 +448,10 @@ def test_a_failed_step_plan_falls_back_on_a_planned_step(monkeypatch):
     assert planner.step_reference(plan, np.zeros(2)).gait is plan.gait
 
 
-def test_only_the_reveal_planned_once_the_rise_is_known_takes_a_rougher_iterate():
-    """In real time the reveal requested at the reveal sample (its step's last plan)
-    runs under a deadline that accepts LAST_RESORT_VIOLATION; a step plan keeps its
-    own PLAN_ACCEPT_VIOLATION."""
+def test_the_plans_with_no_plan_after_them_take_a_rougher_iterate():
+    """In real time the reveal requested at the reveal sample and a step's plan (no
+    plan from the walker's state comes after either) run under a deadline that accepts
+    LAST_RESORT_VIOLATION; outside it a plan keeps its own PLAN_ACCEPT_VIOLATION."""
     from types import SimpleNamespace
 
     from fivelink.climb.schedule import LAST_RESORT_VIOLATION, PlanSchedule
@@ -471,7 +471,8 @@ def test_only_the_reveal_planned_once_the_rise_is_known_takes_a_rougher_iterate(
     )
     schedule._request("reveal", 1, 0.0, 0.1, ref=None, rise=0.05)
     schedule._request("step", 1, 0.0, 0.2)
-    assert seen == {"reveal": LAST_RESORT_VIOLATION, "step": PLAN_ACCEPT_VIOLATION}
+    assert seen == {"reveal": LAST_RESORT_VIOLATION, "step": LAST_RESORT_VIOLATION}
+    assert deadline.accepted(PLAN_ACCEPT_VIOLATION) == PLAN_ACCEPT_VIOLATION
     assert LAST_RESORT_VIOLATION > PLAN_ACCEPT_VIOLATION
 
 
