@@ -380,9 +380,8 @@ class StepPlanner:
                 shift=ref.shift_m,
                 initial=self._last_reveals.get(warm),
                 fast=self.config.realtime,
-                # generated C only where it was compiled before the climb: a compile
-                # inside the loop would hold the planner for a minute
-                generated=self.config.plan_codegen and node in self._prebuilt_nodes,
+                # in real time the node's NLP was built (and compiled) before the climb
+                generated=self.config.plan_codegen,
                 landing_window=self.config.landing_window,
                 **self._model(),
             )

@@ -73,9 +73,10 @@ def nearer_guess(
     mean of 12.3 iterations against the blend's 13.1."""
     if initial is None:
         return None
-    at = start if start is not None else walked.state_at(t_r)
+    walked_at = walked.state_at(t_r)
+    at = walked_at if start is None else start
     gap_initial = np.abs(initial.state_at(t_r) - at).max()
-    gap_walked = np.abs(walked.state_at(t_r) - at).max()
+    gap_walked = np.abs(walked_at - at).max()
     return initial if gap_initial < gap_walked else None
 
 
