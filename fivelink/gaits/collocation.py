@@ -434,10 +434,18 @@ class StepNLP(ABC):
         return self._pack(lo), self._pack(hi)
 
     # -------------------------------------------------------------- solve
-    def initial_vector(self, initial: Gait, mass_scale: float = 1.0) -> np.ndarray:
+    def initial_vector(self, initial: Gait) -> np.ndarray:
         """Decision vector from a gait, resampled with its own interpolants when its grid
-        or Bezier degree differ from this problem's; accelerations and forces from
-        the model with the mass matrix scaled by `mass_scale` at its states and torques."""
+        or Bezier degree differ from this problem's; accelerations and forces from the
+        model the gait was solved on (its ``meta["mass_scale"]``, 1 when it has none)
+        at its states and torques.
+
+        Not from the model of the problem's own mass scale: the gait's states follow
+        its own model's accelerations, so other accelerations break its collocation
+        defects at every node, where its own leave the mismatch in the dynamics rows
+        alone. Real-time step plans on an estimate of about 0.9 from the stored steps
+        (solved at 1) took a mean of 13.3 IPOPT iterations, 7 of 420 more than 25, against
+        15.0 and 13 of 420 (tuning seeds 1060-1089, D x 0.9, noise 0 and 0.1)."""
         opt = self.options
         K = opt.nodes - 1
         same_grid = self._same_grid(initial)
@@ -455,8 +463,9 @@ class StepNLP(ABC):
             s = np.linspace(0.0, 1.0, 2 * K + 1)
             t_fit = (t0 + s * (opt.duration - t0)) * initial.duration / opt.duration
             alpha = fit_bezier(initial.bezier_at(t_fit), s, opt.bezier_degree)
-        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(x, u, mass_scale))
-        dx_mid, lam_mid = (np.array(a) for a in self._stance.map(K)(xm, um, mass_scale))
+        own = float(initial.meta.get("mass_scale", 1.0))
+        dx, lam = (np.array(a) for a in self._stance.map(K + 1)(x, u, own))
+        dx_mid, lam_mid = (np.array(a) for a in self._stance.map(K)(xm, um, own))
         blocks = {"x": x, "u": u, "x_mid": xm, "u_mid": um, "bezier": alpha}
         if self._tail_range is not None:
             tail = initial.duration - t0 if same_grid else opt.duration - t0

@@ -226,7 +226,7 @@ class TransitionProblem(StepNLP):
         x_start = lbw[first : first + NX].copy()
         mass_scale = positive(mass_scale, "mass_scale", "1", ConfigError)
         w, meta = self._run(
-            self.initial_vector(initial, mass_scale),
+            self.initial_vector(initial),
             np.r_[a, b, shift, x_target],
             (lbw, ubw),
             f"{self._what} from stair height {a:+.3f} m to {b:+.3f} m",
