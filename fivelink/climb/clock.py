@@ -47,6 +47,9 @@ class PlanRecord:
     """the work raised or returned no plan (a fallback was used)"""
     iterations: int | None = None
     """IPOPT iterations of the plan's solve (None: a lookup, no solve)"""
+    violation: float | None = None
+    """largest row violation of the iterate taken from a solve stopped at its deadline
+    (None: the solve converged, or there was none)"""
 
     def as_row(self) -> dict:
         return {
@@ -59,6 +62,7 @@ class PlanRecord:
             "applied": self.applied,
             "failed": self.failed,
             "iterations": self.iterations,
+            "violation": self.violation,
         }
 
 
@@ -141,7 +145,7 @@ class PlanClock:
             record.failed = not any(plan is not None for plan in value.values())
         else:
             record.failed = value is None
-            record.iterations = _iterations(value)
+            record.iterations, record.violation = _iterations(value), _violation(value)
             value = value if record.on_time else None
         self.records.append(record)
         return Pending(record, effect, value)
@@ -158,8 +162,19 @@ class PlanClock:
         return sum(not r.on_time for r in self.records)
 
 
-def _iterations(value) -> int | None:
-    """The IPOPT iteration count of a plan's result, when it was solved just now."""
+def _solved_meta(value) -> dict:
+    """The meta of a plan's result when it was solved just now, else {}."""
     gait = getattr(value, "gait", value)
     meta = getattr(gait, "meta", None) or {}
-    return meta.get("iterations") if "solve_s" in meta else None
+    return meta if "solve_s" in meta else {}
+
+
+def _iterations(value) -> int | None:
+    """The IPOPT iteration count of a plan's result, when it was solved just now."""
+    return _solved_meta(value).get("iterations")
+
+
+def _violation(value) -> float | None:
+    """The row violation of a plan's iterate stopped at its deadline (None: converged)."""
+    meta = _solved_meta(value)
+    return meta.get("violation") if meta.get("stopped") else None

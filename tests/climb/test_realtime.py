@@ -57,6 +57,25 @@ def test_clock_applies_a_plan_at_its_deadline_and_discards_a_late_one():
     assert held.effect_s == 0.5 and held.usable and offline.paused_s >= 1.0
 
 
+def test_a_plans_record_says_how_far_from_feasible_a_stopped_iterate_was():
+    """A plan solved just now reports its IPOPT iterations; one stopped at its deadline
+    also the row violation its iterate was taken at; a converged one and a lookup none."""
+
+    class _Solved:
+        def __init__(self, **meta):
+            self.meta = {"solve_s": 0.1, **meta}
+
+    clock = PlanClock(realtime=True, executor=_Charged(0.1))
+    stopped = clock.request(
+        "step", 1, 0.5, 0.2, lambda: _Solved(iterations=21, stopped=True, violation=0.4)
+    )
+    converged = clock.request("step", 2, 1.5, 0.2, lambda: _Solved(iterations=12))
+    lookup = clock.request("step", 3, 2.5, 0.2, lambda: "stored")
+    rows = [p.record.as_row() for p in (stopped, converged, lookup)]
+    reported = [(r["iterations"], r["violation"]) for r in rows]
+    assert reported == [(21, 0.4), (12, None), (None, None)]
+
+
 def test_plans_made_one_after_another_are_each_in_by_their_own_end():
     """Candidate plans run in turn: one that ended by the deadline is kept although the
     whole work ran over it (then the record is late); what the executor charges beyond
