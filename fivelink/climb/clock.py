@@ -50,6 +50,9 @@ class PlanRecord:
     violation: float | None = None
     """largest row violation of the iterate taken from a solve stopped at its deadline
     (None: the solve converged, or there was none)"""
+    violation_by_kind: dict | None = None
+    """that iterate's largest violation of each kind of row (e.g. the swing toe's
+    clearance of the stairs, in m)"""
 
     def as_row(self) -> dict:
         return {
@@ -63,6 +66,7 @@ class PlanRecord:
             "failed": self.failed,
             "iterations": self.iterations,
             "violation": self.violation,
+            "violation_by_kind": self.violation_by_kind,
         }
 
 
@@ -145,7 +149,8 @@ class PlanClock:
             record.failed = not any(plan is not None for plan in value.values())
         else:
             record.failed = value is None
-            record.iterations, record.violation = _iterations(value), _violation(value)
+            record.iterations = _iterations(value)
+            record.violation, record.violation_by_kind = _violation(value)
             value = value if record.on_time else None
         self.records.append(record)
         return Pending(record, effect, value)
@@ -174,7 +179,10 @@ def _iterations(value) -> int | None:
     return _solved_meta(value).get("iterations")
 
 
-def _violation(value) -> float | None:
-    """The row violation of a plan's iterate stopped at its deadline (None: converged)."""
+def _violation(value) -> tuple[float | None, dict | None]:
+    """The largest row violation of a plan's iterate stopped at its deadline, and that
+    of each kind of row ((None, None): converged)."""
     meta = _solved_meta(value)
-    return meta.get("violation") if meta.get("stopped") else None
+    if not meta.get("stopped"):
+        return None, None
+    return meta.get("violation"), meta.get("violation_by_kind")

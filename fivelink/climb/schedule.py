@@ -42,17 +42,19 @@ POST_SOLVE_S = 0.015
 make the plan from the solver's iterate (its gait, interpolants and figures: 4-6 ms
 here; the step plans stopped 10 ms before their deadline ended up to 7 ms past it)"""
 
-LAST_RESORT_VIOLATION = 1.0
+LAST_RESORT_VIOLATION = 10.0
 """largest row violation of a real-time plan stopped at its deadline that is still
 applied, for the plans nothing planned from the walker's state comes after: the reveal
 planned once the rise is known (its candidates failed or were not in; otherwise the
 blend of the walked reference onto the stair's periodic gait, which follows no
 dynamics, takes its place) and a step's plan (otherwise the stored steps, from the
 library gait's start, not the walker's state). Side by side, real time, preview 0.3,
-against PLAN_ACCEPT_VIOLATION: for the reveal, tuning seeds 1000-1019 over the envelope
-113 -> 118 of 120 climbed; for the step plans as well, tuning seeds 1020-1059 with noise
-0.1, 118 -> 120 of 120, failed step plans 3 -> 0 (one had stopped 0.047 from feasible,
-and its fallback landed on a wrong tread)"""
+against PLAN_ACCEPT_VIOLATION (1e-2): 1.0 for the reveal, tuning seeds 1000-1019 over
+the envelope, 113 -> 118 of 120 climbed; for the step plans as well, tuning seeds
+1020-1059 with noise 0.1, 118 -> 120 of 120, failed step plans 3 -> 0. Then 10 against
+1.0: with the step deadline cut to 0.12 s (a slower machine's share of it; tuning
+seeds 1060-1099, D x 0.9, noise 0 and 0.1) 78 -> 80 of 80, failed step plans 18 -> 1;
+at 0.2 s (1100-1119, the envelope) 120 of 120 either way, failed step plans 3 -> 0"""
 
 
 class PlanSchedule:

@@ -534,7 +534,8 @@ class StepNLP(ABC):
     def _accept_stopped(self, w: np.ndarray, params: np.ndarray, meta: dict, what: str):
         """A solve stopped at its deadline or time limit returns its iterate when no
         row is violated by more than ``options.accept_violation``, or the deadline's
-        ``accept`` when larger (``meta["stopped"]`` True, ``meta["violation"]``); raises
+        ``accept`` when larger (``meta["stopped"]`` True, ``meta["violation"]``, and
+        ``meta["violation_by_kind"]``: the largest of each kind of row); raises
         GaitError otherwise, and for every other failure."""
         status, iterations = meta["status"], meta["iterations"]
         if status == "User_Requested_Stop" and deadline.past():
@@ -548,7 +549,11 @@ class StepNLP(ABC):
             worst = int(np.argmax(excess))
             violation = max(float(excess[worst]), 0.0)
             if violation <= accept:
-                meta.update(stopped=True, violation=violation)
+                by_kind = {
+                    kind: max(float(excess[self._row_kinds == kind].max()), 0.0)
+                    for kind in np.unique(self._row_kinds)
+                }
+                meta.update(stopped=True, violation=violation, violation_by_kind=by_kind)
                 return
             detail = f" (a row violated by {violation:.2g} > {accept:g}: {self._row_kinds[worst]})"
         raise GaitError(

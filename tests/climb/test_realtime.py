@@ -66,14 +66,20 @@ def test_a_plans_record_says_how_far_from_feasible_a_stopped_iterate_was():
             self.meta = {"solve_s": 0.1, **meta}
 
     clock = PlanClock(realtime=True, executor=_Charged(0.1))
+    kinds = {"dynamics, collocation or stance toe": 0.4, "impact": 0.01}
     stopped = clock.request(
-        "step", 1, 0.5, 0.2, lambda: _Solved(iterations=21, stopped=True, violation=0.4)
+        "step",
+        1,
+        0.5,
+        0.2,
+        lambda: _Solved(iterations=21, stopped=True, violation=0.4, violation_by_kind=kinds),
     )
     converged = clock.request("step", 2, 1.5, 0.2, lambda: _Solved(iterations=12))
     lookup = clock.request("step", 3, 2.5, 0.2, lambda: "stored")
     rows = [p.record.as_row() for p in (stopped, converged, lookup)]
     reported = [(r["iterations"], r["violation"]) for r in rows]
     assert reported == [(21, 0.4), (12, None), (None, None)]
+    assert [r["violation_by_kind"] for r in rows] == [kinds, None, None]
 
 
 def test_plans_made_one_after_another_are_each_in_by_their_own_end():

@@ -446,6 +446,9 @@ def test_a_plan_stopped_nearly_feasible_is_kept_but_not_cached(tmp_path, monkeyp
     assert stopped.meta["stopped"] and stopped.meta["status"] == "Deadline_Reached"
     assert stopped.meta["iterations"] < n_iter
     assert stopped.meta["violation"] <= PLAN_ACCEPT_VIOLATION
+    by_kind = stopped.meta["violation_by_kind"]  # every kind of row, the worst among them
+    assert "swing toe over the stairs or touchdown" in by_kind and "impact" in by_kind
+    assert max(by_kind.values()) == stopped.meta["violation"]
     # the iterate, one Newton step from the KKT point: its states within 1e-2
     assert np.abs(stopped.x - converged.x).max() < 1e-2
     assert "key" not in stopped.meta and converged.meta["key"] not in library._computed
