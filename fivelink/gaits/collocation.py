@@ -203,6 +203,9 @@ class StepNLP(ABC):
         rows.kind = "impact"
         self._impact_rows(v, target, scale, rows)
         self._row_kinds = np.concatenate(rows.kinds)
+        # each kind's rows, found once: a plan stopped at its deadline reports them
+        # inside that deadline
+        self._kind_rows = {k: np.flatnonzero(self._row_kinds == k) for k in set(self._row_kinds)}
         cost = self._cost(v)
         g, self._lbg, self._ubg = rows.stacked()
         self.n_constraints = g.numel()
@@ -550,8 +553,8 @@ class StepNLP(ABC):
             violation = max(float(excess[worst]), 0.0)
             if violation <= accept:
                 by_kind = {
-                    kind: max(float(excess[self._row_kinds == kind].max()), 0.0)
-                    for kind in np.unique(self._row_kinds)
+                    kind: max(float(excess[rows].max()), 0.0)
+                    for kind, rows in self._kind_rows.items()
                 }
                 meta.update(stopped=True, violation=violation, violation_by_kind=by_kind)
                 return
