@@ -23,9 +23,9 @@ from fivelink.gaits.problems import (
     step_plan_options,
     transition_problem,
 )
+from fivelink.robot.coordinates import NQ
 
 LIBRARY = GaitLibrary.load()
-NQ = 7
 
 
 @pytest.fixture(scope="module")
