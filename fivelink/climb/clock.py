@@ -1,8 +1,9 @@
 """When plans take effect in the closed loop: the planner's clock.
 
 A plan requested at plant time t gets a deadline d. In real time (``realtime=True``)
-the plant never waits: the plan takes effect at t + d if its measured wall time was at
-most d, and is discarded as late otherwise (the controller keeps tracking what it had).
+the plant never waits: the plan takes effect at t + d if its measured wall time w was
+at most d; a plan late by at most :data:`LATE_GRACE_S` takes effect when it is in, at
+t + w; a later one is discarded (the controller keeps tracking what it had).
 Offline, the plant is held while the plan runs: it takes effect at once and its wall
 time is counted as pause.
 
@@ -20,9 +21,21 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["PlanRecord", "Pending", "InlineExecutor", "PlanClock"]
+__all__ = ["PlanRecord", "Pending", "InlineExecutor", "PlanClock", "LATE_GRACE_S"]
 
 _TIME_EPS = 1e-9  # [s] two plant times closer than this are the same sample
+
+LATE_GRACE_S = 0.015
+"""[s] how far past its deadline a plan may come in and still take effect (when it is
+in). A solve still running at its deadline is stopped
+:data:`~fivelink.climb.schedule.POST_SOLVE_S` (0.015 s) before it, to leave the time to
+make the plan from its iterate; a plan that overran that margin by no more than itself
+was stopped on time and only made slowly (held-out seeds 760-809: 25 step plans, all
+stopped iterates, came in 0.1-9 ms late and were discarded whole, their steps left on
+the fallback). One later than that ran over in its solve or its prediction, and its
+start state is older than the walker's by more than the margin the consumers allow
+for (a step's plan is requested 0.05 s before its deadline would end at the predicted
+touchdown)."""
 
 
 @dataclass
@@ -40,7 +53,8 @@ class PlanRecord:
     wall_s: float = 0.0
     """[s] measured wall time of the work"""
     on_time: bool = True
-    """wall time within the deadline (always, offline)"""
+    """wall time within the deadline (always, offline); a plan late by at most
+    :data:`LATE_GRACE_S` still takes effect, when it is in"""
     applied: bool = False
     """the plan's reference reached the controller"""
     failed: bool = False
@@ -87,8 +101,8 @@ class Pending:
 
     @property
     def usable(self) -> bool:
-        """On time and with a result."""
-        return self.record.on_time and self.value is not None
+        """With a result (one too late to take effect has none)."""
+        return self.value is not None
 
 
 class InlineExecutor:
@@ -123,7 +137,8 @@ class PlanClock:
         each: bool = False,
     ) -> Pending:
         """Run ``work`` for a plan of ``kind`` for ``step`` requested at plant time
-        ``now`` [s] with a deadline [s] (ignored offline).
+        ``now`` [s] with a deadline [s] (ignored offline): in effect at ``now +
+        deadline_s``, or when it is in if it is late by at most :data:`LATE_GRACE_S`.
 
         ``each``: the work makes several plans one after the other and returns {key:
         (plan, elapsed [s] from the work's start to that plan's end)}; the value is then
@@ -133,7 +148,8 @@ class PlanClock:
         value, wall = self.executor.poll(self.executor.submit(work))
         if self.realtime:
             record = PlanRecord(kind, step, now, deadline_s, wall, on_time=wall <= deadline_s)
-            effect = now + deadline_s
+            # candidates in turn take effect at the deadline, those in by then
+            effect = now + (deadline_s if each else max(deadline_s, wall))
         else:
             record = PlanRecord(kind, step, now, 0.0, wall)
             effect = now
@@ -151,7 +167,8 @@ class PlanClock:
             record.failed = value is None
             record.iterations = _iterations(value)
             record.violation, record.violation_by_kind = _violation(value)
-            value = value if record.on_time else None
+            if self.realtime and wall > deadline_s + LATE_GRACE_S:
+                value = None
         self.records.append(record)
         return Pending(record, effect, value)
 
@@ -163,7 +180,8 @@ class PlanClock:
 
     @property
     def late(self) -> int:
-        """Plans discarded because their wall time exceeded their deadline."""
+        """Plans whose wall time exceeded their deadline (applied when they came in
+        within :data:`LATE_GRACE_S` of it, else discarded)."""
         return sum(not r.on_time for r in self.records)
 
 

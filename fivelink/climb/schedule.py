@@ -16,7 +16,9 @@ walker's state then, and the plant waits for both. In real time nothing waits:
   its iterate is the plan when it is nearly feasible (a candidate's within
   :data:`~fivelink.gaits.problems.PLAN_ACCEPT_VIOLATION`, a step's plan and the reveal
   planned once the rise is known within :data:`LAST_RESORT_VIOLATION`);
-- a plan whose wall time exceeds its deadline is discarded: the fallback stays.
+- a plan whose wall time exceeds its deadline by at most
+  :data:`~fivelink.climb.clock.LATE_GRACE_S` takes effect when it is in; a later one is
+  discarded: the fallback stays.
 """
 
 from __future__ import annotations

@@ -1,5 +1,6 @@
 """The real-time climb: the plant never waits for a plan, a plan takes effect at its
-deadline, and a plan whose wall time exceeds its deadline is not applied."""
+deadline (one slightly late when it is in), and a plan whose wall time exceeds its
+deadline by more than the grace is not applied."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import pytest
 
 from fivelink.climb import ClimbConfig, climb
 from fivelink.climb import clock as clock_module
-from fivelink.climb.clock import InlineExecutor, PlanClock
+from fivelink.climb.clock import LATE_GRACE_S, InlineExecutor, PlanClock
 from fivelink.climb.config import REVEAL_LANDING_WINDOW
 from fivelink.climb.planner import StepPlanner
 from fivelink.errors import ConfigError
@@ -43,7 +44,7 @@ class _Charged(InlineExecutor):
         return work(), self.wall
 
 
-def test_clock_applies_a_plan_at_its_deadline_and_discards_a_late_one():
+def test_clock_applies_a_plan_at_its_deadline_a_slightly_late_one_when_in():
     clock = PlanClock(realtime=True, executor=_SlowExecutor(0.0))
     on_time = clock.request("step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan")
     assert on_time.effect_s == pytest.approx(0.7) and on_time.usable
@@ -52,6 +53,15 @@ def test_clock_applies_a_plan_at_its_deadline_and_discards_a_late_one():
         "step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan"
     )
     assert not late.record.on_time and late.value is None and not late.usable
+    # made from an iterate stopped on time, but slowly: in effect when it is in
+    slow = PlanClock(realtime=True, executor=_Charged(0.2 + 0.6 * LATE_GRACE_S)).request(
+        "step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan"
+    )
+    assert not slow.record.on_time and slow.usable
+    assert slow.effect_s == pytest.approx(0.7 + 0.6 * LATE_GRACE_S)
+    assert not slow.ready(0.7) and slow.ready(slow.effect_s)
+    past_grace = PlanClock(realtime=True, executor=_Charged(0.2 + 1.5 * LATE_GRACE_S))
+    assert past_grace.request("step", 1, 0.5, 0.2, lambda: "plan").value is None
     offline = PlanClock(realtime=False, executor=_SlowExecutor(1.0))
     held = offline.request("step", 1, now=0.5, deadline_s=0.2, work=lambda: "plan")
     assert held.effect_s == 0.5 and held.usable and offline.paused_s >= 1.0
