@@ -147,6 +147,23 @@ def test_a_late_plan_is_not_applied(monkeypatch):
     assert all(p["wall_s"] > p["deadline_s"] for p in plans)
 
 
+def test_a_plan_late_within_the_grace_takes_effect_at_the_same_touchdown(monkeypatch):
+    """Every plan charged the 0.2 s deadline plus half the grace: late, yet in before its
+    touchdown (a step's plan is requested 0.05 s before its deadline would end there), so
+    each is applied there and the climb is the one whose plans were all on time."""
+    monkeypatch.setattr(clock_module, "InlineExecutor", lambda: _Charged(0.1))
+    on_time = climb(ClimbConfig(rises=RISES, planning="realtime"))
+    monkeypatch.setattr(clock_module, "InlineExecutor", lambda: _Charged(0.2 + 0.5 * LATE_GRACE_S))
+    late = climb(ClimbConfig(rises=RISES, planning="realtime"))
+    m = late.metrics
+    assert m["steps_completed"] == len(RISES) and m["failure"] is None
+    plans = [p for row in late.rows for p in row["plans"]]
+    assert plans and m["plans_late"] == len(plans) == m["plans"] == len(RISES) - 1
+    assert all(p["applied"] and not p["on_time"] for p in plans)
+    assert on_time.metrics["plans_late"] == 0
+    np.testing.assert_allclose(late.x, on_time.x, atol=1e-12)
+
+
 class _InstantExecutor(InlineExecutor):
     """Runs the work and charges nothing: the plans' timing out of the picture."""
 
